@@ -1,0 +1,503 @@
+//! Case files (TOML): the bed, the restitution coefficients, the drive, the model, the grid
+//! and the run. Every key has a documented default except the bed and the drive; an unknown
+//! key is an error that names it. `--set section.key=value` overrides any key.
+
+use crate::closure::Closure;
+use crate::equations::Physics;
+use crate::grid::Grid;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// Random close packing: the most a bed can hold on average.
+pub const RANDOM_CLOSE_PACKING: f64 = 0.64;
+
+/// A user-facing error in a case: it names the key, the value and what is allowed.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    #[error("cannot read case file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("case file {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("--set {arg}: expected KEY=VALUE with KEY like `bed.particles`")]
+    SetSyntax { arg: String },
+    #[error("--set {key}: `{section}` is not a table of the case")]
+    SetPath { key: String, section: String },
+    #[error("{key} = {value}: {allowed}")]
+    Invalid {
+        key: &'static str,
+        value: String,
+        allowed: String,
+    },
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Name of the case; defaults to the file stem. Names the output file.
+    #[serde(default)]
+    pub name: String,
+    pub bed: Bed,
+    pub restitution: Restitution,
+    pub drive: Drive,
+    #[serde(default)]
+    pub model: ModelOptions,
+    #[serde(default)]
+    pub grid: GridOptions,
+    #[serde(default)]
+    pub run: RunOptions,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bed {
+    /// Number of particles N.
+    pub particles: f64,
+    /// Cell radius R* in particle diameters.
+    pub radius: f64,
+    /// Height L* of the domain in particle diameters.
+    pub height: f64,
+    /// Particle diameter d in mm: needed only with a dimensional drive.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter_mm: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Restitution {
+    /// Particle-particle e.
+    pub particle: f64,
+    /// Particle-base eb (default: e).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<f64>,
+    /// Particle-sidewall ew (default 1: elastic).
+    #[serde(default = "one")]
+    pub wall: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drive {
+    /// Root-mean-square base velocity Vb* = A0 omega / sqrt(2 g d).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vb: Option<f64>,
+    /// Amplitude A0 in mm (with `frequency_hz` and `bed.diameter_mm`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude_mm: Option<f64>,
+    /// Frequency f in Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_hz: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelOptions {
+    /// `jenkins` (default) or `garzo-dufty`.
+    #[serde(default = "default_closure")]
+    pub closure: Closure,
+    /// F in the boundary energy fluxes: 1 (default, kinetic theory) or 2 (the paper's text).
+    #[serde(default = "one")]
+    pub boundary_flux_factor: f64,
+}
+
+fn default_closure() -> Closure {
+    Closure::Jenkins
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        Self {
+            closure: default_closure(),
+            boundary_flux_factor: 1.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridOptions {
+    /// Radial cells (default 12).
+    #[serde(default = "default_nr")]
+    pub nr: i64,
+    /// Axial cells (default 24).
+    #[serde(default = "default_nz")]
+    pub nz: i64,
+}
+
+fn default_nr() -> i64 {
+    12
+}
+fn default_nz() -> i64 {
+    24
+}
+
+impl Default for GridOptions {
+    fn default() -> Self {
+        Self {
+            nr: default_nr(),
+            nz: default_nz(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunOptions {
+    /// Simulated time at which a run that has not reached steady state stops (default 1e5).
+    #[serde(default = "default_t_end")]
+    pub t_end: f64,
+    /// Steady state: scaled residual below this (default 1e-8).
+    #[serde(default = "default_steady_tol")]
+    pub steady_tol: f64,
+    /// Interval of simulated time between snapshots (default 10).
+    #[serde(default = "default_snapshot_every")]
+    pub snapshot_every: f64,
+    /// `column` (default), `rest`, or the path of an earlier output file.
+    #[serde(default = "default_initial")]
+    pub initial: String,
+    /// Relative tolerance of the BDF integrator (default 1e-5).
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+}
+
+fn default_t_end() -> f64 {
+    1e5
+}
+fn default_steady_tol() -> f64 {
+    1e-8
+}
+fn default_snapshot_every() -> f64 {
+    10.0
+}
+fn default_initial() -> String {
+    "column".into()
+}
+fn default_rtol() -> f64 {
+    1e-5
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            t_end: default_t_end(),
+            steady_tol: default_steady_tol(),
+            snapshot_every: default_snapshot_every(),
+            initial: default_initial(),
+            rtol: default_rtol(),
+        }
+    }
+}
+
+/// How the run starts.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Initial {
+    /// The quiescent elastic-wall column of the same case.
+    Column,
+    /// Isothermal barometric state.
+    Rest,
+    /// The last state of an earlier output file.
+    File(std::path::PathBuf),
+}
+
+/// Apply `KEY=VALUE` overrides to a parsed TOML table. VALUE is read as TOML (a number,
+/// boolean, quoted string...) and, failing that, as a bare string.
+pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<(), CaseError> {
+    for arg in sets {
+        let (key, value) = arg
+            .split_once('=')
+            .ok_or_else(|| CaseError::SetSyntax { arg: arg.clone() })?;
+        let key = key.trim();
+        let parts: Vec<&str> = key.split('.').collect();
+        if parts.iter().any(|p| p.is_empty()) {
+            return Err(CaseError::SetSyntax { arg: arg.clone() });
+        }
+        let value: toml::Value = format!("v = {value}")
+            .parse::<toml::Table>()
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.trim().to_string()));
+        let mut node = &mut *table;
+        for section in &parts[..parts.len() - 1] {
+            let entry = node
+                .entry(section.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            node = entry.as_table_mut().ok_or_else(|| CaseError::SetPath {
+                key: key.to_string(),
+                section: section.to_string(),
+            })?;
+        }
+        node.insert(parts[parts.len() - 1].to_string(), value);
+    }
+    Ok(())
+}
+
+impl Case {
+    /// Read a case file, apply overrides, check every value.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Case, CaseError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default();
+        Self::from_toml(&text, &shown, &stem, sets)
+    }
+
+    /// Parse case text; `origin` names it in errors, `stem` is the default name.
+    pub fn from_toml(
+        text: &str,
+        origin: &str,
+        stem: &str,
+        sets: &[String],
+    ) -> Result<Case, CaseError> {
+        let parse_err = |e: &dyn std::fmt::Display| CaseError::Parse {
+            path: origin.to_string(),
+            message: e.to_string().trim().replace('\n', " "),
+        };
+        let mut table: toml::Table = text.parse().map_err(|e| parse_err(&e))?;
+        apply_overrides(&mut table, sets)?;
+        let mut case: Case = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| parse_err(&e))?;
+        if case.name.is_empty() {
+            case.name = stem.to_string();
+        }
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// The resolved case as TOML text (stored in every output file).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    fn validate(&self) -> Result<(), CaseError> {
+        fn invalid(key: &'static str, value: impl std::fmt::Display, allowed: &str) -> CaseError {
+            CaseError::Invalid {
+                key,
+                value: value.to_string(),
+                allowed: allowed.to_string(),
+            }
+        }
+        let finite_positive = |key: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, v, "a finite number > 0"))
+            }
+        };
+        let restitution = |key: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 && v <= 1.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, v, "a restitution coefficient in (0, 1]"))
+            }
+        };
+        if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name.starts_with('.') {
+            return Err(invalid(
+                "name",
+                &self.name,
+                "a non-empty file name without '/'",
+            ));
+        }
+        finite_positive("bed.particles", self.bed.particles)?;
+        finite_positive("bed.radius", self.bed.radius)?;
+        finite_positive("bed.height", self.bed.height)?;
+        restitution("restitution.particle", self.restitution.particle)?;
+        if let Some(b) = self.restitution.base {
+            restitution("restitution.base", b)?;
+        }
+        restitution("restitution.wall", self.restitution.wall)?;
+        let m = &self.model;
+        if !(m.boundary_flux_factor.is_finite() && m.boundary_flux_factor > 0.0) {
+            return Err(invalid(
+                "model.boundary_flux_factor",
+                m.boundary_flux_factor,
+                "a finite number > 0 (1 = kinetic theory, 2 = the paper's text)",
+            ));
+        }
+        self.vb()?;
+        if self.grid.nr < 2 {
+            return Err(invalid("grid.nr", self.grid.nr, "an integer >= 2"));
+        }
+        if self.grid.nz < 2 {
+            return Err(invalid("grid.nz", self.grid.nz, "an integer >= 2"));
+        }
+        if self.grid.nr * self.grid.nz > 4_000_000 {
+            return Err(invalid("grid.nr", self.grid.nr, "nr * nz <= 4,000,000"));
+        }
+        let capacity =
+            RANDOM_CLOSE_PACKING * PI * self.bed.radius.powi(2) * self.bed.height / (PI / 6.0);
+        if self.bed.particles > capacity {
+            return Err(invalid(
+                "bed.particles",
+                self.bed.particles,
+                &format!(
+                    "at most {capacity:.0}, the number that fits in the cell at random close packing ({RANDOM_CLOSE_PACKING})"
+                ),
+            ));
+        }
+        let r = &self.run;
+        finite_positive("run.t_end", r.t_end)?;
+        finite_positive("run.steady_tol", r.steady_tol)?;
+        finite_positive("run.snapshot_every", r.snapshot_every)?;
+        if !(r.rtol.is_finite() && r.rtol > 0.0 && r.rtol < 0.1) {
+            return Err(invalid("run.rtol", r.rtol, "a number in (0, 0.1)"));
+        }
+        if r.initial.is_empty() {
+            return Err(invalid(
+                "run.initial",
+                "\"\"",
+                "`column`, `rest` or the path of an output file",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Vb*, from `drive.vb` or from the dimensional drive.
+    pub fn vb(&self) -> Result<f64, CaseError> {
+        let d = &self.drive;
+        let allowed =
+            "either drive.vb, or drive.amplitude_mm with drive.frequency_hz and bed.diameter_mm";
+        match (d.vb, d.amplitude_mm, d.frequency_hz) {
+            (Some(vb), None, None) => {
+                if vb.is_finite() && vb > 0.0 {
+                    Ok(vb)
+                } else {
+                    Err(CaseError::Invalid {
+                        key: "drive.vb",
+                        value: vb.to_string(),
+                        allowed: "a finite number > 0".into(),
+                    })
+                }
+            }
+            (None, Some(a), Some(f)) => {
+                let dmm = self.bed.diameter_mm.ok_or_else(|| CaseError::Invalid {
+                    key: "bed.diameter_mm",
+                    value: "(missing)".into(),
+                    allowed: "the particle diameter in mm, needed with drive.amplitude_mm".into(),
+                })?;
+                for (key, v) in [
+                    ("drive.amplitude_mm", a),
+                    ("drive.frequency_hz", f),
+                    ("bed.diameter_mm", dmm),
+                ] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return Err(CaseError::Invalid {
+                            key,
+                            value: v.to_string(),
+                            allowed: "a finite number > 0".into(),
+                        });
+                    }
+                }
+                // Vb = A0 omega / sqrt(2), made dimensionless with sqrt(g d)
+                let omega = 2.0 * PI * f;
+                let vb = a * 1e-3 * omega / 2f64.sqrt() / (9.81 * dmm * 1e-3).sqrt();
+                Ok(vb)
+            }
+            _ => Err(CaseError::Invalid {
+                key: "drive",
+                value: format!(
+                    "vb = {:?}, amplitude_mm = {:?}, frequency_hz = {:?}",
+                    d.vb, d.amplitude_mm, d.frequency_hz
+                ),
+                allowed: allowed.into(),
+            }),
+        }
+    }
+
+    pub fn initial(&self) -> Initial {
+        match self.run.initial.as_str() {
+            "column" => Initial::Column,
+            "rest" => Initial::Rest,
+            path => Initial::File(path.into()),
+        }
+    }
+
+    pub fn physics(&self) -> Physics {
+        Physics {
+            closure: self.model.closure,
+            restitution: self.restitution.particle,
+            restitution_base: self.restitution.base.unwrap_or(self.restitution.particle),
+            restitution_wall: self.restitution.wall,
+            vb: self.vb().expect("validated"),
+            flux_factor: self.model.boundary_flux_factor,
+        }
+    }
+
+    pub fn grid(&self) -> Grid {
+        Grid::new(
+            self.grid.nr as usize,
+            self.grid.nz as usize,
+            self.bed.radius,
+            self.bed.height,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+        [bed]
+        particles = 700
+        radius = 14.5
+        height = 30
+        [restitution]
+        particle = 0.91
+        wall = 0.68
+        [drive]
+        vb = 1.14
+    "#;
+
+    #[test]
+    fn defaults_and_overrides() {
+        let c = Case::from_toml(
+            BASE,
+            "t",
+            "stem",
+            &["grid.nr=5".into(), "model.closure=garzo-dufty".into()],
+        )
+        .unwrap();
+        assert_eq!(c.name, "stem");
+        assert_eq!(c.grid.nr, 5);
+        assert_eq!(c.model.closure, Closure::GarzoDufty);
+        assert_eq!(c.physics().restitution_base, 0.91);
+        assert_eq!(c.run.steady_tol, 1e-8);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let e = Case::from_toml(BASE, "t", "s", &["grid.nx=3".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nx"), "{e}");
+    }
+
+    #[test]
+    fn dimensional_drive_matches_paper() {
+        // d = 5 mm, f = 50 Hz, A0* = 0.228 -> A0 = 1.14 mm; Vb* = 1.14 (paper Table 1)
+        let text = BASE
+            .replace("vb = 1.14", "amplitude_mm = 1.14\nfrequency_hz = 50")
+            .replace("height = 30", "height = 30\ndiameter_mm = 5");
+        let c = Case::from_toml(&text, "t", "s", &[]).unwrap();
+        assert!((c.vb().unwrap() - 1.14).abs() < 0.02, "{}", c.vb().unwrap());
+    }
+
+    #[test]
+    fn overfull_bed_is_refused() {
+        let e = Case::from_toml(BASE, "t", "s", &["bed.particles=1e6".into()]).unwrap_err();
+        assert!(e.to_string().contains("bed.particles"), "{e}");
+    }
+}

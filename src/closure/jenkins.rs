@@ -1,0 +1,82 @@
+//! Jenkins closure, paper (2.10)-(2.16). Here G = eta g0 and P is the pressure (2.39).
+
+use super::{Transport, contact_value, packing, pressure};
+use crate::scalar::Real;
+use std::f64::consts::PI;
+
+/// Transport coefficients of Jenkins' closure; mu_e = 0 and no div-u cooling.
+pub fn transport<S: Real>(n: S, temperature: S, e: f64) -> Transport<S> {
+    let eta = packing(n);
+    let g = eta * contact_value(eta);
+    let p = pressure(n, temperature, e);
+    let sqrt_t = temperature.sqrt();
+    let sqrt_pi = PI.sqrt();
+    let one_4g = g * 4.0 + 1.0;
+    // (2.10): M = 1 + (9 pi / 32) (1 + 5 / (12 G))^2
+    let m = (g.recip() * (5.0 / 12.0) + 1.0).powi(2) * (9.0 * PI / 32.0) + 1.0;
+    let kappa = m * g * p * 4.0 / (one_4g * sqrt_t * sqrt_pi);
+    // (2.11)
+    let gamma = g * p * sqrt_t * (24.0 * (1.0 - e)) / (one_4g * sqrt_pi);
+    // (2.12)
+    let lambda = n * g * sqrt_t * (8.0 / (3.0 * sqrt_pi));
+    // (2.14)
+    let mu = n
+        * sqrt_t
+        * (g.recip() * (5.0 / 16.0) + g * (0.8 * (1.0 + 12.0 / PI)) + 1.0)
+        * (sqrt_pi / 6.0);
+    Transport {
+        pressure: p,
+        mu,
+        lambda,
+        kappa,
+        mu_e: S::zero(),
+        gamma,
+        gamma_div: S::zero(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::rel;
+    use super::*;
+
+    #[test]
+    fn dilute_limits() {
+        let t = 2.3;
+        let c = transport(1e-8, t, 0.91);
+        assert!(
+            rel(c.mu, 5.0 / 16.0 * (t / PI).sqrt()) < 1e-6,
+            "mu {}",
+            c.mu
+        );
+        assert!(
+            rel(c.kappa, 75.0 / 64.0 * (t / PI).sqrt()) < 1e-6,
+            "kappa {}",
+            c.kappa
+        );
+        assert!(c.lambda < 1e-7);
+    }
+
+    #[test]
+    fn elastic_limit_has_no_cooling() {
+        let c = transport(0.5, 1.7, 1.0);
+        assert_eq!(c.gamma, 0.0);
+        assert!(transport(0.5, 1.7, 0.9).gamma > 0.0);
+    }
+
+    /// Values from `tests/data/closure_point.py`, an independent transcription of MODEL.md.
+    #[test]
+    fn one_point_by_hand() {
+        let c = transport(0.6, 1.9, 0.91);
+        let expect = super::super::tests_point::JENKINS;
+        for (name, got, want) in [
+            ("P", c.pressure, expect[0]),
+            ("mu", c.mu, expect[1]),
+            ("lambda", c.lambda, expect[2]),
+            ("kappa", c.kappa, expect[3]),
+            ("gamma", c.gamma, expect[4]),
+        ] {
+            assert!(rel(got, want) < 1e-12, "{name}: {got} vs {want}");
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! Initial states: the isothermal barometric state at rest, and the quiescent elastic-wall
+//! column (the ew = 1 steady state of the same case, solved on a single radial cell).
+
+use crate::equations::Model;
+use crate::grid::Grid;
+use crate::integrate::{Observer, Outcome, Settings, integrate};
+
+/// Isothermal barometric state at rest: T = 2 Vb^2, n proportional to exp(-z / T), scaled
+/// so that the grid holds exactly `particles`.
+pub fn rest(model: &Model, particles: f64) -> Vec<f64> {
+    let g = &model.grid;
+    let t0 = 2.0 * model.physics.vb.powi(2);
+    let mut y = vec![0.0; g.unknowns()];
+    for j in 0..g.nz {
+        for i in 0..g.nr {
+            y[g.n_index(j, i)] = (-g.z_centre(j) / t0).exp();
+            y[g.t_index(j, i)] = t0;
+        }
+    }
+    let scale = particles / model.particles(&y);
+    for v in &mut y[..g.cells()] {
+        *v *= scale;
+    }
+    y
+}
+
+/// The same model on one radial cell with an elastic sidewall: the quiescent column.
+pub fn column_model(model: &Model) -> Model {
+    let g = &model.grid;
+    let mut physics = model.physics.clone();
+    physics.restitution_wall = 1.0;
+    Model::new(Grid::new(1, g.nz, g.radius, g.height), physics)
+}
+
+/// Copy a one-cell-wide column onto every radial cell of `grid`, at rest.
+pub fn broadcast_column(column: &[f64], grid: &Grid) -> Vec<f64> {
+    let nz = grid.nz;
+    let mut y = vec![0.0; grid.unknowns()];
+    for j in 0..nz {
+        for i in 0..grid.nr {
+            y[grid.n_index(j, i)] = column[j];
+            y[grid.t_index(j, i)] = column[nz + j];
+        }
+    }
+    y
+}
+
+/// Solve the elastic-wall column of `model` to steady state from rest.
+pub fn solve_column(
+    model: &Model,
+    particles: f64,
+    settings: &Settings,
+    observer: &mut dyn Observer,
+) -> Outcome {
+    let col = column_model(model);
+    let y0 = rest(&col, particles);
+    integrate(&col, y0, 0.0, settings, observer)
+}

@@ -1,0 +1,511 @@
+//! Time integration with diffsol's BDF and faer's sparse LU, until steady state.
+//!
+//! [`Equations`] owns the model and implements diffsol's `OdeEquations` (rhs, its exact
+//! Jacobian through dual numbers with diffsol's graph colouring over our stencil sparsity,
+//! and the initial state). [`integrate`] owns the solver: it steps, checks the invariants
+//! after every step, and reports each step and each snapshot time to an [`Observer`].
+
+use crate::closure::packing;
+use crate::equations::Model;
+use crate::jacobian::{jvp, sparsity_pattern};
+use diffsol::{
+    ConstantOp, FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, JacobianColoring, Matrix,
+    NonLinearOp, NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod,
+    Op, ParameterisedOp, UnitCallable, Vector, VectorCommon, matrix::sparsity::MatrixSparsity,
+};
+use std::cell::Cell;
+use std::time::Instant;
+
+type M = FaerSparseMat<f64>;
+type V = FaerVec<f64>;
+
+/// Largest packing fraction a state may reach before the run is stopped.
+pub const MAX_PACKING: f64 = 0.65;
+
+/// Counters of the work done.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Work {
+    pub rhs_evaluations: usize,
+    pub jacobian_evaluations: usize,
+}
+
+/// The ODE system dy/dt = f(y) as diffsol sees it.
+pub struct Equations {
+    pub model: Model,
+    y0: Vec<f64>,
+    sparsity: <M as Matrix>::Sparsity,
+    coloring: JacobianColoring<M>,
+    ctx: FaerContext,
+    nonzeros: usize,
+    rhs_calls: Cell<usize>,
+    jac_calls: Cell<usize>,
+}
+
+impl Equations {
+    pub fn new(model: Model, y0: Vec<f64>) -> Self {
+        let ctx = FaerContext::default();
+        let n = model.grid.unknowns();
+        let pattern = sparsity_pattern(&model);
+        let sparsity =
+            <<M as Matrix>::Sparsity as MatrixSparsity<M>>::try_from_indices(n, n, pattern.clone())
+                .expect("valid sparsity");
+        let coloring = JacobianColoring::new(&sparsity, &pattern, ctx);
+        Self {
+            model,
+            y0,
+            sparsity,
+            coloring,
+            ctx,
+            nonzeros: pattern.len(),
+            rhs_calls: Cell::new(0),
+            jac_calls: Cell::new(0),
+        }
+    }
+
+    pub fn work(&self) -> Work {
+        Work {
+            rhs_evaluations: self.rhs_calls.get(),
+            jacobian_evaluations: self.jac_calls.get(),
+        }
+    }
+
+    pub fn nonzeros(&self) -> usize {
+        self.nonzeros
+    }
+}
+
+macro_rules! impl_op {
+    ($t:ty) => {
+        impl Op for $t {
+            type T = f64;
+            type V = V;
+            type M = M;
+            type C = FaerContext;
+            fn context(&self) -> &FaerContext {
+                &self.eqn().ctx
+            }
+            fn nstates(&self) -> usize {
+                self.eqn().y0.len()
+            }
+            fn nout(&self) -> usize {
+                self.eqn().y0.len()
+            }
+            fn nparams(&self) -> usize {
+                0
+            }
+        }
+    };
+}
+
+pub struct Rhs<'a> {
+    eqn: &'a Equations,
+}
+pub struct Init<'a> {
+    eqn: &'a Equations,
+}
+trait EqnRef {
+    fn eqn(&self) -> &Equations;
+}
+impl EqnRef for Equations {
+    fn eqn(&self) -> &Equations {
+        self
+    }
+}
+impl EqnRef for Rhs<'_> {
+    fn eqn(&self) -> &Equations {
+        self.eqn
+    }
+}
+impl EqnRef for Init<'_> {
+    fn eqn(&self) -> &Equations {
+        self.eqn
+    }
+}
+impl_op!(Equations);
+impl_op!(Rhs<'_>);
+impl_op!(Init<'_>);
+
+fn slice(v: &V) -> &[f64] {
+    v.inner().col_as_slice(0)
+}
+fn slice_mut(v: &mut V) -> &mut [f64] {
+    v.inner_mut().col_as_slice_mut(0)
+}
+
+impl NonLinearOp for Rhs<'_> {
+    fn call_inplace(&self, x: &V, _t: f64, y: &mut V) {
+        self.eqn.rhs_calls.set(self.eqn.rhs_calls.get() + 1);
+        self.eqn.model.rhs(slice(x), slice_mut(y));
+    }
+}
+
+impl NonLinearOpJacobian for Rhs<'_> {
+    fn jac_mul_inplace(&self, x: &V, _t: f64, v: &V, y: &mut V) {
+        jvp(&self.eqn.model, slice(x), slice(v), slice_mut(y));
+    }
+    fn jacobian_inplace(&self, x: &V, t: f64, y: &mut M) {
+        self.eqn.jac_calls.set(self.eqn.jac_calls.get() + 1);
+        self.eqn.coloring.jacobian_inplace(self, x, t, y);
+    }
+    fn jacobian_sparsity(&self) -> Option<<M as Matrix>::Sparsity> {
+        Some(self.eqn.sparsity.clone())
+    }
+}
+
+impl ConstantOp for Init<'_> {
+    fn call_inplace(&self, _t: f64, y: &mut V) {
+        slice_mut(y).copy_from_slice(&self.eqn.y0);
+    }
+}
+
+impl<'a> OdeEquationsRef<'a> for Equations {
+    type Mass = ParameterisedOp<'a, UnitCallable<M>>;
+    type Rhs = Rhs<'a>;
+    type Root = ParameterisedOp<'a, UnitCallable<M>>;
+    type Init = Init<'a>;
+    type Out = ParameterisedOp<'a, UnitCallable<M>>;
+    type Reset = ParameterisedOp<'a, UnitCallable<M>>;
+}
+
+impl OdeEquations for Equations {
+    fn rhs(&self) -> Rhs<'_> {
+        Rhs { eqn: self }
+    }
+    fn mass(&self) -> Option<<Self as OdeEquationsRef<'_>>::Mass> {
+        None
+    }
+    fn init(&self) -> Init<'_> {
+        Init { eqn: self }
+    }
+    fn set_params(&mut self, _p: &V) {}
+    fn get_params(&self, _p: &mut V) {}
+}
+
+/// Settings of one integration.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    pub t_end: f64,
+    pub steady_tol: f64,
+    pub snapshot_every: f64,
+    pub rtol: f64,
+}
+
+/// What the observer sees after every accepted step.
+#[derive(Clone, Copy, Debug)]
+pub struct StepInfo {
+    pub time: f64,
+    pub step_size: f64,
+    pub residual: f64,
+    pub steps: usize,
+    pub wall_seconds: f64,
+}
+
+/// Hooks of the time loop: output writers and progress bars.
+pub trait Observer {
+    fn step(&mut self, _info: &StepInfo, _y: &[f64]) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn snapshot(&mut self, _time: f64, _y: &[f64]) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+/// An observer that does nothing.
+pub struct Silent;
+impl Observer for Silent {}
+
+/// Why a run stopped before steady state.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum Failure {
+    #[error(
+        "not converged: reached t_end = {t_end} with residual {residual:.3e} (steady_tol {tol:.1e})"
+    )]
+    NotConverged { t_end: f64, residual: f64, tol: f64 },
+    #[error(
+        "the integrator failed at t = {time:.6}: {message} (step size collapse or Newton failure)"
+    )]
+    Solver { time: f64, message: String },
+    #[error("negative {what} {value:.3e} at t = {time:.6} in cell (z = {z:.2}, r = {r:.2})")]
+    Negative {
+        what: &'static str,
+        value: f64,
+        time: f64,
+        z: f64,
+        r: f64,
+    },
+    #[error(
+        "packing fraction {eta:.3} above the maximum {MAX_PACKING} at t = {time:.6} in cell (z = {z:.2}, r = {r:.2})"
+    )]
+    Overpacked { eta: f64, time: f64, z: f64, r: f64 },
+    #[error("non-finite value at t = {time:.6} in unknown {index}")]
+    NonFinite { time: f64, index: usize },
+    #[error("output: {0}")]
+    Observer(String),
+}
+
+/// The end of an integration.
+#[derive(Debug)]
+pub struct Outcome {
+    pub y: Vec<f64>,
+    pub time: f64,
+    pub residual: f64,
+    pub steps: usize,
+    pub wall_seconds: f64,
+    pub work: Work,
+    pub lu_factorizations: usize,
+    /// `None` when steady state was reached.
+    pub failure: Option<Failure>,
+}
+
+impl Outcome {
+    pub fn converged(&self) -> bool {
+        self.failure.is_none()
+    }
+}
+
+/// Check positivity and packing of a state.
+pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
+    let g = &model.grid;
+    if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+        return Some(Failure::NonFinite { time, index });
+    }
+    for j in 0..g.nz {
+        for i in 0..g.nr {
+            let (z, r) = (g.z_centre(j), g.r_centre(i));
+            let n = y[g.n_index(j, i)];
+            let t = y[g.t_index(j, i)];
+            if n <= 0.0 {
+                return Some(Failure::Negative {
+                    what: "density",
+                    value: n,
+                    time,
+                    z,
+                    r,
+                });
+            }
+            if t <= 0.0 {
+                return Some(Failure::Negative {
+                    what: "temperature",
+                    value: t,
+                    time,
+                    z,
+                    r,
+                });
+            }
+            let eta = packing(n);
+            if eta > MAX_PACKING {
+                return Some(Failure::Overpacked { eta, time, z, r });
+            }
+        }
+    }
+    None
+}
+
+/// Integrate from `y0` at `t0` until the scaled residual falls below the tolerance, the
+/// end time is reached, or the state becomes unphysical.
+pub fn integrate(
+    model: &Model,
+    y0: Vec<f64>,
+    t0: f64,
+    settings: &Settings,
+    observer: &mut dyn Observer,
+) -> Outcome {
+    let start = Instant::now();
+    let scales = model.scales(&y0);
+    // absolute tolerances from the initial scales: n and T relative, u against sqrt(T)
+    let floor_t = y0[model.grid.cells()..2 * model.grid.cells()]
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let nmin = 1e-6 * y0[..model.grid.cells()].iter().cloned().fold(0.0, f64::max);
+    let g = &model.grid;
+    let atol: Vec<f64> = scales
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| {
+            let s = match g.locate(k).0 {
+                crate::grid::Field::Density => s.max(nmin),
+                crate::grid::Field::Temperature => s.max(1e-3 * floor_t),
+                _ => s.max(floor_t.sqrt()),
+            };
+            settings.rtol * s
+        })
+        .collect();
+    let eqn = Equations::new(model.clone(), y0.clone());
+    let fail =
+        |y: Vec<f64>, time: f64, residual: f64, steps: usize, f: Failure, w: Work, lu| Outcome {
+            y,
+            time,
+            residual,
+            steps,
+            wall_seconds: start.elapsed().as_secs_f64(),
+            work: w,
+            lu_factorizations: lu,
+            failure: Some(f),
+        };
+    let mut problem = match OdeBuilder::<M>::new()
+        .t0(t0)
+        .h0(1e-3)
+        .rtol(settings.rtol)
+        .atol(atol)
+        .build_from_eqn(eqn)
+    {
+        Ok(p) => p,
+        Err(e) => {
+            return fail(
+                y0,
+                t0,
+                f64::NAN,
+                0,
+                Failure::Solver {
+                    time: t0,
+                    message: e.to_string(),
+                },
+                Work::default(),
+                0,
+            );
+        }
+    };
+    problem.ode_options.max_number_timesteps = usize::MAX;
+    problem.ode_options.min_timestep = 1e-12;
+    let mut solver = match problem.bdf::<FaerSparseLU<f64>>() {
+        Ok(s) => s,
+        Err(e) => {
+            return fail(
+                y0,
+                t0,
+                f64::NAN,
+                0,
+                Failure::Solver {
+                    time: t0,
+                    message: e.to_string(),
+                },
+                Work::default(),
+                0,
+            );
+        }
+    };
+    let mut dy = vec![0.0; y0.len()];
+    model.rhs(&y0, &mut dy);
+    let mut residual = model.scaled_residual(&y0, &dy);
+    let mut next_snapshot = t0;
+    let mut steps = 0;
+    let lu = |s: &diffsol::Bdf<'_, Equations, FaerSparseLU<f64>>| {
+        s.get_statistics().number_of_linear_solver_setups
+    };
+    if let Err(e) = observer.snapshot(t0, &y0) {
+        return fail(
+            y0,
+            t0,
+            residual,
+            0,
+            Failure::Observer(e.to_string()),
+            Work::default(),
+            0,
+        );
+    }
+    next_snapshot += settings.snapshot_every;
+    loop {
+        if residual < settings.steady_tol {
+            let state = solver.state();
+            return Outcome {
+                y: slice(state.y).to_vec(),
+                time: state.t,
+                residual,
+                steps,
+                wall_seconds: start.elapsed().as_secs_f64(),
+                work: problem.eqn.work(),
+                lu_factorizations: lu(&solver),
+                failure: None,
+            };
+        }
+        let (t_now, y_now) = {
+            let s = solver.state();
+            (s.t, slice(s.y).to_vec())
+        };
+        if t_now >= settings.t_end {
+            let f = Failure::NotConverged {
+                t_end: settings.t_end,
+                residual,
+                tol: settings.steady_tol,
+            };
+            return fail(
+                y_now,
+                t_now,
+                residual,
+                steps,
+                f,
+                problem.eqn.work(),
+                lu(&solver),
+            );
+        }
+        if let Err(e) = solver.step() {
+            let f = Failure::Solver {
+                time: t_now,
+                message: e.to_string(),
+            };
+            return fail(
+                y_now,
+                t_now,
+                residual,
+                steps,
+                f,
+                problem.eqn.work(),
+                lu(&solver),
+            );
+        }
+        steps += 1;
+        let state = solver.state();
+        let (time, h) = (state.t, state.h);
+        let y = slice(state.y).to_vec();
+        if let Some(f) = check_state(model, &y, time) {
+            return fail(
+                y_now,
+                t_now,
+                residual,
+                steps,
+                f,
+                problem.eqn.work(),
+                lu(&solver),
+            );
+        }
+        while next_snapshot <= time.min(settings.t_end) {
+            let ys = match solver.interpolate(next_snapshot) {
+                Ok(v) => slice(&v).to_vec(),
+                Err(_) => y.clone(),
+            };
+            if let Err(e) = observer.snapshot(next_snapshot, &ys) {
+                return fail(
+                    y,
+                    time,
+                    residual,
+                    steps,
+                    Failure::Observer(e.to_string()),
+                    problem.eqn.work(),
+                    lu(&solver),
+                );
+            }
+            next_snapshot += settings.snapshot_every;
+        }
+        model.rhs(&y, &mut dy);
+        residual = model.scaled_residual(&y, &dy);
+        let info = StepInfo {
+            time,
+            step_size: h,
+            residual,
+            steps,
+            wall_seconds: start.elapsed().as_secs_f64(),
+        };
+        if let Err(e) = observer.step(&info, &y) {
+            return fail(
+                y,
+                time,
+                residual,
+                steps,
+                Failure::Observer(e.to_string()),
+                problem.eqn.work(),
+                lu(&solver),
+            );
+        }
+    }
+}

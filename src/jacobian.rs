@@ -1,0 +1,101 @@
+//! The Jacobian of the semi-discrete system: exact directional derivatives with dual
+//! numbers, and its sparsity pattern found from the stencil.
+//!
+//! The stencil reaches at most `REACH` cells or faces in each direction. Probing once with
+//! one dual evaluation per "box colour" (field, j mod K, i mod K), K = 2 REACH + 1, gives
+//! every structural non-zero: within a colour, the seeded unknowns are K apart, so each row
+//! that responds has exactly one candidate column. This costs 4 K^2 evaluations whatever
+//! the grid size, where probing column by column costs one vector per unknown.
+
+use crate::equations::Model;
+use crate::grid::Field;
+use crate::scalar::{Dual, Real};
+
+/// How far (in cells/faces) an unknown influences the right-hand side.
+pub const REACH: usize = 3;
+const K: usize = 2 * REACH + 1;
+
+/// J(x) v, exactly, by one evaluation in dual numbers.
+pub fn jvp(model: &Model, x: &[f64], v: &[f64], out: &mut [f64]) {
+    let xd: Vec<Dual> = x.iter().zip(v).map(|(&a, &b)| Dual::new(a, b)).collect();
+    let mut yd = vec![Dual::zero(); x.len()];
+    model.rhs(&xd, &mut yd);
+    for (o, y) in out.iter_mut().zip(&yd) {
+        *o = y.d;
+    }
+}
+
+/// A generic interior state for probing: positive n and T, non-zero velocities, so that no
+/// entry of the Jacobian vanishes by accident.
+pub fn probe_state(model: &Model) -> Vec<f64> {
+    let g = &model.grid;
+    let nbar = 0.05;
+    (0..g.unknowns())
+        .map(|k| {
+            let s = ((k as f64) * 0.7548776662).fract();
+            match g.locate(k).0 {
+                Field::Density => nbar * (1.0 + s),
+                Field::Temperature => 1.0 + s,
+                _ => 0.1 * (s - 0.45),
+            }
+        })
+        .collect()
+}
+
+/// Structural non-zeros (row, column) of the Jacobian.
+pub fn sparsity_pattern(model: &Model) -> Vec<(usize, usize)> {
+    let g = &model.grid;
+    let x = probe_state(model);
+    let nu = g.unknowns();
+    let loc: Vec<(Field, usize, usize)> = (0..nu).map(|k| g.locate(k)).collect();
+    let mut pattern = Vec::new();
+    let mut v = vec![0.0; nu];
+    let mut out = vec![0.0; nu];
+    let fields = [
+        Field::Density,
+        Field::Temperature,
+        Field::RadialVelocity,
+        Field::AxialVelocity,
+    ];
+    for field in fields {
+        for a0 in 0..K {
+            for b0 in 0..K {
+                let mut any = false;
+                for (k, &(f, a, b)) in loc.iter().enumerate() {
+                    let on = f == field && a % K == a0 && b % K == b0;
+                    v[k] = if on { 1.0 } else { 0.0 };
+                    any |= on;
+                }
+                if !any {
+                    continue;
+                }
+                jvp(model, &x, &v, &mut out);
+                for (row, &d) in out.iter().enumerate() {
+                    if d == 0.0 {
+                        continue;
+                    }
+                    let (_, ar, br) = loc[row];
+                    // the seeded unknown of this colour nearest the row
+                    let nearest = |r: usize, c0: usize| -> Option<usize> {
+                        let off = (c0 + K - r % K) % K;
+                        let s = r as i64
+                            + if off > REACH {
+                                off as i64 - K as i64
+                            } else {
+                                off as i64
+                            };
+                        (s >= 0).then_some(s as usize)
+                    };
+                    let col = nearest(ar, a0)
+                        .zip(nearest(br, b0))
+                        .and_then(|(a, b)| g.index_of(field, a, b))
+                        .expect("the stencil reaches further than jacobian::REACH");
+                    pattern.push((row, col));
+                }
+            }
+        }
+    }
+    pattern.sort_unstable_by_key(|&(r, c)| (c, r));
+    pattern.dedup();
+    pattern
+}

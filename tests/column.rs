@@ -1,0 +1,117 @@
+//! The elastic-wall column: the 2-D finite-volume code against the independent 1-D
+//! two-point boundary-value solver (tests/common/column1d.rs, sharing no code with it),
+//! and the radially uniform steady state at rest.
+
+#[path = "common/column1d.rs"]
+mod column1d;
+
+use column1d::{ColumnParams, RefClosure, solve_column};
+use vibrobed::closure::Closure;
+use vibrobed::equations::{Model, Physics};
+use vibrobed::grid::Grid;
+use vibrobed::initial;
+use vibrobed::integrate::{Settings, Silent, integrate};
+
+const PARTICLES: f64 = 700.0;
+
+fn physics(closure: Closure) -> Physics {
+    Physics {
+        closure,
+        restitution: 0.91,
+        restitution_base: 0.91,
+        restitution_wall: 1.0,
+        vb: 1.54,
+        flux_factor: 1.0,
+    }
+}
+
+fn settings(steady_tol: f64) -> Settings {
+    Settings {
+        t_end: 1e10,
+        steady_tol,
+        snapshot_every: 1e12,
+        rtol: 1e-6,
+    }
+}
+
+/// Run the 2-D code (nr radial cells) on the ew = 1 column to steady state.
+fn steady(closure: Closure, nr: usize, nz: usize, steady_tol: f64) -> (Model, Vec<f64>) {
+    let model = Model::new(Grid::new(nr, nz, 14.5, 30.0), physics(closure));
+    let y0 = initial::rest(&model, PARTICLES);
+    let out = integrate(&model, y0, 0.0, &settings(steady_tol), &mut Silent);
+    assert!(out.converged(), "{:?}", out.failure);
+    (model, out.y)
+}
+
+fn compare_with_reference(closure: Closure, reference: RefClosure) {
+    let p = ColumnParams {
+        particles: PARTICLES,
+        radius: 14.5,
+        height: 30.0,
+        e: 0.91,
+        eb: 0.91,
+        vb: 1.54,
+        closure: reference,
+        flux_factor: 1.0,
+    };
+    let exact = solve_column(&p).expect("reference column");
+    let (model, y) = steady(closure, 2, 240, 1e-8);
+    let g = &model.grid;
+    let mut worst: f64 = 0.0;
+    for j in 0..g.nz {
+        let z = g.z_centre(j);
+        if z > 10.0 {
+            break;
+        }
+        for i in 0..g.nr {
+            let eta = y[g.n_index(j, i)] * std::f64::consts::PI / 6.0;
+            let t = y[g.t_index(j, i)];
+            let de = (eta / exact.eta_at(z) - 1.0).abs();
+            let dt = (t / exact.temperature_at(z) - 1.0).abs();
+            worst = worst.max(de).max(dt);
+        }
+    }
+    eprintln!("{closure:?}: worst relative difference for z <= 10: {worst:.2e}");
+    assert!(worst < 5e-3, "{closure:?}: {worst}");
+}
+
+#[test]
+fn jenkins_column_matches_one_dimensional_solve() {
+    compare_with_reference(Closure::Jenkins, RefClosure::Jenkins);
+}
+
+#[test]
+fn garzo_dufty_column_matches_one_dimensional_solve() {
+    compare_with_reference(Closure::GarzoDufty, RefClosure::GarzoDufty);
+}
+
+/// ew = 1: the steady state is radially uniform and motionless, on a grid with many radial
+/// cells (a hoop-term sign slip would drive flow near the axis here). The vertical settling
+/// flow of the start-up decays with the residual, so the run goes to a tight tolerance.
+#[test]
+fn elastic_wall_column_stays_uniform_and_at_rest() {
+    for closure in [Closure::Jenkins, Closure::GarzoDufty] {
+        let (model, y) = steady(closure, 8, 24, 1e-13);
+        let g = &model.grid;
+        let mut max_u: f64 = 0.0;
+        for k in 2 * g.cells()..g.unknowns() {
+            let (_, a, _) = g.locate(k);
+            let t = y[g.t_index(a.min(g.nz - 1), 0)];
+            max_u = max_u.max(y[k].abs() / t.sqrt());
+        }
+        let mut spread: f64 = 0.0;
+        for j in 0..g.nz {
+            for i in 1..g.nr {
+                for (a, b) in [
+                    (g.n_index(j, i), g.n_index(j, 0)),
+                    (g.t_index(j, i), g.t_index(j, 0)),
+                ] {
+                    spread = spread.max((y[a] / y[b] - 1.0).abs());
+                }
+            }
+        }
+        eprintln!("{closure:?}: max |u|/sqrt(T) = {max_u:.2e}, radial spread {spread:.2e}");
+        assert!(max_u < 1e-10, "{closure:?}: max |u|/sqrt(T) = {max_u}");
+        assert!(spread < 1e-12, "{closure:?}: radial spread {spread}");
+    }
+}
