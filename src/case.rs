@@ -150,13 +150,14 @@ impl Default for GridOptions {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunOptions {
-    /// Simulated time at which a run that has not reached steady state stops (default 1e5).
+    /// Simulated time at which a run that has not reached steady state stops (default 1e7).
     #[serde(default = "default_t_end")]
     pub t_end: f64,
     /// Steady state: scaled residual below this (default 1e-8).
     #[serde(default = "default_steady_tol")]
     pub steady_tol: f64,
-    /// Interval of simulated time between snapshots (default 10).
+    /// Interval of simulated time between snapshots (default 10). Once the integrator's steps
+    /// grow longer than this, one snapshot per step is written.
     #[serde(default = "default_snapshot_every")]
     pub snapshot_every: f64,
     /// `column` (default), `rest`, or the path of an earlier output file.
@@ -168,7 +169,7 @@ pub struct RunOptions {
 }
 
 fn default_t_end() -> f64 {
-    1e5
+    1e7
 }
 fn default_steady_tol() -> f64 {
     1e-8

@@ -469,12 +469,16 @@ pub fn integrate(
                 lu(&solver),
             );
         }
-        while next_snapshot <= time.min(settings.t_end) {
-            let ys = match solver.interpolate(next_snapshot) {
+        // snapshots every `snapshot_every`; once a step spans several snapshot times, only
+        // the last of them is written (the states in between are interpolants of one step)
+        if next_snapshot <= time {
+            let passed = ((time - next_snapshot) / settings.snapshot_every).floor();
+            let ts = next_snapshot + passed * settings.snapshot_every;
+            let ys = match solver.interpolate(ts) {
                 Ok(v) => slice(&v).to_vec(),
                 Err(_) => y.clone(),
             };
-            if let Err(e) = observer.snapshot(next_snapshot, &ys) {
+            if let Err(e) = observer.snapshot(ts, &ys) {
                 return fail(
                     y,
                     time,
@@ -485,7 +489,7 @@ pub fn integrate(
                     lu(&solver),
                 );
             }
-            next_snapshot += settings.snapshot_every;
+            next_snapshot = ts + settings.snapshot_every;
         }
         model.rhs(&y, &mut dy);
         residual = model.scaled_residual(&y, &dy);

@@ -9,10 +9,12 @@
 pub mod boundary;
 pub mod case;
 pub mod closure;
+pub mod diagnostics;
 pub mod equations;
 pub mod grid;
 pub mod initial;
 pub mod integrate;
 pub mod jacobian;
 pub mod output;
+pub mod run;
 pub mod scalar;

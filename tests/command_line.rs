@@ -1,0 +1,134 @@
+//! The `vibrobed` binary: a run to steady state writes the documented file; bad input is
+//! refused with a message naming the key and leaves no file.
+
+use std::path::Path;
+use std::process::Command;
+
+fn vibrobed() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+}
+
+fn stderr_of(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+#[test]
+fn run_writes_documented_layout_and_refuses_to_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("vb.h5");
+    let out = vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "-o"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", stderr_of(&out));
+    assert!(stdout.contains("steady state reached"), "{stdout}");
+    assert!(
+        stdout.contains("up at the axis, down at the sidewall"),
+        "{stdout}"
+    );
+    assert!(stdout.contains(&file.display().to_string()), "{stdout}");
+
+    let h5 = hdf5::File::open(&file).unwrap();
+    let (nr, nz) = (12, 24);
+    assert_eq!(h5.dataset("grid/r").unwrap().shape(), vec![nr]);
+    assert_eq!(h5.dataset("grid/z_faces").unwrap().shape(), vec![nz + 1]);
+    for name in ["eta", "T", "P", "u_r", "u_z"] {
+        assert_eq!(
+            h5.dataset(&format!("steady/{name}")).unwrap().shape(),
+            vec![nz, nr],
+            "{name}"
+        );
+    }
+    assert_eq!(
+        h5.dataset("steady/u_r_faces").unwrap().shape(),
+        vec![nz, nr + 1]
+    );
+    assert_eq!(
+        h5.dataset("steady/u_z_faces").unwrap().shape(),
+        vec![nz + 1, nr]
+    );
+    let k = h5.dataset("snapshots/time").unwrap().shape()[0];
+    assert!(k >= 2);
+    assert_eq!(h5.dataset("snapshots/T").unwrap().shape(), vec![k, nz, nr]);
+    let steady = h5.group("steady").unwrap();
+    let converged: i64 = steady.attr("converged").unwrap().read_scalar().unwrap();
+    assert_eq!(converged, 1);
+    let mass: Vec<f64> = h5.dataset("series/mass").unwrap().read_raw().unwrap();
+    assert!(mass.iter().all(|m| (m / 700.0 - 1.0).abs() < 1e-10));
+    let eta: Vec<f64> = h5.dataset("steady/eta").unwrap().read_raw().unwrap();
+    assert!(eta.iter().all(|e| e.is_finite() && *e > 0.0 && *e < 0.65));
+    drop(h5);
+
+    let info = vibrobed().arg("info").arg(&file).output().unwrap();
+    assert!(info.status.success());
+    assert!(String::from_utf8_lossy(&info.stdout).contains("paper-vb1.14"));
+
+    // an existing file is not overwritten without --force
+    let before = std::fs::metadata(&file).unwrap().modified().unwrap();
+    let again = vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        stderr_of(&again).contains("--force"),
+        "{}",
+        stderr_of(&again)
+    );
+    assert_eq!(
+        std::fs::metadata(&file).unwrap().modified().unwrap(),
+        before
+    );
+}
+
+#[test]
+fn bad_input_names_the_key_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("bad.h5");
+    let cases: &[(&str, &str)] = &[
+        ("grid.nx=3", "nx"),
+        ("restitution.wall=1.5", "restitution.wall"),
+        ("restitution.particle=0", "restitution.particle"),
+        ("bed.particles=-1", "bed.particles"),
+        ("bed.particles=1e7", "bed.particles"),
+        ("grid.nr=1", "grid.nr"),
+        ("drive.vb=nan", "drive.vb"),
+        ("run.steady_tol=inf", "run.steady_tol"),
+        ("bed.radius=\"wide\"", "radius"),
+        ("model.closure=\"navier\"", "navier"),
+    ];
+    for (set, named) in cases {
+        let out = vibrobed()
+            .args(["run", "cases/paper-vb1.14.toml", "-q", "--set", set, "-o"])
+            .arg(&file)
+            .output()
+            .unwrap();
+        let err = stderr_of(&out);
+        assert_eq!(out.status.code(), Some(2), "--set {set}: {err}");
+        assert!(err.contains(named), "--set {set}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "--set {set}: {err}");
+        assert!(!file.exists(), "--set {set} left a file");
+    }
+    let missing = vibrobed()
+        .args(["run", "cases/no-such-case.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(stderr_of(&missing).contains("no-such-case.toml"));
+    let nodir = dir.path().join("absent").join("x.h5");
+    let out = vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
+        .arg(&nodir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr_of(&out).contains("does not exist"),
+        "{}",
+        stderr_of(&out)
+    );
+    assert!(!Path::new(&nodir).exists());
+}
