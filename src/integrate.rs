@@ -22,6 +22,11 @@ type V = FaerVec<f64>;
 /// Largest packing fraction a state may reach before the run is stopped.
 pub const MAX_PACKING: f64 = 0.65;
 
+/// Newton convergence factor of each BDF step (diffsol default 0.2). Near steady state the
+/// right-hand side is the stiffest rate times the Newton error, so a loose Newton test
+/// leaves a residual floor above `run.steady_tol` in the dilute top of the bed.
+pub const NEWTON_TOLERANCE: f64 = 1e-3;
+
 /// Counters of the work done.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Work {
@@ -368,6 +373,7 @@ pub fn integrate(
     };
     problem.ode_options.max_number_timesteps = usize::MAX;
     problem.ode_options.min_timestep = 1e-12;
+    problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
     let mut solver = match problem.bdf::<FaerSparseLU<f64>>() {
         Ok(s) => s,
         Err(e) => {

@@ -99,3 +99,86 @@ pub fn sparsity_pattern(model: &Model) -> Vec<(usize, usize)> {
     pattern.dedup();
     pattern
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closure::Closure;
+    use crate::equations::Physics;
+    use crate::grid::Grid;
+
+    /// Every entry that a column-by-column probe finds is in the box-coloured pattern, and
+    /// nothing else is: checked on small grids, both closures, with a lossy wall.
+    #[test]
+    fn box_coloured_pattern_equals_column_by_column_probe() {
+        for (nr, nz, closure) in [
+            (5, 6, Closure::Jenkins),
+            (9, 3, Closure::GarzoDufty),
+            (2, 11, Closure::Jenkins),
+        ] {
+            let physics = Physics {
+                closure,
+                restitution: 0.9,
+                restitution_base: 0.8,
+                restitution_wall: 0.7,
+                vb: 1.2,
+                flux_factor: 1.0,
+            };
+            let model = Model::new(Grid::new(nr, nz, 3.0, 4.0), physics);
+            let pattern = sparsity_pattern(&model);
+            let x = probe_state(&model);
+            let nu = model.grid.unknowns();
+            let mut brute = Vec::new();
+            let mut v = vec![0.0; nu];
+            let mut out = vec![0.0; nu];
+            for col in 0..nu {
+                v[col] = 1.0;
+                jvp(&model, &x, &v, &mut out);
+                v[col] = 0.0;
+                brute.extend(
+                    out.iter()
+                        .enumerate()
+                        .filter(|(_, d)| **d != 0.0)
+                        .map(|(r, _)| (r, col)),
+                );
+            }
+            brute.sort_unstable_by_key(|&(r, c)| (c, r));
+            assert_eq!(pattern, brute, "{nr} x {nz} {closure:?}");
+        }
+    }
+
+    /// The dual-number directional derivative agrees with central differences.
+    #[test]
+    fn jvp_matches_finite_differences() {
+        let physics = Physics {
+            closure: Closure::GarzoDufty,
+            restitution: 0.9,
+            restitution_base: 0.9,
+            restitution_wall: 0.7,
+            vb: 1.2,
+            flux_factor: 1.0,
+        };
+        let model = Model::new(Grid::new(4, 5, 3.0, 4.0), physics);
+        let x = probe_state(&model);
+        let nu = x.len();
+        let v: Vec<f64> = (0..nu)
+            .map(|k| ((k as f64 * 0.37).sin()) * x[k].abs().max(0.05))
+            .collect();
+        let mut d = vec![0.0; nu];
+        jvp(&model, &x, &v, &mut d);
+        let h = 1e-6;
+        let xp: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a + h * b).collect();
+        let xm: Vec<f64> = x.iter().zip(&v).map(|(a, b)| a - h * b).collect();
+        let (mut fp, mut fm) = (vec![0.0; nu], vec![0.0; nu]);
+        model.rhs(&xp, &mut fp);
+        model.rhs(&xm, &mut fm);
+        for k in 0..nu {
+            let fd = (fp[k] - fm[k]) / (2.0 * h);
+            assert!(
+                (d[k] - fd).abs() <= 1e-5 * (1.0 + fd.abs()),
+                "row {k}: {} vs {fd}",
+                d[k]
+            );
+        }
+    }
+}

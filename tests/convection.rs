@@ -28,7 +28,18 @@ fn paper_case() -> Case {
 
 #[test]
 fn paper_vb114_conserves_mass_and_convects_one_roll() {
-    let case = paper_case();
+    conserves_mass_and_convects_one_roll(paper_case());
+}
+
+#[test]
+fn paper_vb114_with_garzo_dufty_convects_one_roll() {
+    let sets = ["model.closure=garzo-dufty".to_string()];
+    conserves_mass_and_convects_one_roll(
+        Case::load(Path::new("cases/paper-vb1.14.toml"), &sets).expect("case"),
+    );
+}
+
+fn conserves_mass_and_convects_one_roll(case: Case) {
     let model = Model::new(case.grid(), case.physics());
     let (y0, t0) = run::initial_state(&case, &model).expect("initial column");
     // the initial column holds exactly N
