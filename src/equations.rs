@@ -12,8 +12,9 @@
 
 use crate::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
 use crate::closure::{Closure, Transport};
-use crate::grid::Grid;
+use crate::grid::{Field, Grid};
 use crate::scalar::Real;
+use std::sync::Arc;
 
 /// The parameters of the physics, dimensionless.
 #[derive(Clone, Debug)]
@@ -31,11 +32,34 @@ pub struct Physics {
     pub flux_factor: f64,
 }
 
+/// Extra, state-independent terms for verification by manufactured solutions: a rate added
+/// to each semi-discrete equation and heat fluxes added at the boundaries. Physical runs
+/// have none.
+pub trait Forcing: Send + Sync + std::fmt::Debug {
+    /// Added to d(field)/dt at the unknown's location (r, z): a cell centre for n and T,
+    /// a face centre for u_r and u_z.
+    fn rate(&self, field: Field, r: f64, z: f64) -> f64;
+    /// Added to the energy flux into the bed through the base, at radius r.
+    fn base_heat_in(&self, _r: f64) -> f64 {
+        0.0
+    }
+    /// Added to the energy flux into the bed through the sidewall, at height z.
+    fn wall_heat_in(&self, _z: f64) -> f64 {
+        0.0
+    }
+    /// Added to the energy flux into the bed through the top (otherwise adiabatic), at r.
+    fn top_heat_in(&self, _r: f64) -> f64 {
+        0.0
+    }
+}
+
 /// Grid plus physics: the right-hand side of the semi-discrete system.
 #[derive(Clone, Debug)]
 pub struct Model {
     pub grid: Grid,
     pub physics: Physics,
+    /// Manufactured-solution terms (None in physical runs).
+    pub forcing: Option<Arc<dyn Forcing>>,
 }
 
 #[inline]
@@ -53,7 +77,32 @@ pub struct Fields<S> {
 
 impl Model {
     pub fn new(grid: Grid, physics: Physics) -> Self {
-        Self { grid, physics }
+        Self {
+            grid,
+            physics,
+            forcing: None,
+        }
+    }
+
+    /// The same model with manufactured-solution terms.
+    pub fn with_forcing(mut self, forcing: Arc<dyn Forcing>) -> Self {
+        self.forcing = Some(forcing);
+        self
+    }
+
+    /// Add the forcing's rates to dy, and return nothing when there is none.
+    fn add_forcing<S: Real>(&self, dy: &mut [S]) {
+        let Some(forcing) = &self.forcing else { return };
+        let g = &self.grid;
+        for (k, d) in dy.iter_mut().enumerate() {
+            let (field, a, b) = g.locate(k);
+            let (r, z) = match field {
+                Field::Density | Field::Temperature => (g.r_centre(b), g.z_centre(a)),
+                Field::RadialVelocity => (g.r_face(b), g.z_centre(a)),
+                Field::AxialVelocity => (g.r_centre(b), g.z_face(a)),
+            };
+            *d += S::cst(forcing.rate(field, r, z));
+        }
     }
 
     /// Unpack the state; boundary-face velocities are zero.
@@ -248,7 +297,12 @@ impl Model {
             let (c0, c1) = (g.cell(j, nr - 1), (nr > 1).then(|| g.cell(j, nr - 2)));
             let n_w = extrapolate_to_face(fl.n[c0], c1.map(|c| fl.n[c]));
             let t_w = extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c]));
-            heat_r[j * (nr + 1) + nr] = -wall_flux_in(n_w, t_w, p.restitution_wall, p.flux_factor);
+            let extra = self
+                .forcing
+                .as_ref()
+                .map_or(0.0, |f| f.wall_heat_in(g.z_centre(j)));
+            heat_r[j * (nr + 1) + nr] =
+                -wall_flux_in(n_w, t_w, p.restitution_wall, p.flux_factor) - extra;
         }
         let mut heat_z = vec![S::zero(); (nz + 1) * nr];
         for i in 0..nr {
@@ -256,11 +310,16 @@ impl Model {
             let (c0, c1) = (g.cell(0, i), (nz > 1).then(|| g.cell(1, i)));
             let n_b = extrapolate_to_face(fl.n[c0], c1.map(|c| fl.n[c]));
             let t_b = extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c]));
-            heat_z[i] = base_flux_in(n_b, t_b, p.vb, p.restitution_base, p.flux_factor);
+            let (base_extra, top_extra) = self.forcing.as_ref().map_or((0.0, 0.0), |f| {
+                (f.base_heat_in(g.r_centre(i)), f.top_heat_in(g.r_centre(i)))
+            });
+            heat_z[i] =
+                base_flux_in(n_b, t_b, p.vb, p.restitution_base, p.flux_factor) + base_extra;
+            // top: adiabatic unless forced (flux into the bed is -J_z there)
+            heat_z[nz * nr + i] = S::cst(-top_extra);
             for gz in 1..nz {
                 heat_z[gz * nr + i] = conduct(g.cell(gz - 1, i), g.cell(gz, i), dz);
             }
-            // top: adiabatic, heat_z[nz * nr + i] = 0
         }
         let (conv_r, conv_z) = self.advective_fluxes(&fl.t, &fl);
         for j in 0..nz {
@@ -283,6 +342,7 @@ impl Model {
                 dy[g.t_index(j, i)] = (heat + work - cooling) / (fl.n[c] * 1.5) - advection;
             }
         }
+        self.add_forcing(dy);
     }
 
     /// Total particle number N = 2 pi sum n r dr dz.
