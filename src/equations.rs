@@ -60,6 +60,8 @@ pub struct Model {
     pub physics: Physics,
     /// Manufactured-solution terms (None in physical runs).
     pub forcing: Option<Arc<dyn Forcing>>,
+    /// Density scale eps of the vacuum regularization (0: none); see [`Model::effective_density`].
+    pub vacuum_density: f64,
 }
 
 #[inline]
@@ -81,6 +83,29 @@ impl Model {
             grid,
             physics,
             forcing: None,
+            vacuum_density: 0.0,
+        }
+    }
+
+    /// The same model with the vacuum regularization at density scale `eps`.
+    pub fn with_vacuum_density(mut self, eps: f64) -> Self {
+        self.vacuum_density = eps;
+        self
+    }
+
+    /// The density the closures, fluxes and per-particle equations see:
+    /// n_eff = (n + sqrt(n^2 + 4 eps^2)) / 2, smooth and positive, equal to n to relative
+    /// order (eps/n)^2. The nearly empty top of a weakly driven bed holds densities many
+    /// orders below the mean, where the integrator's absolute error can take n through zero;
+    /// with eps a billionth of the mean density the regularization changes nothing a
+    /// continuum description can resolve, and the mass fluxes stay conservative.
+    #[inline]
+    pub fn effective_density<S: Real>(&self, n: S) -> S {
+        if self.vacuum_density > 0.0 {
+            let e2 = 4.0 * self.vacuum_density * self.vacuum_density;
+            (n + (n * n + e2).sqrt()) * 0.5
+        } else {
+            n
         }
     }
 
@@ -105,7 +130,7 @@ impl Model {
         }
     }
 
-    /// Unpack the state; boundary-face velocities are zero.
+    /// Unpack the state; boundary-face velocities are zero, densities are effective ones.
     pub fn fields<S: Real>(&self, y: &[S]) -> Fields<S> {
         let g = &self.grid;
         let (nr, nz, nc) = (g.nr, g.nz, g.cells());
@@ -382,11 +407,46 @@ impl Model {
         s
     }
 
-    /// The steady-state measure: root-mean-square of f_i / scale_i, the relative rate of
-    /// change per unit time sqrt(d/g).
+    /// Mass carried by each unknown's control volume (over 2 pi): n V at cells, the face
+    /// average of n times the face's control volume for velocities.
+    pub fn masses(&self, y: &[f64]) -> Vec<f64> {
+        let g = &self.grid;
+        let nc = g.cells();
+        let mut m = vec![0.0; y.len()];
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                let c = g.cell(j, i);
+                m[c] = y[c] * g.volume(i);
+                m[nc + c] = m[c];
+            }
+            for f in 1..g.nr {
+                let n = mean(y[g.cell(j, f - 1)], y[g.cell(j, f)]);
+                m[g.u_r_face_index(j, f)] = n * g.r_face(f) * g.dr * g.dz;
+            }
+        }
+        for gz in 1..g.nz {
+            for i in 0..g.nr {
+                let n = mean(y[g.cell(gz - 1, i)], y[g.cell(gz, i)]);
+                m[g.u_z_face_index(gz, i)] = n * g.volume(i);
+            }
+        }
+        m
+    }
+
+    /// The steady-state measure: the mass-weighted root mean square of f_i / scale_i, i.e.
+    /// the relative rate of change per unit time sqrt(d/g), averaged over the particles.
+    /// Weighting by mass keeps the nearly empty top of the bed, where the rates are fastest
+    /// and hydrodynamics least meaningful, from dominating the verdict.
     pub fn scaled_residual(&self, y: &[f64], dy: &[f64]) -> f64 {
         let s = self.scales(y);
-        let sum: f64 = dy.iter().zip(&s).map(|(d, s)| (d / s).powi(2)).sum();
-        (sum / dy.len() as f64).sqrt()
+        let m = self.masses(y);
+        let total: f64 = m.iter().sum();
+        let sum: f64 = dy
+            .iter()
+            .zip(&s)
+            .zip(&m)
+            .map(|((d, s), m)| m * (d / s).powi(2))
+            .sum();
+        (sum / total).sqrt()
     }
 }

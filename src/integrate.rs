@@ -279,7 +279,15 @@ pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
             let (z, r) = (g.z_centre(j), g.r_centre(i));
             let n = y[g.n_index(j, i)];
             let t = y[g.t_index(j, i)];
-            if n <= 0.0 {
+            // the raw density may dip below zero by the integrator's absolute error in the
+            // vacuum (see Model::effective_density); a density that is negative on the
+            // scale of the bed is a failure
+            let floor = if model.vacuum_density > 0.0 {
+                -1e3 * model.vacuum_density
+            } else {
+                0.0
+            };
+            if n <= floor {
                 return Some(Failure::Negative {
                     what: "density",
                     value: n,
@@ -297,7 +305,7 @@ pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
                     r,
                 });
             }
-            let eta = packing(n);
+            let eta = packing(model.effective_density(n));
             if eta > MAX_PACKING {
                 return Some(Failure::Overpacked { eta, time, z, r });
             }
@@ -322,7 +330,9 @@ pub fn integrate(
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min);
-    let nmin = 1e-6 * y0[..model.grid.cells()].iter().cloned().fold(0.0, f64::max);
+    // per-cell relative control of n, so that the dilute top of the bed (n falling by many
+    // orders of magnitude) is integrated to relative accuracy and stays positive
+    let nmin = 1e-14 * y0[..model.grid.cells()].iter().cloned().fold(0.0, f64::max);
     let g = &model.grid;
     let atol: Vec<f64> = scales
         .iter()

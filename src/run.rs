@@ -34,6 +34,16 @@ pub fn default_output(case: &Case) -> PathBuf {
     Path::new("output").join(format!("{}.h5", case.name))
 }
 
+/// Vacuum regularization density, relative to the bed's mean density.
+pub const VACUUM_FRACTION: f64 = 1e-9;
+
+/// The model of a case, with its vacuum regularization.
+pub fn model_of(case: &Case) -> Model {
+    let mean =
+        case.bed.particles / (std::f64::consts::PI * case.bed.radius.powi(2) * case.bed.height);
+    Model::new(case.grid(), case.physics()).with_vacuum_density(VACUUM_FRACTION * mean)
+}
+
 /// Solver settings of a case.
 pub fn settings(case: &Case) -> Settings {
     Settings {
@@ -167,7 +177,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report> {
             dir.display()
         );
     }
-    let model = Model::new(case.grid(), case.physics());
+    let model = model_of(case);
     let (y0, t0) = initial_state(case, &model)?;
     let g = &model.grid;
     let meta = Meta {

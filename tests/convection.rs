@@ -40,7 +40,7 @@ fn paper_vb114_with_garzo_dufty_convects_one_roll() {
 }
 
 fn conserves_mass_and_convects_one_roll(case: Case) {
-    let model = Model::new(case.grid(), case.physics());
+    let model = run::model_of(&case);
     let (y0, t0) = run::initial_state(&case, &model).expect("initial column");
     // the initial column holds exactly N
     assert!((model.particles(&y0) / case.bed.particles - 1.0).abs() < 1e-12);
@@ -79,7 +79,7 @@ fn conserves_mass_and_convects_one_roll(case: Case) {
 #[test]
 fn column_initial_state_is_uniform_and_at_rest() {
     let case = paper_case();
-    let model = Model::new(case.grid(), case.physics());
+    let model = run::model_of(&case);
     let (y0, _) = run::initial_state(&case, &model).expect("initial column");
     let g = &model.grid;
     assert!(y0[2 * g.cells()..].iter().all(|&u| u == 0.0));
