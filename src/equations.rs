@@ -69,6 +69,11 @@ fn mean<S: Real>(a: S, b: S) -> S {
     (a + b) * 0.5
 }
 
+#[inline]
+fn harmonic_mean<S: Real>(a: S, b: S) -> S {
+    a * b * 2.0 / (a + b)
+}
+
 /// Fields unpacked from the state vector, with boundary faces filled in.
 pub struct Fields<S> {
     pub n: Vec<S>,
@@ -167,8 +172,11 @@ impl Model {
         fr + fz
     }
 
-    /// Face values of a cell field times the normal velocity, on every face (zero on the
-    /// boundary faces, where the normal velocity is zero).
+    /// Face values of a positive cell field times the normal velocity, on every face (zero
+    /// on the boundary faces, where the normal velocity is zero). The face value is the
+    /// harmonic mean of the two cells, second-order accurate like the arithmetic mean but
+    /// at most twice the smaller cell: the flux out of a nearly empty cell vanishes with it,
+    /// so a free surface or the dilute top cannot be emptied below zero.
     fn advective_fluxes<S: Real>(&self, cell: &[S], fl: &Fields<S>) -> (Vec<S>, Vec<S>) {
         let g = &self.grid;
         let (nr, nz) = (g.nr, g.nz);
@@ -176,14 +184,16 @@ impl Model {
         for j in 0..nz {
             for f in 1..nr {
                 let k = j * (nr + 1) + f;
-                radial[k] = mean(cell[g.cell(j, f - 1)], cell[g.cell(j, f)]) * fl.u_r_faces[k];
+                radial[k] =
+                    harmonic_mean(cell[g.cell(j, f - 1)], cell[g.cell(j, f)]) * fl.u_r_faces[k];
             }
         }
         let mut axial = vec![S::zero(); (nz + 1) * nr];
         for gz in 1..nz {
             for i in 0..nr {
                 let k = gz * nr + i;
-                axial[k] = mean(cell[g.cell(gz - 1, i)], cell[g.cell(gz, i)]) * fl.u_z_faces[k];
+                axial[k] =
+                    harmonic_mean(cell[g.cell(gz - 1, i)], cell[g.cell(gz, i)]) * fl.u_z_faces[k];
             }
         }
         (radial, axial)
@@ -389,7 +399,7 @@ impl Model {
         let nc = g.cells();
         let mut s = vec![0.0; y.len()];
         for c in 0..nc {
-            s[c] = y[c].abs();
+            s[c] = self.effective_density(y[c]).abs();
             s[nc + c] = y[nc + c].abs();
         }
         for j in 0..g.nz {
@@ -416,18 +426,21 @@ impl Model {
         for j in 0..g.nz {
             for i in 0..g.nr {
                 let c = g.cell(j, i);
-                m[c] = y[c] * g.volume(i);
+                m[c] = self.effective_density(y[c]).abs() * g.volume(i);
                 m[nc + c] = m[c];
             }
             for f in 1..g.nr {
-                let n = mean(y[g.cell(j, f - 1)], y[g.cell(j, f)]);
+                let n = mean(
+                    m[g.cell(j, f - 1)] / g.volume(f - 1),
+                    m[g.cell(j, f)] / g.volume(f),
+                );
                 m[g.u_r_face_index(j, f)] = n * g.r_face(f) * g.dr * g.dz;
             }
         }
         for gz in 1..g.nz {
             for i in 0..g.nr {
-                let n = mean(y[g.cell(gz - 1, i)], y[g.cell(gz, i)]);
-                m[g.u_z_face_index(gz, i)] = n * g.volume(i);
+                let n = mean(m[g.cell(gz - 1, i)], m[g.cell(gz, i)]);
+                m[g.u_z_face_index(gz, i)] = n;
             }
         }
         m

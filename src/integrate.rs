@@ -509,6 +509,19 @@ pub fn integrate(
         }
         model.rhs(&y, &mut dy);
         residual = model.scaled_residual(&y, &dy);
+        if !residual.is_finite() {
+            let index = dy.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            let f = Failure::NonFinite { time, index };
+            return fail(
+                y_now,
+                t_now,
+                f64::NAN,
+                steps,
+                f,
+                problem.eqn.work(),
+                lu(&solver),
+            );
+        }
         let info = StepInfo {
             time,
             step_size: h,
