@@ -1,0 +1,688 @@
+//! Order of accuracy of the whole discretization by the method of manufactured solutions.
+//!
+//! Smooth fields n, T, u_r, u_z (non-zero velocities) that satisfy the boundary conditions
+//! built into the discretization (impenetrable, free-slip walls; symmetry at the axis) are
+//! made a steady solution of the continuous equations (MODEL.md, in the per-unit-mass form of
+//! src/equations.rs) by a forcing: minus the continuous right-hand side at the exact fields,
+//! plus boundary heat fluxes that make up the difference between the exact fields' normal
+//! heat flux and the model's base, sidewall and (adiabatic) top conditions. The continuous
+//! operator is evaluated here independently of the discrete code: the exact fields are
+//! analytic functions of (r, z), and every derivative (of the fields, of the transport
+//! coefficients through the crate's closures, of the stresses and heat fluxes as composite
+//! functions) is exact to round-off through nested forward-mode dual numbers.
+//!
+//! Each run starts from the exact fields at the unknowns and integrates to steady state;
+//! the steady state's L2 error against the exact fields must fall at second order on three
+//! grids for every field and both closures.
+
+use std::f64::consts::PI;
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+use std::sync::Arc;
+use std::time::Instant;
+use vibrobed::boundary::{base_flux_in, wall_flux_in};
+use vibrobed::closure::{Closure, Transport};
+use vibrobed::equations::{Forcing, Model, Physics};
+use vibrobed::grid::{Field, Grid};
+use vibrobed::integrate::{Settings, Silent, integrate};
+use vibrobed::scalar::Real;
+
+// ---------------------------------------------------------------------------------------
+// Nested forward-mode dual numbers: D<f64> carries one derivative, D<D<f64>> two.
+// ---------------------------------------------------------------------------------------
+
+/// What the manufactured fields need beyond [`Real`]: the trigonometric functions.
+trait Num: Real {
+    fn sin(self) -> Self;
+    fn cos(self) -> Self;
+}
+
+impl Num for f64 {
+    fn sin(self) -> Self {
+        f64::sin(self)
+    }
+    fn cos(self) -> Self {
+        f64::cos(self)
+    }
+}
+
+/// `v + d epsilon` over any [`Num`], so that duals nest.
+#[derive(Clone, Copy, Debug)]
+struct D<T> {
+    v: T,
+    d: T,
+}
+
+impl<T: Num> D<T> {
+    /// The independent variable x (derivative 1).
+    fn var(x: T) -> Self {
+        D {
+            v: x,
+            d: T::cst(1.0),
+        }
+    }
+    /// A quantity independent of the variable.
+    fn fixed(x: T) -> Self {
+        D { v: x, d: T::zero() }
+    }
+}
+
+impl<T: Num> Add for D<T> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        D {
+            v: self.v + o.v,
+            d: self.d + o.d,
+        }
+    }
+}
+impl<T: Num> Sub for D<T> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        D {
+            v: self.v - o.v,
+            d: self.d - o.d,
+        }
+    }
+}
+impl<T: Num> Mul for D<T> {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        D {
+            v: self.v * o.v,
+            d: self.d * o.v + self.v * o.d,
+        }
+    }
+}
+impl<T: Num> Div for D<T> {
+    type Output = Self;
+    fn div(self, o: Self) -> Self {
+        let q = self.v / o.v;
+        D {
+            v: q,
+            d: (self.d - q * o.d) / o.v,
+        }
+    }
+}
+impl<T: Num> Neg for D<T> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        D {
+            v: -self.v,
+            d: -self.d,
+        }
+    }
+}
+impl<T: Num> Add<f64> for D<T> {
+    type Output = Self;
+    fn add(self, o: f64) -> Self {
+        D {
+            v: self.v + o,
+            d: self.d,
+        }
+    }
+}
+impl<T: Num> Sub<f64> for D<T> {
+    type Output = Self;
+    fn sub(self, o: f64) -> Self {
+        D {
+            v: self.v - o,
+            d: self.d,
+        }
+    }
+}
+impl<T: Num> Mul<f64> for D<T> {
+    type Output = Self;
+    fn mul(self, o: f64) -> Self {
+        D {
+            v: self.v * o,
+            d: self.d * o,
+        }
+    }
+}
+impl<T: Num> Div<f64> for D<T> {
+    type Output = Self;
+    fn div(self, o: f64) -> Self {
+        D {
+            v: self.v / o,
+            d: self.d / o,
+        }
+    }
+}
+impl<T: Num> AddAssign for D<T> {
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+impl<T: Num> SubAssign for D<T> {
+    fn sub_assign(&mut self, o: Self) {
+        *self = *self - o;
+    }
+}
+
+impl<T: Num> Real for D<T> {
+    fn cst(v: f64) -> Self {
+        D::fixed(T::cst(v))
+    }
+    fn value(self) -> f64 {
+        self.v.value()
+    }
+    fn sqrt(self) -> Self {
+        let s = self.v.sqrt();
+        D {
+            v: s,
+            d: self.d / (s * 2.0),
+        }
+    }
+    fn ln(self) -> Self {
+        D {
+            v: self.v.ln(),
+            d: self.d / self.v,
+        }
+    }
+    fn exp(self) -> Self {
+        let e = self.v.exp();
+        D {
+            v: e,
+            d: self.d * e,
+        }
+    }
+    fn powi(self, k: i32) -> Self {
+        let p = self.v.powi(k - 1);
+        D {
+            v: p * self.v,
+            d: self.d * p * k as f64,
+        }
+    }
+}
+
+impl<T: Num> Num for D<T> {
+    fn sin(self) -> Self {
+        D {
+            v: self.v.sin(),
+            d: self.d * self.v.cos(),
+        }
+    }
+    fn cos(self) -> Self {
+        D {
+            v: self.v.cos(),
+            d: -(self.d * self.v.sin()),
+        }
+    }
+}
+
+/// Value and (d/dr, d/dz) of a scalar field at (r, z).
+fn grad<S: Num>(f: fn(D<S>, D<S>) -> D<S>, r: S, z: S) -> (S, S, S) {
+    let a = f(D::var(r), D::fixed(z));
+    let b = f(D::fixed(r), D::var(z));
+    (a.v, a.d, b.d)
+}
+
+// ---------------------------------------------------------------------------------------
+// The manufactured fields on 0 <= r <= R, 0 <= z <= L.
+// ---------------------------------------------------------------------------------------
+
+const RADIUS: f64 = 4.0;
+const HEIGHT: f64 = 6.0;
+/// Amplitudes of the radial and axial velocities.
+const U: f64 = 0.25;
+const W: f64 = 0.3;
+
+fn cos_r<S: Num>(r: S, k: f64) -> S {
+    (r * (k * PI / RADIUS)).cos()
+}
+fn sin_r<S: Num>(r: S, k: f64) -> S {
+    (r * (k * PI / RADIUS)).sin()
+}
+fn cos_z<S: Num>(z: S, k: f64) -> S {
+    (z * (k * PI / HEIGHT)).cos()
+}
+fn sin_z<S: Num>(z: S, k: f64) -> S {
+    (z * (k * PI / HEIGHT)).sin()
+}
+
+/// n in [0.06, 0.34]: even in r with zero slope at the axis; not separable.
+fn density<S: Num>(r: S, z: S) -> S {
+    let q = (r / RADIUS).powi(2);
+    cos_r(r, 1.0) * 0.04 + cos_z(z, 1.0) * 0.1 + q * sin_z(z, 1.0) * 0.03 + 0.2
+}
+
+/// T in [0.98, 2.6]: even in r with zero slope at the axis; non-zero normal slope at the
+/// sidewall, the base and the top, so that the conduction flux crosses every boundary.
+fn temperature<S: Num>(r: S, z: S) -> S {
+    let q = (r / RADIUS).powi(2);
+    cos_r(r, 1.0) * 0.3 + cos_z(z, 1.0) * 0.5 + q * (cos_z(z, 2.0) * 0.1 + 0.25)
+        - z * (0.3 / HEIGHT)
+        + 1.8
+}
+
+/// u_r: odd in r, zero at r = 0 and R, d u_r / dz = 0 at z = 0 and L.
+fn radial_velocity<S: Num>(r: S, z: S) -> S {
+    sin_r(r, 1.0) * (cos_z(z, 1.0) + cos_z(z, 2.0) * 0.4) * U
+}
+
+/// u_z: even in r, d u_z / dr = 0 at r = 0 and R, zero at z = 0 and L.
+fn axial_velocity<S: Num>(r: S, z: S) -> S {
+    (cos_r(r, 1.0) + cos_r(r, 2.0) * 0.3) * (sin_z(z, 1.0) + sin_z(z, 2.0) * 0.2) * W
+}
+
+/// Fields and their first derivatives at one point, with the closure there.
+struct Local<S> {
+    n: S,
+    u: S,
+    w: S,
+    n_r: S,
+    n_z: S,
+    t_r: S,
+    t_z: S,
+    u_r: S,
+    u_z: S,
+    w_r: S,
+    w_z: S,
+    tr: Transport<S>,
+}
+
+#[derive(Clone, Debug)]
+struct Exact {
+    physics: Physics,
+}
+
+impl Exact {
+    fn local<S: Num>(&self, r: S, z: S) -> Local<S> {
+        let (n, n_r, n_z) = grad(density, r, z);
+        let (t, t_r, t_z) = grad(temperature, r, z);
+        let (u, u_r, u_z) = grad(radial_velocity, r, z);
+        let (w, w_r, w_z) = grad(axial_velocity, r, z);
+        let p = &self.physics;
+        let tr = p.closure.transport(n, t, p.restitution);
+        Local {
+            n,
+            u,
+            w,
+            n_r,
+            n_z,
+            t_r,
+            t_z,
+            u_r,
+            u_z,
+            w_r,
+            w_z,
+            tr,
+        }
+    }
+
+    /// sigma_rr, sigma_tt, sigma_zz, sigma_rz at (r, z).
+    fn stress<S: Num>(&self, r: S, z: S) -> [S; 4] {
+        let l = self.local(r, z);
+        let div = l.u_r + l.u / r + l.w_z;
+        let iso = -l.tr.pressure + (l.tr.lambda - l.tr.mu * (2.0 / 3.0)) * div;
+        let two_mu = l.tr.mu * 2.0;
+        [
+            iso + two_mu * l.u_r,
+            iso + two_mu * (l.u / r),
+            iso + two_mu * l.w_z,
+            l.tr.mu * (l.u_z + l.w_r),
+        ]
+    }
+
+    /// Heat flux J = -kappa grad T - mu_e grad n at (r, z).
+    fn heat_flux<S: Num>(&self, r: S, z: S) -> [S; 2] {
+        let l = self.local(r, z);
+        [
+            -(l.tr.kappa * l.t_r + l.tr.mu_e * l.n_r),
+            -(l.tr.kappa * l.t_z + l.tr.mu_e * l.n_z),
+        ]
+    }
+
+    /// The continuous right-hand sides of dn/dt, dT/dt, du_r/dt, du_z/dt at (r, z).
+    fn rhs(&self, r: f64, z: f64) -> [f64; 4] {
+        let l = self.local(r, z);
+        // stresses and heat flux with their r- and z-derivatives (as composite functions)
+        let s_r = self.stress(D::var(r), D::fixed(z));
+        let s_z = self.stress(D::fixed(r), D::var(z));
+        let j_r = self.heat_flux(D::var(r), D::fixed(z));
+        let j_z = self.heat_flux(D::fixed(r), D::var(z));
+        let [rr, tt, _, rz] = s_r.map(|s| s.v);
+        let [d_rr_dr, _, _, d_rz_dr] = s_r.map(|s| s.d);
+        let [_, _, d_zz_dz, d_rz_dz] = s_z.map(|s| s.d);
+
+        // continuity: -(1/r) d(r n u_r)/dr - d(n u_z)/dz
+        let dn = -(l.n * l.u / r + l.n_r * l.u + l.n * l.u_r + l.n_z * l.w + l.n * l.w_z);
+        // radial momentum per unit mass: (1/r) d(r s_rr)/dr - s_tt/r + d s_rz/dz
+        let force_r = (rr - tt) / r + d_rr_dr + d_rz_dz;
+        let du = force_r / l.n - (l.u * l.u_r + l.w * l.u_z);
+        // axial momentum: (1/r) d(r s_rz)/dr + d s_zz/dz - n
+        let force_z = rz / r + d_rz_dr + d_zz_dz;
+        let dw = force_z / l.n - 1.0 - (l.u * l.w_r + l.w * l.w_z);
+        // energy per particle
+        let div = l.u_r + l.u / r + l.w_z;
+        let (e_rr, e_tt, e_zz, e_rz) = (l.u_r, l.u / r, l.w_z, (l.u_z + l.w_r) * 0.5);
+        let e_e = e_rr * e_rr + e_tt * e_tt + e_zz * e_zz + 2.0 * e_rz * e_rz;
+        let work = -l.tr.pressure * div
+            + (l.tr.lambda - 2.0 / 3.0 * l.tr.mu) * div * div
+            + 2.0 * l.tr.mu * e_e;
+        let cooling = l.tr.gamma + l.tr.gamma_div * div;
+        let div_j = j_r[0].v / r + j_r[0].d + j_z[1].d;
+        let dt = (-div_j + work - cooling) / (1.5 * l.n) - (l.u * l.t_r + l.w * l.t_z);
+        [dn, dt, du, dw]
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The forcing, tabulated at the unknowns of one grid.
+// ---------------------------------------------------------------------------------------
+
+#[derive(Debug)]
+struct Manufactured {
+    grid: Grid,
+    /// Rate added to each unknown, in the state numbering.
+    rates: Vec<f64>,
+    /// Heat fluxes added at the base and top (per cell column) and sidewall (per row).
+    base: Vec<f64>,
+    top: Vec<f64>,
+    wall: Vec<f64>,
+}
+
+/// Index of the cell (centre at (k + 1/2) h) or face (at k h) at coordinate x.
+fn cell_at(x: f64, h: f64) -> usize {
+    let k = (x / h - 0.5).round();
+    assert!(
+        (x - (k + 0.5) * h).abs() < 1e-9 * h,
+        "{x} is no cell centre"
+    );
+    k as usize
+}
+fn face_at(x: f64, h: f64) -> usize {
+    let k = (x / h).round();
+    assert!((x - k * h).abs() < 1e-9 * h, "{x} is no face");
+    k as usize
+}
+
+/// Location (r, z) of unknown k.
+fn position(g: &Grid, k: usize) -> (Field, f64, f64) {
+    let (field, a, b) = g.locate(k);
+    let (r, z) = match field {
+        Field::Density | Field::Temperature => (g.r_centre(b), g.z_centre(a)),
+        Field::RadialVelocity => (g.r_face(b), g.z_centre(a)),
+        Field::AxialVelocity => (g.r_centre(b), g.z_face(a)),
+    };
+    (field, r, z)
+}
+
+/// Value of the exact field at the location of unknown `field`.
+fn exact_value(field: Field, r: f64, z: f64) -> f64 {
+    match field {
+        Field::Density => density(r, z),
+        Field::Temperature => temperature(r, z),
+        Field::RadialVelocity => radial_velocity(r, z),
+        Field::AxialVelocity => axial_velocity(r, z),
+    }
+}
+
+/// Sample the exact fields at the unknowns.
+fn exact_state(g: &Grid) -> Vec<f64> {
+    (0..g.unknowns())
+        .map(|k| {
+            let (field, r, z) = position(g, k);
+            exact_value(field, r, z)
+        })
+        .collect()
+}
+
+impl Manufactured {
+    fn new(exact: &Exact, grid: &Grid) -> Self {
+        let g = grid;
+        let p = &exact.physics;
+        let mut rates: Vec<f64> = (0..g.unknowns())
+            .map(|k| {
+                let (field, r, z) = position(g, k);
+                let f = exact.rhs(r, z);
+                -match field {
+                    Field::Density => f[0],
+                    Field::Temperature => f[1],
+                    Field::RadialVelocity => f[2],
+                    Field::AxialVelocity => f[3],
+                }
+            })
+            .collect();
+        // solvability: the discrete integral of the mass source must vanish exactly
+        let (mut sum, mut volume) = (0.0, 0.0);
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                sum += rates[g.n_index(j, i)] * g.volume(i);
+                volume += g.volume(i);
+            }
+        }
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                rates[g.n_index(j, i)] -= sum / volume;
+            }
+        }
+        // boundary heat fluxes: the exact normal flux minus the model's own formula at the
+        // exact boundary values
+        let base = (0..g.nr)
+            .map(|i| {
+                let r = g.r_centre(i);
+                let jz = exact.heat_flux(r, 0.0)[1];
+                let model = base_flux_in(
+                    density(r, 0.0),
+                    temperature(r, 0.0),
+                    p.vb,
+                    p.restitution_base,
+                    p.flux_factor,
+                );
+                jz - model
+            })
+            .collect();
+        let top = (0..g.nr)
+            .map(|i| -exact.heat_flux(g.r_centre(i), HEIGHT)[1])
+            .collect();
+        let wall = (0..g.nz)
+            .map(|j| {
+                let z = g.z_centre(j);
+                let jr = exact.heat_flux(RADIUS, z)[0];
+                let model = wall_flux_in(
+                    density(RADIUS, z),
+                    temperature(RADIUS, z),
+                    p.restitution_wall,
+                    p.flux_factor,
+                );
+                -jr - model
+            })
+            .collect();
+        Self {
+            grid: grid.clone(),
+            rates,
+            base,
+            top,
+            wall,
+        }
+    }
+}
+
+impl Forcing for Manufactured {
+    fn rate(&self, field: Field, r: f64, z: f64) -> f64 {
+        let g = &self.grid;
+        let (a, b) = match field {
+            Field::Density | Field::Temperature => (cell_at(z, g.dz), cell_at(r, g.dr)),
+            Field::RadialVelocity => (cell_at(z, g.dz), face_at(r, g.dr)),
+            Field::AxialVelocity => (face_at(z, g.dz), cell_at(r, g.dr)),
+        };
+        self.rates[g.index_of(field, a, b).expect("an unknown")]
+    }
+    fn base_heat_in(&self, r: f64) -> f64 {
+        self.base[cell_at(r, self.grid.dr)]
+    }
+    fn top_heat_in(&self, r: f64) -> f64 {
+        self.top[cell_at(r, self.grid.dr)]
+    }
+    fn wall_heat_in(&self, z: f64) -> f64 {
+        self.wall[cell_at(z, self.grid.dz)]
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The test.
+// ---------------------------------------------------------------------------------------
+
+fn physics(closure: Closure) -> Physics {
+    Physics {
+        closure,
+        restitution: 0.9,
+        restitution_base: 0.9,
+        restitution_wall: 0.8,
+        vb: 1.0,
+        flux_factor: 1.0,
+    }
+}
+
+const FIELDS: [Field; 4] = [
+    Field::Density,
+    Field::Temperature,
+    Field::RadialVelocity,
+    Field::AxialVelocity,
+];
+const NAMES: [&str; 4] = ["n", "T", "u_r", "u_z"];
+
+/// Relative volume-weighted L2 errors of the four fields of y against the exact fields.
+fn errors(g: &Grid, y: &[f64]) -> [f64; 4] {
+    let mut err = [0.0; 4];
+    let mut norm = [0.0; 4];
+    for (k, &v) in y.iter().enumerate() {
+        let (field, r, z) = position(g, k);
+        let exact = exact_value(field, r, z);
+        let slot = FIELDS.iter().position(|&f| f == field).unwrap();
+        // weight r dr dz: cells and u_z faces at r_centre, u_r faces at r_face
+        err[slot] += r * (v - exact).powi(2);
+        norm[slot] += r * exact.powi(2);
+    }
+    std::array::from_fn(|s| (err[s] / norm[s]).sqrt())
+}
+
+/// Steady state of the forced model on an nr x nz grid: its errors and a line of log.
+fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
+    let grid = Grid::new(nr, nz, RADIUS, HEIGHT);
+    let exact = Exact {
+        physics: physics(closure),
+    };
+    let forcing = Manufactured::new(&exact, &grid);
+    let model = Model::new(grid.clone(), physics(closure)).with_forcing(Arc::new(forcing));
+    let y0 = exact_state(&grid);
+    let settings = Settings {
+        t_end: 1e8,
+        steady_tol: 1e-11,
+        snapshot_every: 1e12,
+        rtol: 1e-7,
+    };
+    let out = integrate(&model, y0, 0.0, &settings, &mut Silent);
+    assert!(
+        out.converged(),
+        "{} {nr}x{nz}: {:?}",
+        closure.name(),
+        out.failure
+    );
+    let log = format!(
+        "  {nr:>2}x{nz:<2}: {} steps to t = {:.1}, residual {:.1e}, {:.2} s\n",
+        out.steps, out.time, out.residual, out.wall_seconds
+    );
+    (errors(&grid, &out.y), log)
+}
+
+fn second_order(closure: Closure) {
+    let start = Instant::now();
+    let mut log = format!("manufactured solution, {} closure:\n", closure.name());
+    let grids = [(8, 12), (16, 24), (32, 48)];
+    let mut errs = Vec::new();
+    for &(nr, nz) in &grids {
+        let (e, line) = steady_errors(closure, nr, nz);
+        errs.push(e);
+        log += &line;
+    }
+    log += &format!(
+        "  grid    {:>10} {:>10} {:>10} {:>10}\n",
+        NAMES[0], NAMES[1], NAMES[2], NAMES[3]
+    );
+    let mut orders = Vec::new();
+    for (k, (&(nr, nz), e)) in grids.iter().zip(&errs).enumerate() {
+        let line: Vec<String> = e.iter().map(|v| format!("{v:10.3e}")).collect();
+        log += &format!("  {nr:>2}x{nz:<2}   {}\n", line.join(" "));
+        if k > 0 {
+            let o: [f64; 4] = std::array::from_fn(|s| (errs[k - 1][s] / e[s]).log2());
+            let line: Vec<String> = o.iter().map(|v| format!("{v:10.2}")).collect();
+            log += &format!("  order   {}\n", line.join(" "));
+            orders.push(o);
+        }
+    }
+    log += &format!("  {:.1} s", start.elapsed().as_secs_f64());
+    eprintln!("{log}");
+    for (k, o) in orders.iter().enumerate() {
+        for s in 0..4 {
+            assert!(
+                o[s] >= 1.8,
+                "{}: order of {} between {:?} and {:?} is {:.2}",
+                closure.name(),
+                NAMES[s],
+                grids[k],
+                grids[k + 1],
+                o[s]
+            );
+        }
+    }
+}
+
+/// The manufactured fields satisfy the boundary conditions the discretization builds in,
+/// and the nested duals agree with central differences.
+#[test]
+fn manufactured_fields_satisfy_the_boundary_conditions() {
+    let exact = Exact {
+        physics: physics(Closure::GarzoDufty),
+    };
+    let tiny = 1e-14;
+    for k in 0..=20 {
+        let r = RADIUS * k as f64 / 20.0;
+        let z = HEIGHT * k as f64 / 20.0;
+        // impenetrable walls
+        assert!(radial_velocity(RADIUS, z).abs() < tiny);
+        assert!(radial_velocity(0.0, z).abs() < tiny);
+        assert!(axial_velocity(r, 0.0).abs() < tiny);
+        assert!(axial_velocity(r, HEIGHT).abs() < tiny);
+        // free slip: s_rz = 0 at base, top and sidewall
+        for (rr, zz) in [(r, 0.0), (r, HEIGHT), (RADIUS, z)] {
+            let l = exact.local(rr, zz);
+            assert!((l.u_z + l.w_r).abs() < tiny, "shear at ({rr}, {zz})");
+        }
+        // axis: n, T, u_z even with zero slope, u_r odd (u_r(0) = 0 above)
+        let l = exact.local(0.0, z);
+        assert!(l.n_r.abs() < tiny && l.t_r.abs() < tiny && l.w_r.abs() < tiny);
+        let h = 0.37;
+        for f in [density, temperature, axial_velocity] {
+            assert!((f(h, z) - f(-h, z)).abs() < tiny);
+        }
+        assert!((radial_velocity(h, z) + radial_velocity(-h, z)).abs() < tiny);
+        // ranges
+        for zz in [0.0, z, HEIGHT] {
+            for rr in [0.0, r, RADIUS] {
+                let (n, t) = (density(rr, zz), temperature(rr, zz));
+                assert!((0.05..=0.4).contains(&n) && (0.9..=3.0).contains(&t));
+            }
+        }
+    }
+    // second derivatives through nested duals against central differences of first ones
+    let (r, z) = (1.3, 2.1);
+    let sr = exact.stress(D::var(r), D::fixed(z));
+    let h = 1e-5;
+    let (a, b) = (exact.stress(r + h, z), exact.stress(r - h, z));
+    for s in 0..4 {
+        let fd = (a[s] - b[s]) / (2.0 * h);
+        assert!((sr[s].d - fd).abs() < 1e-7 * (1.0 + fd.abs()), "{s}: {fd}");
+    }
+}
+
+#[test]
+fn manufactured_solution_jenkins_second_order() {
+    second_order(Closure::Jenkins);
+}
+
+#[test]
+fn manufactured_solution_garzo_dufty_second_order() {
+    second_order(Closure::GarzoDufty);
+}
