@@ -207,11 +207,21 @@ pub struct StepInfo {
 
 /// Hooks of the time loop: output writers and progress bars.
 pub trait Observer {
+    /// After every accepted step.
     fn step(&mut self, _info: &StepInfo, _y: &[f64]) -> anyhow::Result<()> {
         Ok(())
     }
+    /// At every snapshot time.
     fn snapshot(&mut self, _time: f64, _y: &[f64]) -> anyhow::Result<()> {
         Ok(())
+    }
+    /// Whether the initial state is a snapshot (not when continuing a file that has it).
+    fn snapshot_initial_state(&self) -> bool {
+        true
+    }
+    /// Checked after every step: stop the run (e.g. on Ctrl-C).
+    fn interrupted(&self) -> bool {
+        false
     }
 }
 
@@ -246,6 +256,8 @@ pub enum Failure {
     NonFinite { time: f64, index: usize },
     #[error("output: {0}")]
     Observer(String),
+    #[error("interrupted at t = {time:.6}")]
+    Interrupted { time: f64 },
 }
 
 /// The end of an integration.
@@ -409,7 +421,12 @@ pub fn integrate(
     let lu = |s: &diffsol::Bdf<'_, Equations, FaerSparseLU<f64>>| {
         s.get_statistics().number_of_linear_solver_setups
     };
-    if let Err(e) = observer.snapshot(t0, &y0) {
+    let initial = if observer.snapshot_initial_state() {
+        observer.snapshot(t0, &y0)
+    } else {
+        Ok(())
+    };
+    if let Err(e) = initial {
         return fail(
             y0,
             t0,
@@ -508,19 +525,24 @@ pub fn integrate(
             next_snapshot = ts + settings.snapshot_every;
         }
         model.rhs(&y, &mut dy);
-        residual = model.scaled_residual(&y, &dy);
-        if !residual.is_finite() {
+        let new_residual = model.scaled_residual(&y, &dy);
+        if !new_residual.is_finite() {
             let index = dy.iter().position(|v| !v.is_finite()).unwrap_or(0);
             let f = Failure::NonFinite { time, index };
             return fail(
                 y_now,
                 t_now,
-                f64::NAN,
+                residual,
                 steps,
                 f,
                 problem.eqn.work(),
                 lu(&solver),
             );
+        }
+        residual = new_residual;
+        if observer.interrupted() {
+            let f = Failure::Interrupted { time };
+            return fail(y, time, residual, steps, f, problem.eqn.work(), lu(&solver));
         }
         let info = StepInfo {
             time,

@@ -1,10 +1,11 @@
 //! The `vibrobed` command line: a thin front end over the library.
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use vibrobed::case::Case;
-use vibrobed::run::{RunOptions, default_output, run};
+use vibrobed::run::{Report, RunError, RunOptions, default_output, run};
 
 #[derive(Parser)]
 #[command(
@@ -22,7 +23,11 @@ enum Command {
     /// Run a case to steady state and write its HDF5 file.
     Run {
         /// The case file (TOML).
-        case: PathBuf,
+        #[arg(required_unless_present = "resume")]
+        case: Option<PathBuf>,
+        /// Continue a killed or interrupted run from the last state in its file.
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["case", "output", "sets", "force"])]
+        resume: Option<PathBuf>,
         /// Output file (default: output/<case name>.h5).
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -45,72 +50,52 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run {
             case,
+            resume,
             output,
             sets,
             quiet,
             force,
         } => {
-            let case = match Case::load(&case, &sets) {
-                Ok(c) => c,
+            // Ctrl-C: finish the current step, write the state, mark the file not converged
+            let _ = ctrlc::set_handler(|| {
+                vibrobed::run::INTERRUPT.store(true, std::sync::atomic::Ordering::Relaxed);
+            });
+            let result = match (case, resume) {
+                (_, Some(file)) => vibrobed::run::resume(&file, quiet),
+                (Some(case), None) => {
+                    let case = match Case::load(&case, &sets) {
+                        Ok(c) => c,
+                        Err(e) => {
+                            eprintln!("error: {e}");
+                            return ExitCode::from(2);
+                        }
+                    };
+                    let output = output.unwrap_or_else(|| default_output(&case));
+                    run(
+                        &case,
+                        &RunOptions {
+                            output,
+                            force,
+                            quiet,
+                        },
+                    )
+                }
+                (None, None) => unreachable!("clap requires CASE or --resume"),
+            };
+            match result {
+                Ok(report) => summary(&report),
                 Err(e) => {
                     eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
-            };
-            let output = output.unwrap_or_else(|| default_output(&case));
-            let opts = RunOptions {
-                output,
-                force,
-                quiet,
-            };
-            match run(&case, &opts) {
-                Ok(report) => {
-                    let o = &report.outcome;
-                    let status = match &o.failure {
-                        None => "steady state reached".to_string(),
-                        Some(f) => f.to_string(),
-                    };
-                    println!("{}: {status}", case.name);
-                    println!("  file      {}", report.path.display());
-                    println!(
-                        "  residual  {:.3e} (steady_tol {:.1e}) at t = {:.4e}",
-                        o.residual, case.run.steady_tol, o.time
-                    );
-                    println!(
-                        "  steps     {} ({} Jacobians, {} LU factorizations)",
-                        o.steps, o.work.jacobian_evaluations, o.lu_factorizations
-                    );
-                    println!("  wall      {:.2} s", o.wall_seconds);
-                    let r = &report.roll;
-                    if r.max_speed_ratio < vibrobed::diagnostics::AT_REST {
-                        println!(
-                            "  roll      none: the bed is at rest (max |u|/sqrt(T) = {:.1e})",
-                            r.max_speed_ratio
-                        );
-                    } else {
-                        println!(
-                            "  roll      {} (eye near r* = {:.2}, z* = {:.2}; max |u|/sqrt(T) = {:.3})",
-                            r.direction(),
-                            r.eye_r,
-                            r.eye_z,
-                            r.max_speed_ratio
-                        );
+                    match e {
+                        RunError::Input(_) => ExitCode::from(2),
+                        RunError::Runtime(_) => ExitCode::from(1),
                     }
-                    if o.converged() {
-                        ExitCode::SUCCESS
-                    } else {
-                        ExitCode::from(1)
-                    }
-                }
-                Err(e) => {
-                    eprintln!("error: {e:#}");
-                    ExitCode::from(1)
                 }
             }
         }
         Command::Info { file } => match vibrobed::output::info(&file) {
             Ok(text) => {
-                print!("{text}");
+                let _ = write!(std::io::stdout(), "{text}");
                 ExitCode::SUCCESS
             }
             Err(e) => {
@@ -119,4 +104,62 @@ fn main() -> ExitCode {
             }
         },
     }
+}
+
+/// The last lines of a run: where the file is, residual, steps, wall time, the roll.
+fn summary(report: &Report) -> ExitCode {
+    let o = &report.outcome;
+    let status = match &o.failure {
+        None => "steady state reached".to_string(),
+        Some(f) => f.to_string(),
+    };
+    let r = &report.roll;
+    let roll = if r.max_speed_ratio < vibrobed::diagnostics::AT_REST {
+        format!(
+            "none: the bed is at rest (max |u|/sqrt(T) = {:.1e})",
+            r.max_speed_ratio
+        )
+    } else {
+        format!(
+            "{} (eye near r* = {:.2}, z* = {:.2}; max |u|/sqrt(T) = {:.3})",
+            r.direction(),
+            r.eye_r,
+            r.eye_z,
+            r.max_speed_ratio
+        )
+    };
+    let text = format!(
+        "{}: {status}\n  file      {}\n  residual  {:.3e} at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
+        report.case_name,
+        report.path.display(),
+        o.residual,
+        o.time,
+        o.steps,
+        o.work.jacobian_evaluations,
+        o.lu_factorizations,
+        o.wall_seconds,
+        peak_memory(),
+    );
+    // a closed stdout (e.g. piped into head) is not an error of the run
+    let _ = write!(std::io::stdout(), "{text}");
+    if o.converged() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+/// Peak resident memory of this process (Linux), for the summary.
+fn peak_memory() -> String {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|k| k.parse::<f64>().ok())
+            })
+        })
+        .map(|kb| format!("{:.0} MiB", kb / 1024.0))
+        .unwrap_or_else(|| "unknown".into())
 }

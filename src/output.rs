@@ -457,6 +457,67 @@ impl Writer {
         Ok(writer)
     }
 
+    /// Reopens an existing output file to continue its run (`vibrobed run --resume`):
+    /// series and snapshots are appended after the rows already there, `complete` is set
+    /// back to 0 until [`Writer::finish`].
+    pub fn open_append(path: &Path) -> Result<Writer, OutputError> {
+        if !path.is_file() {
+            return Err(OutputError::NotFound {
+                path: path.to_path_buf(),
+            });
+        }
+        let file = File::open_rw(path).ctx(path, || "opening for appending".into())?;
+        let grid = file
+            .group("grid")
+            .map_err(|_| not_vibrobed(path, "no /grid"))?;
+        let len = |name: &str| -> Result<usize, OutputError> {
+            Ok(grid
+                .dataset(name)
+                .map_err(|_| not_vibrobed(path, format!("no /grid/{name}")))?
+                .shape()
+                .first()
+                .copied()
+                .unwrap_or(0))
+        };
+        let (nr, nz) = (len("r")?, len("z")?);
+        let open = |group: &str, name: &str| -> Result<Dataset, OutputError> {
+            file.dataset(&format!("{group}/{name}"))
+                .map_err(|_| not_vibrobed(path, format!("no /{group}/{name}")))
+        };
+        let series = [
+            open("series", SERIES[0])?,
+            open("series", SERIES[1])?,
+            open("series", SERIES[2])?,
+            open("series", SERIES[3])?,
+        ];
+        // a kill during an append can leave one dataset a row longer: keep the common rows
+        let n_series = series.iter().map(|d| d.shape()[0]).min().unwrap_or(0);
+        let snapshot_time = open("snapshots", "time")?;
+        let n_snapshots = snapshot_time.shape()[0];
+        let snapshot_fields = [
+            open("snapshots", SNAPSHOT_FIELDS[0])?,
+            open("snapshots", SNAPSHOT_FIELDS[1])?,
+            open("snapshots", SNAPSHOT_FIELDS[2])?,
+            open("snapshots", SNAPSHOT_FIELDS[3])?,
+        ];
+        file.attr("complete")
+            .and_then(|a| a.write_scalar(&0u8))
+            .ctx(path, || "setting attribute complete = 0".into())?;
+        let w = Writer {
+            path: path.to_path_buf(),
+            file,
+            nr,
+            nz,
+            series,
+            n_series,
+            snapshot_time,
+            snapshot_fields,
+            n_snapshots,
+        };
+        w.flush()?;
+        Ok(w)
+    }
+
     fn flush(&self) -> Result<(), OutputError> {
         self.file
             .flush()

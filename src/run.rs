@@ -8,10 +8,11 @@ use crate::grid::Grid;
 use crate::initial;
 use crate::integrate::{Observer, Outcome, Settings, Silent, StepInfo, integrate};
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Where and how a run writes.
 #[derive(Clone, Debug)]
@@ -23,6 +24,7 @@ pub struct RunOptions {
 
 /// What a run reports at the end.
 pub struct Report {
+    pub case_name: String,
     pub path: PathBuf,
     pub outcome: Outcome,
     pub roll: Roll,
@@ -105,6 +107,10 @@ pub fn state_from_fields(g: &Grid, f: &crate::output::FieldSet) -> Vec<f64> {
     y
 }
 
+/// Set by the Ctrl-C handler of the command line: the run stops after its current step,
+/// writes its state and marks the file not converged.
+pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
+
 /// Writes the series and snapshots, and draws the progress bar.
 struct RunObserver<'a> {
     model: &'a Model,
@@ -112,6 +118,7 @@ struct RunObserver<'a> {
     bar: ProgressBar,
     log_start: Option<f64>,
     log_tol: f64,
+    resumed: bool,
 }
 
 const BAR_LENGTH: u64 = 1000;
@@ -135,6 +142,12 @@ impl Observer for RunObserver<'_> {
         ));
         Ok(())
     }
+    fn snapshot_initial_state(&self) -> bool {
+        !self.resumed
+    }
+    fn interrupted(&self) -> bool {
+        INTERRUPT.load(Ordering::Relaxed)
+    }
     fn snapshot(&mut self, time: f64, y: &[f64]) -> Result<()> {
         self.writer
             .write_snapshot(time, &field_set(self.model, y))?;
@@ -157,30 +170,61 @@ fn progress_bar(quiet: bool, tol: f64) -> ProgressBar {
     bar
 }
 
-/// Run a case to steady state (or failure) and write its output file.
-pub fn run(case: &Case, opts: &RunOptions) -> Result<Report> {
-    let start = std::time::Instant::now();
-    let path = &opts.output;
-    if path.exists() && !opts.force {
-        bail!(
+/// Why a run could not be done: bad input (nothing was written) or a failure at run time.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The user's input is wrong: exit code 2, no file written.
+    #[error("{0:#}")]
+    Input(anyhow::Error),
+    /// Something failed while running: exit code 1.
+    #[error("{0:#}")]
+    Runtime(anyhow::Error),
+}
+
+fn check_output_path(path: &Path, force: bool) -> Result<(), RunError> {
+    if path.exists() && !force {
+        return Err(RunError::Input(anyhow!(
             "output file {} exists; pass --force to overwrite it",
             path.display()
-        );
+        )));
     }
-    if let Some(dir) = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty() && !d.is_dir())
-    {
-        bail!(
-            "cannot write {}: directory {} does not exist",
-            path.display(),
-            dir.display()
-        );
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if dir.exists() && !dir.is_dir() {
+            return Err(RunError::Input(anyhow!(
+                "-o {}: {} is a file, not a directory",
+                path.display(),
+                dir.display()
+            )));
+        }
+        if !dir.is_dir() {
+            return Err(RunError::Input(anyhow!(
+                "-o {}: directory {} does not exist",
+                path.display(),
+                dir.display()
+            )));
+        }
+        if std::fs::metadata(dir)
+            .map(|m| m.permissions().readonly())
+            .unwrap_or(false)
+        {
+            return Err(RunError::Input(anyhow!(
+                "-o {}: directory {} is not writable",
+                path.display(),
+                dir.display()
+            )));
+        }
     }
-    let model = model_of(case);
-    let (y0, t0) = initial_state(case, &model)?;
-    let g = &model.grid;
-    let meta = Meta {
+    if path.is_dir() {
+        return Err(RunError::Input(anyhow!(
+            "-o {}: is a directory, not a file",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+fn meta(case: &Case, g: &Grid) -> Meta {
+    Meta {
         case_toml: case.to_toml(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         closure: case.model.closure.name().to_string(),
@@ -188,9 +232,95 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report> {
         z: (0..g.nz).map(|j| g.z_centre(j)).collect(),
         r_faces: (0..=g.nr).map(|f| g.r_face(f)).collect(),
         z_faces: (0..=g.nz).map(|k| g.z_face(k)).collect(),
-    };
-    let mut writer = Writer::create(path, opts.force, &meta)?;
-    let bar = progress_bar(opts.quiet, case.run.steady_tol);
+    }
+}
+
+/// Run a case to steady state (or failure) and write its output file.
+pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
+    let start = std::time::Instant::now();
+    check_output_path(&opts.output, opts.force)?;
+    let model = model_of(case);
+    let (y0, t0) = initial_state(case, &model).map_err(|e| {
+        if matches!(case.initial(), Initial::File(_)) {
+            RunError::Input(e)
+        } else {
+            RunError::Runtime(e)
+        }
+    })?;
+    let writer = Writer::create(&opts.output, opts.force, &meta(case, &model.grid))
+        .map_err(|e| RunError::Input(e.into()))?;
+    march(case, model, writer, y0, t0, opts.quiet, false, start)
+}
+
+/// Continue a killed or interrupted run from the last state its file holds, appending to
+/// the same series and snapshots.
+pub fn resume(path: &Path, quiet: bool) -> Result<Report, RunError> {
+    let start = std::time::Instant::now();
+    let input = |e: anyhow::Error| RunError::Input(e);
+    let stored =
+        read_last_state(path).map_err(|e| input(anyhow!("--resume {}: {e}", path.display())))?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let case = Case::from_toml(&stored.case_toml, &path.display().to_string(), &stem, &[])
+        .map_err(|e| {
+            input(anyhow!(
+                "--resume {}: the stored case is not valid: {e}",
+                path.display()
+            ))
+        })?;
+    let model = model_of(&case);
+    let g = &model.grid;
+    if stored.nr != g.nr || stored.nz != g.nz {
+        return Err(input(anyhow!(
+            "--resume {}: the file's grid {} x {} does not match its case's {} x {}",
+            path.display(),
+            stored.nr,
+            stored.nz,
+            g.nr,
+            g.nz
+        )));
+    }
+    let mut fields = stored.fields;
+    // a snapshot stores cell-centred velocities only: rebuild the face values from them
+    if fields.u_r_faces.iter().all(|&v| v == 0.0) && fields.u_r.iter().any(|&v| v != 0.0) {
+        for j in 0..g.nz {
+            for f in 1..g.nr {
+                fields.u_r_faces[[j, f]] = 0.5 * (fields.u_r[[j, f - 1]] + fields.u_r[[j, f]]);
+            }
+        }
+        for gz in 1..g.nz {
+            for i in 0..g.nr {
+                fields.u_z_faces[[gz, i]] = 0.5 * (fields.u_z[[gz - 1, i]] + fields.u_z[[gz, i]]);
+            }
+        }
+    }
+    let y0 = state_from_fields(g, &fields);
+    if let Some(f) = crate::integrate::check_state(&model, &y0, stored.time) {
+        return Err(input(anyhow!(
+            "--resume {}: its last state is unusable: {f}",
+            path.display()
+        )));
+    }
+    let writer = Writer::open_append(path).map_err(|e| input(e.into()))?;
+    march(&case, model, writer, y0, stored.time, quiet, true, start)
+}
+
+/// The time loop with its observer, then the steady group and the summary.
+#[allow(clippy::too_many_arguments)]
+fn march(
+    case: &Case,
+    model: Model,
+    mut writer: Writer,
+    y0: Vec<f64>,
+    t0: f64,
+    quiet: bool,
+    resumed: bool,
+    start: std::time::Instant,
+) -> Result<Report, RunError> {
+    let runtime = |e: anyhow::Error| RunError::Runtime(e);
+    let bar = progress_bar(quiet, case.run.steady_tol);
     let mut outcome = {
         let mut obs = RunObserver {
             model: &model,
@@ -198,6 +328,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report> {
             bar: bar.clone(),
             log_start: None,
             log_tol: case.run.steady_tol.log10(),
+            resumed,
         };
         integrate(&model, y0, t0, &settings(case), &mut obs)
     };
@@ -208,21 +339,25 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report> {
         None => "steady state reached".to_string(),
         Some(f) => f.to_string(),
     };
-    writer.write_steady(
-        &field_set(&model, &outcome.y),
-        &SteadyInfo {
-            converged: outcome.converged(),
-            residual: outcome.residual,
-            time: outcome.time,
-            steps: outcome.steps as u64,
-            wall_seconds: outcome.wall_seconds,
-            reason,
-        },
-    )?;
-    writer.finish()?;
+    writer
+        .write_steady(
+            &field_set(&model, &outcome.y),
+            &SteadyInfo {
+                converged: outcome.converged(),
+                residual: outcome.residual,
+                time: outcome.time,
+                steps: outcome.steps as u64,
+                wall_seconds: outcome.wall_seconds,
+                reason,
+            },
+        )
+        .map_err(|e| runtime(e.into()))?;
+    let path = writer.path().to_path_buf();
+    writer.finish().map_err(|e| runtime(e.into()))?;
     let roll = roll(&model, &outcome.y);
     Ok(Report {
-        path: path.clone(),
+        case_name: case.name.clone(),
+        path,
         outcome,
         roll,
         model,

@@ -1,0 +1,200 @@
+//! Killed, interrupted and resumed runs: a SIGKILL leaves a readable file holding every
+//! snapshot written before it, Ctrl-C (SIGINT) stops cleanly with the file marked not
+//! converged, `--resume` reaches the uninterrupted steady state, and the same input gives
+//! the same file.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CASE: &str = "cases/paper-vb1.14.toml";
+const SETS: [&str; 4] = ["--set", "grid.nr=16", "--set", "grid.nz=32"];
+
+fn vibrobed() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+}
+
+fn start(file: &Path, extra: &[&str]) -> Child {
+    vibrobed()
+        .args(["run", CASE, "-q", "--force", "-o"])
+        .arg(file)
+        .args(SETS)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+fn read(file: &Path, name: &str) -> Vec<f64> {
+    let f = hdf5::File::open(file).unwrap();
+    f.dataset(name).unwrap().read_raw().unwrap()
+}
+
+fn attr_f64(file: &Path, group: &str, name: &str) -> f64 {
+    let f = hdf5::File::open(file).unwrap();
+    f.group(group)
+        .unwrap()
+        .attr(name)
+        .unwrap()
+        .read_scalar()
+        .unwrap()
+}
+
+/// A small deterministic generator for the kill moments.
+fn moments(n: usize, max: f64) -> Vec<f64> {
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            0.15 * max + 0.7 * max * (x % 10_000) as f64 / 10_000.0
+        })
+        .collect()
+}
+
+#[test]
+fn sigkill_leaves_every_snapshot_written_before_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("reference.h5");
+    let t0 = Instant::now();
+    let status = start(&reference, &["--set", "run.snapshot_every=2"])
+        .wait()
+        .unwrap();
+    let full = t0.elapsed().as_secs_f64();
+    assert!(status.success());
+    let ref_time = read(&reference, "snapshots/time");
+    let ref_t = read(&reference, "snapshots/T");
+    let cells = 16 * 32;
+    for (k, at) in moments(5, full).into_iter().enumerate() {
+        let file = dir.path().join(format!("killed-{k}.h5"));
+        let mut child = start(&file, &["--set", "run.snapshot_every=2"]);
+        std::thread::sleep(Duration::from_secs_f64(at));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        if !file.exists() {
+            continue; // killed before the file was created (during the initial column)
+        }
+        let time = read(&file, "snapshots/time");
+        let temp = read(&file, "snapshots/T");
+        assert!(
+            temp.len() >= time.len() * cells,
+            "kill {k} at {at:.2} s: fields shorter than times"
+        );
+        assert!(time.len() <= ref_time.len());
+        // every snapshot recorded is exactly the uninterrupted run's
+        assert_eq!(time[..], ref_time[..time.len()], "kill {k}");
+        assert_eq!(
+            temp[..time.len() * cells],
+            ref_t[..time.len() * cells],
+            "kill {k}"
+        );
+        assert!(read(&file, "series/residual").iter().all(|v| v.is_finite()));
+        eprintln!(
+            "kill {k} at {at:.2} s of {full:.2} s: {} snapshots intact",
+            time.len()
+        );
+    }
+}
+
+#[test]
+fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("reference.h5");
+    // both runs go to a tight residual: two states that each meet steady_tol differ by
+    // about steady_tol times the slowest relaxation time
+    let tight = ["--set", "run.steady_tol=1e-10"];
+    let t0 = Instant::now();
+    assert!(start(&reference, &tight).wait().unwrap().success());
+    let full = t0.elapsed();
+
+    let file = dir.path().join("interrupted.h5");
+    let mut child = start(&file, &tight);
+    // interrupt half way (the file is locked by the writer, so it cannot be polled)
+    std::thread::sleep(full / 2);
+    let pid = child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        Some(1),
+        "an interrupted run is not converged"
+    );
+    assert_eq!(attr_f64(&file, "steady", "converged") as i64, 0);
+    let rows = read(&file, "series/time").len();
+
+    let out = vibrobed()
+        .args(["run", "-q", "--resume"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(attr_f64(&file, "steady", "converged") as i64, 1);
+    let time = read(&file, "series/time");
+    assert!(time.len() > rows, "the series is appended to");
+    assert!(
+        time.windows(2).all(|w| w[1] > w[0]),
+        "series time increases across the resume"
+    );
+    for field in ["steady/eta", "steady/T", "steady/u_z"] {
+        let (a, b) = (read(&file, field), read(&reference, field));
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let diff = a
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(
+            diff <= 1e-6 * scale,
+            "{field}: max difference {diff:e} (scale {scale:e})"
+        );
+    }
+}
+
+#[test]
+fn same_input_gives_the_same_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.h5"), dir.path().join("b.h5"));
+    for f in [&a, &b] {
+        assert!(
+            start(f, &["--set", "grid.nr=8", "--set", "grid.nz=16"])
+                .wait()
+                .unwrap()
+                .success()
+        );
+    }
+    for name in [
+        "series/time",
+        "series/residual",
+        "series/mass",
+        "series/mean_flow_energy",
+        "snapshots/time",
+        "snapshots/eta",
+        "snapshots/u_r",
+        "steady/T",
+        "steady/u_z_faces",
+    ] {
+        let (x, y) = (read(&a, name), read(&b, name));
+        assert!(
+            x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()) && x.len() == y.len(),
+            "{name}"
+        );
+    }
+    for attr in ["residual", "time", "steps"] {
+        assert_eq!(
+            attr_f64(&a, "steady", attr).to_bits(),
+            attr_f64(&b, "steady", attr).to_bits(),
+            "{attr}"
+        );
+    }
+}
