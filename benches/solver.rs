@@ -216,7 +216,7 @@ fn bench_residual(c: &mut Criterion, setups: &[Setup]) {
 
 fn bench_jacobian(c: &mut Criterion, setups: &[Setup]) {
     let mut group = c.benchmark_group("jacobian");
-    group.sample_size(50);
+    group.sample_size(50).sampling_mode(SamplingMode::Flat);
     for s in setups {
         let eqn = Equations::new(s.model.clone(), s.y0.clone());
         let rhs = eqn.rhs();

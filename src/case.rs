@@ -166,6 +166,14 @@ pub struct RunOptions {
     /// Relative tolerance of the BDF integrator (default 1e-5).
     #[serde(default = "default_rtol")]
     pub rtol: f64,
+    /// Solve an elastic-wall bed that starts radially uniform on one radial cell (default
+    /// true): exact, since such a bed stays uniform and at rest in r.
+    #[serde(default = "yes")]
+    pub reduce: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn default_t_end() -> f64 {
@@ -192,6 +200,7 @@ impl Default for RunOptions {
             snapshot_every: default_snapshot_every(),
             initial: default_initial(),
             rtol: default_rtol(),
+            reduce: true,
         }
     }
 }

@@ -133,7 +133,8 @@ pub fn column_model(model: &Model) -> Model {
         .with_vacuum_density(model.vacuum_density)
 }
 
-/// Copy a one-cell-wide column onto every radial cell of `grid`, at rest.
+/// Copy a one-cell-wide column state (n, T, u_z) onto every radial cell of `grid`:
+/// a radially uniform state, u_r = 0.
 pub fn broadcast_column(column: &[f64], grid: &Grid) -> Vec<f64> {
     let nz = grid.nz;
     let mut y = vec![0.0; grid.unknowns()];
@@ -143,7 +144,40 @@ pub fn broadcast_column(column: &[f64], grid: &Grid) -> Vec<f64> {
             y[grid.t_index(j, i)] = column[nz + j];
         }
     }
+    if column.len() == 3 * nz - 1 {
+        for gz in 1..nz {
+            for i in 0..grid.nr {
+                y[grid.u_z_face_index(gz, i)] = column[2 * nz + gz - 1];
+            }
+        }
+    }
     y
+}
+
+/// The column (n, T, u_z of one radial cell) of a radially uniform state, or None when the
+/// state is not exactly uniform in r and free of radial flow.
+pub fn uniform_column(y: &[f64], grid: &Grid) -> Option<Vec<f64>> {
+    let nz = grid.nz;
+    let mut col = vec![0.0; 3 * nz - 1];
+    for j in 0..nz {
+        col[j] = y[grid.n_index(j, 0)];
+        col[nz + j] = y[grid.t_index(j, 0)];
+        for i in 1..grid.nr {
+            if y[grid.n_index(j, i)] != col[j] || y[grid.t_index(j, i)] != col[nz + j] {
+                return None;
+            }
+        }
+        if (1..grid.nr).any(|f| y[grid.u_r_face_index(j, f)] != 0.0) {
+            return None;
+        }
+    }
+    for gz in 1..nz {
+        col[2 * nz + gz - 1] = y[grid.u_z_face_index(gz, 0)];
+        if (1..grid.nr).any(|i| y[grid.u_z_face_index(gz, i)] != col[2 * nz + gz - 1]) {
+            return None;
+        }
+    }
+    Some(col)
 }
 
 /// Solve the elastic-wall column of `model` to steady state from rest.

@@ -140,8 +140,13 @@ fn summary(report: &Report) -> ExitCode {
         o.wall_seconds,
         peak_memory(),
     );
+    let note = if report.reduced {
+        "  model     elastic sidewall and a radially uniform start: solved on one radial column (exact)\n"
+    } else {
+        ""
+    };
     // a closed stdout (e.g. piped into head) is not an error of the run
-    let _ = write!(std::io::stdout(), "{text}");
+    let _ = write!(std::io::stdout(), "{text}{note}");
     if o.converged() {
         ExitCode::SUCCESS
     } else {

@@ -25,6 +25,8 @@ pub struct RunOptions {
 /// What a run reports at the end.
 pub struct Report {
     pub case_name: String,
+    /// The run was solved on one radial column (elastic wall, uniform start).
+    pub reduced: bool,
     pub path: PathBuf,
     pub outcome: Outcome,
     pub roll: Roll,
@@ -119,12 +121,25 @@ struct RunObserver<'a> {
     log_start: Option<f64>,
     log_tol: f64,
     resumed: bool,
+    /// The time loop runs on one radial column; states are broadcast to the full grid.
+    reduced: bool,
+}
+
+impl RunObserver<'_> {
+    fn full<'y>(&self, y: &'y [f64]) -> std::borrow::Cow<'y, [f64]> {
+        if self.reduced {
+            std::borrow::Cow::Owned(initial::broadcast_column(y, &self.model.grid))
+        } else {
+            std::borrow::Cow::Borrowed(y)
+        }
+    }
 }
 
 const BAR_LENGTH: u64 = 1000;
 
 impl Observer for RunObserver<'_> {
     fn step(&mut self, info: &StepInfo, y: &[f64]) -> Result<()> {
+        let y = &*self.full(y);
         self.writer.append_series(&SeriesRow {
             time: info.time,
             residual: info.residual,
@@ -149,6 +164,7 @@ impl Observer for RunObserver<'_> {
         INTERRUPT.load(Ordering::Relaxed)
     }
     fn snapshot(&mut self, time: f64, y: &[f64]) -> Result<()> {
+        let y = &*self.full(y);
         self.writer
             .write_snapshot(time, &field_set(self.model, y))?;
         Ok(())
@@ -321,6 +337,11 @@ fn march(
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
     let bar = progress_bar(quiet, case.run.steady_tol);
+    // model only what the case needs: an elastic wall keeps a uniform bed uniform
+    let column = (case.run.reduce && model.physics.restitution_wall == 1.0)
+        .then(|| initial::uniform_column(&y0, &model.grid))
+        .flatten();
+    let reduced = column.is_some();
     let mut outcome = {
         let mut obs = RunObserver {
             model: &model,
@@ -329,8 +350,17 @@ fn march(
             log_start: None,
             log_tol: case.run.steady_tol.log10(),
             resumed,
+            reduced,
         };
-        integrate(&model, y0, t0, &settings(case), &mut obs)
+        match column {
+            Some(c) => {
+                let col_model = initial::column_model(&model);
+                let mut out = integrate(&col_model, c, t0, &settings(case), &mut obs);
+                out.y = initial::broadcast_column(&out.y, &model.grid);
+                out
+            }
+            None => integrate(&model, y0, t0, &settings(case), &mut obs),
+        }
     };
     bar.finish_and_clear();
     // the whole run, initial column included
@@ -357,6 +387,7 @@ fn march(
     let roll = roll(&model, &outcome.y);
     Ok(Report {
         case_name: case.name.clone(),
+        reduced,
         path,
         outcome,
         roll,

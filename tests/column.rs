@@ -115,3 +115,47 @@ fn elastic_wall_column_stays_uniform_and_at_rest() {
         assert!(spread < 1e-12, "{closure:?}: radial spread {spread}");
     }
 }
+
+/// Model only what a case needs: with an elastic wall and a uniform start the run is
+/// solved on one radial column, and gives the full grid's profiles.
+#[test]
+fn elastic_wall_run_on_one_column_matches_the_full_grid() {
+    use vibrobed::case::Case;
+    use vibrobed::run::{RunOptions, run};
+    let dir = tempfile::tempdir().unwrap();
+    let solve = |reduce: bool| {
+        let sets = [
+            "run.initial=rest".to_string(),
+            "run.steady_tol=1e-12".to_string(),
+            format!("run.reduce={reduce}"),
+        ];
+        let case = Case::load(std::path::Path::new("cases/column-n700.toml"), &sets).unwrap();
+        let output = dir.path().join(format!("reduce-{reduce}.h5"));
+        let report = run(
+            &case,
+            &RunOptions {
+                output,
+                force: false,
+                quiet: true,
+            },
+        )
+        .unwrap();
+        assert!(report.outcome.converged());
+        assert_eq!(report.reduced, reduce);
+        (report.model, report.outcome.y)
+    };
+    let (model, full) = solve(false);
+    let (_, column) = solve(true);
+    assert_eq!(full.len(), column.len());
+    let g = &model.grid;
+    let mut worst: f64 = 0.0;
+    for j in 0..g.nz {
+        for i in 0..g.nr {
+            for k in [g.n_index(j, i), g.t_index(j, i)] {
+                worst = worst.max((column[k] / full[k] - 1.0).abs());
+            }
+        }
+    }
+    eprintln!("one column vs full grid: {worst:.2e}");
+    assert!(worst < 1e-8, "{worst}");
+}
