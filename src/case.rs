@@ -170,6 +170,14 @@ pub struct RunOptions {
     /// true): exact, since such a bed stays uniform and at rest in r.
     #[serde(default = "yes")]
     pub reduce: bool,
+    /// Most integrator steps a run may take before it stops as failed (default 20000): a
+    /// run whose steps stay small crawls instead of relaxing.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: i64,
+}
+
+fn default_max_steps() -> i64 {
+    20_000
 }
 
 fn yes() -> bool {
@@ -201,6 +209,7 @@ impl Default for RunOptions {
             initial: default_initial(),
             rtol: default_rtol(),
             reduce: true,
+            max_steps: default_max_steps(),
         }
     }
 }
@@ -363,6 +372,9 @@ impl Case {
         finite_positive("run.snapshot_every", r.snapshot_every)?;
         if !(r.rtol.is_finite() && r.rtol > 0.0 && r.rtol < 0.1) {
             return Err(invalid("run.rtol", r.rtol, "a number in (0, 0.1)"));
+        }
+        if r.max_steps < 1 {
+            return Err(invalid("run.max_steps", r.max_steps, "an integer >= 1"));
         }
         if r.initial.is_empty() {
             return Err(invalid(

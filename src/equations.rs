@@ -69,9 +69,21 @@ fn mean<S: Real>(a: S, b: S) -> S {
     (a + b) * 0.5
 }
 
+/// Face value of a positive cell field carried by a normal velocity `u` from the cell
+/// `lower` (smaller index) toward `upper` when u > 0: the arithmetic mean, capped at twice
+/// the donor cell (the one the flow leaves). Where neighbours differ by less than a factor
+/// 3 this is the (second-order) mean; at a free surface or in the dilute top the outflow of
+/// a nearly empty cell vanishes with it, so no cell is emptied below zero, while inflow
+/// into it is not held back.
 #[inline]
-fn harmonic_mean<S: Real>(a: S, b: S) -> S {
-    a * b * 2.0 / (a + b)
+fn donor_limited<S: Real>(lower: S, upper: S, u: S) -> S {
+    let donor = if u.value() >= 0.0 { lower } else { upper };
+    let m = mean(lower, upper);
+    if m.value() > 2.0 * donor.value() {
+        donor * 2.0
+    } else {
+        m
+    }
 }
 
 /// Fields unpacked from the state vector, with boundary faces filled in.
@@ -173,10 +185,8 @@ impl Model {
     }
 
     /// Face values of a positive cell field times the normal velocity, on every face (zero
-    /// on the boundary faces, where the normal velocity is zero). The face value is the
-    /// harmonic mean of the two cells, second-order accurate like the arithmetic mean but
-    /// at most twice the smaller cell: the flux out of a nearly empty cell vanishes with it,
-    /// so a free surface or the dilute top cannot be emptied below zero.
+    /// on the boundary faces, where the normal velocity is zero). See [`donor_limited`]:
+    /// the arithmetic mean, capped at twice the cell the flow leaves.
     fn advective_fluxes<S: Real>(&self, cell: &[S], fl: &Fields<S>) -> (Vec<S>, Vec<S>) {
         let g = &self.grid;
         let (nr, nz) = (g.nr, g.nz);
@@ -184,16 +194,16 @@ impl Model {
         for j in 0..nz {
             for f in 1..nr {
                 let k = j * (nr + 1) + f;
-                radial[k] =
-                    harmonic_mean(cell[g.cell(j, f - 1)], cell[g.cell(j, f)]) * fl.u_r_faces[k];
+                let u = fl.u_r_faces[k];
+                radial[k] = donor_limited(cell[g.cell(j, f - 1)], cell[g.cell(j, f)], u) * u;
             }
         }
         let mut axial = vec![S::zero(); (nz + 1) * nr];
         for gz in 1..nz {
             for i in 0..nr {
                 let k = gz * nr + i;
-                axial[k] =
-                    harmonic_mean(cell[g.cell(gz - 1, i)], cell[g.cell(gz, i)]) * fl.u_z_faces[k];
+                let u = fl.u_z_faces[k];
+                axial[k] = donor_limited(cell[g.cell(gz - 1, i)], cell[g.cell(gz, i)], u) * u;
             }
         }
         (radial, axial)

@@ -193,6 +193,8 @@ pub struct Settings {
     pub steady_tol: f64,
     pub snapshot_every: f64,
     pub rtol: f64,
+    /// Most steps before the run stops as failed.
+    pub max_steps: usize,
 }
 
 /// What the observer sees after every accepted step.
@@ -256,6 +258,10 @@ pub enum Failure {
     NonFinite { time: f64, index: usize },
     #[error("output: {0}")]
     Observer(String),
+    #[error(
+        "step budget exhausted: {steps} steps reached t = {time:.6} with step size {step:.3e} (the steps stay small; raise run.max_steps or refine the grid)"
+    )]
+    StepBudget { steps: usize, time: f64, step: f64 },
     #[error("interrupted at t = {time:.6}")]
     Interrupted { time: f64 },
 }
@@ -540,6 +546,14 @@ pub fn integrate(
             );
         }
         residual = new_residual;
+        if steps >= settings.max_steps {
+            let f = Failure::StepBudget {
+                steps,
+                time,
+                step: h,
+            };
+            return fail(y, time, residual, steps, f, problem.eqn.work(), lu(&solver));
+        }
         if observer.interrupted() {
             let f = Failure::Interrupted { time };
             return fail(y, time, residual, steps, f, problem.eqn.work(), lu(&solver));

@@ -55,6 +55,7 @@ pub fn settings(case: &Case) -> Settings {
         steady_tol: case.run.steady_tol,
         snapshot_every: case.run.snapshot_every,
         rtol: case.run.rtol,
+        max_steps: case.run.max_steps as usize,
     }
 }
 
@@ -68,7 +69,12 @@ pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
             if let Some(f) = out.failure {
                 bail!("the elastic-wall column (initial state) did not converge: {f}");
             }
-            Ok((initial::broadcast_column(&out.y, &model.grid), 0.0))
+            // quiescent: the column's residual vertical velocities (at the steady tolerance) are dropped
+            let nz = model.grid.nz;
+            Ok((
+                initial::broadcast_column(&out.y[..2 * nz], &model.grid),
+                0.0,
+            ))
         }
         Initial::File(path) => {
             let stored = read_last_state(&path)

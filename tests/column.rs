@@ -31,6 +31,7 @@ fn settings(steady_tol: f64) -> Settings {
         steady_tol,
         snapshot_every: 1e12,
         rtol: 1e-6,
+        max_steps: 100_000,
     }
 }
 

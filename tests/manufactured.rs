@@ -572,6 +572,7 @@ fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
         steady_tol: 1e-11,
         snapshot_every: 1e12,
         rtol: 1e-7,
+        max_steps: 100_000,
     };
     let out = integrate(&model, y0, 0.0, &settings, &mut Silent);
     assert!(
