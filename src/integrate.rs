@@ -286,6 +286,27 @@ impl Outcome {
     }
 }
 
+/// Where a state changes fastest relative to its own scale: the place a step-size
+/// collapse comes from, e.g. "T at (z = 24.38, r = 7.25)".
+pub fn fastest(model: &Model, y: &[f64]) -> String {
+    let g = &model.grid;
+    let mut dy = vec![0.0; y.len()];
+    model.rhs(y, &mut dy);
+    let s = model.scales(y);
+    let k = (0..y.len())
+        .filter(|&k| (dy[k] / s[k]).is_finite())
+        .max_by(|&a, &b| (dy[a] / s[a]).abs().total_cmp(&(dy[b] / s[b]).abs()))
+        .unwrap_or(0);
+    let (field, a, b) = g.locate(k);
+    let (name, z, r) = match field {
+        crate::grid::Field::Density => ("n", g.z_centre(a), g.r_centre(b)),
+        crate::grid::Field::Temperature => ("T", g.z_centre(a), g.r_centre(b)),
+        crate::grid::Field::RadialVelocity => ("u_r", g.z_centre(a), g.r_face(b)),
+        crate::grid::Field::AxialVelocity => ("u_z", g.z_face(a), g.r_centre(b)),
+    };
+    format!("{name} at (z = {z:.2}, r = {r:.2})")
+}
+
 /// Check positivity and packing of a state.
 pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
     let g = &model.grid;
@@ -481,7 +502,7 @@ pub fn integrate(
         if let Err(e) = solver.step() {
             let f = Failure::Solver {
                 time: t_now,
-                message: e.to_string(),
+                message: format!("{e}; fastest-changing unknown: {}", fastest(model, &y_now)),
             };
             return fail(
                 y_now,
