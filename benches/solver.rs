@@ -3,8 +3,8 @@
 //! - `residual/NRxNZ`: one evaluation of the right-hand side `Model::rhs::<f64>`;
 //! - `jacobian/NRxNZ`: one assembly of the sparse Jacobian by the rhs op's
 //!   `jacobian_inplace` (diffsol's colouring, one dual-number JVP per colour);
-//! - `lu/NRxNZ`: one numeric sparse LU factorization (faer, through diffsol's
-//!   `FaerSparseLU`) of the BDF iteration matrix `I - c J` with `c = h alpha = 10`, its
+//! - `lu/NRxNZ`: one numeric sparse LU factorization (faer's supernodal LU, through
+//!   `vibrobed::linear_solver::SupernodalLu`, the solver the runs use) of the BDF iteration matrix `I - c J` with `c = h alpha = 10`, its
 //!   symbolic analysis (COLAMD ordering) done once beforehand, as the BDF does;
 //! - `run/12x24`: a whole `integrate` from the initial column state to steady state.
 //!
@@ -16,7 +16,7 @@ use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
-    FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, LinearSolver, Matrix, MatrixCommon,
+    FaerContext, FaerSparseMat, FaerVec, LinearSolver, Matrix, MatrixCommon,
     NonLinearOp, NonLinearOpJacobian, OdeEquations, Op, Vector,
 };
 use std::cell::Cell;
@@ -257,7 +257,7 @@ fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
         let n = op.nstates();
         let x = V::from_slice(&s.y0, ctx);
         // symbolic analysis (ordering, elimination tree) once, as diffsol's BDF does
-        let mut lu = FaerSparseLU::<f64>::default();
+        let mut lu = vibrobed::linear_solver::SupernodalLu::default();
         lu.set_problem(&op);
         lu.set_linearisation(&op, &x, 0.0);
         // check the factorization: (I - c J) (I - c J)^-1 b = b, the product by dual JVP

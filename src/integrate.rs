@@ -8,10 +8,11 @@
 use crate::closure::packing;
 use crate::equations::Model;
 use crate::jacobian::{jvp, sparsity_pattern};
+use crate::linear_solver::SupernodalLu;
 use diffsol::{
-    ConstantOp, FaerContext, FaerSparseLU, FaerSparseMat, FaerVec, JacobianColoring, Matrix,
-    NonLinearOp, NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod,
-    Op, ParameterisedOp, UnitCallable, Vector, VectorCommon, matrix::sparsity::MatrixSparsity,
+    ConstantOp, FaerContext, FaerSparseMat, FaerVec, JacobianColoring, Matrix, NonLinearOp,
+    NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod, Op,
+    ParameterisedOp, UnitCallable, Vector, VectorCommon, matrix::sparsity::MatrixSparsity,
 };
 use std::cell::Cell;
 use std::time::Instant;
@@ -423,7 +424,7 @@ pub fn integrate(
     problem.ode_options.max_number_timesteps = usize::MAX;
     problem.ode_options.min_timestep = 1e-12;
     problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
-    let mut solver = match problem.bdf::<FaerSparseLU<f64>>() {
+    let mut solver = match problem.bdf::<SupernodalLu>() {
         Ok(s) => s,
         Err(e) => {
             return fail(
@@ -445,7 +446,7 @@ pub fn integrate(
     let mut residual = model.scaled_residual(&y0, &dy);
     let mut next_snapshot = t0;
     let mut steps = 0;
-    let lu = |s: &diffsol::Bdf<'_, Equations, FaerSparseLU<f64>>| {
+    let lu = |s: &diffsol::Bdf<'_, Equations, SupernodalLu>| {
         s.get_statistics().number_of_linear_solver_setups
     };
     let initial = if observer.snapshot_initial_state() {

@@ -15,6 +15,7 @@ pub mod grid;
 pub mod initial;
 pub mod integrate;
 pub mod jacobian;
+pub mod linear_solver;
 pub mod output;
 pub mod run;
 pub mod scalar;
