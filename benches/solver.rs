@@ -16,8 +16,8 @@ use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
-    FaerContext, FaerSparseMat, FaerVec, LinearSolver, Matrix, MatrixCommon,
-    NonLinearOp, NonLinearOpJacobian, OdeEquations, Op, Vector,
+    FaerContext, FaerSparseMat, FaerVec, LinearSolver, Matrix, MatrixCommon, NonLinearOp,
+    NonLinearOpJacobian, OdeEquations, Op, Vector,
 };
 use std::cell::Cell;
 use std::hint::black_box;

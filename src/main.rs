@@ -129,10 +129,11 @@ fn summary(report: &Report) -> ExitCode {
         )
     };
     let text = format!(
-        "{}: {status}\n  file      {}\n  residual  {:.3e} at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
+        "{}: {status}\n  file      {}\n  residual  {:.3e} (steady_tol {:.1e}) at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
         report.case_name,
         report.path.display(),
         o.residual,
+        report.steady_tol,
         o.time,
         o.steps,
         o.work.jacobian_evaluations,

@@ -25,6 +25,8 @@ pub struct RunOptions {
 /// What a run reports at the end.
 pub struct Report {
     pub case_name: String,
+    /// The case's steady-state tolerance.
+    pub steady_tol: f64,
     /// The run was solved on one radial column (elastic wall, uniform start).
     pub reduced: bool,
     pub path: PathBuf,
@@ -393,6 +395,7 @@ fn march(
     let roll = roll(&model, &outcome.y);
     Ok(Report {
         case_name: case.name.clone(),
+        steady_tol: case.run.steady_tol,
         reduced,
         path,
         outcome,
