@@ -56,14 +56,19 @@ pub fn stream_function(model: &Model, y: &[f64]) -> Array2<f64> {
     psi
 }
 
-/// The convection roll: where the stream function peaks and which way it turns.
+/// The convection roll: where the stream function peaks, which way it turns, and how fast.
 #[derive(Clone, Copy, Debug)]
 pub struct Roll {
-    /// Eye position (r*, z*), at the corner of largest |psi|.
+    /// Eye position (r*, z*): the extremum of the stream function, located to sub-cell
+    /// accuracy by a parabola through the corner values around the extreme corner.
     pub eye_r: f64,
     pub eye_z: f64,
-    /// The stream function there; positive for up at the axis and down at the wall.
+    /// The stream function at the extreme corner; positive for up at the axis and down at
+    /// the wall.
     pub psi: f64,
+    /// Angular velocity Omega* of the roll at the eye: half the azimuthal vorticity
+    /// du_r/dz - du_z/dr, interpolated from the corners; positive for the usual roll.
+    pub omega: f64,
     /// max |u| / sqrt(T) over the grid.
     pub max_speed_ratio: f64,
 }
@@ -87,6 +92,33 @@ impl Roll {
     }
 }
 
+/// Vertex offset, in units of the spacing, of the parabola through (-1, a), (0, b), (1, c);
+/// 0 when the three points do not bracket an extremum.
+fn parabola_vertex(a: f64, b: f64, c: f64) -> f64 {
+    let curvature = a - 2.0 * b + c;
+    if curvature == 0.0 {
+        return 0.0;
+    }
+    (0.5 * (a - c) / curvature).clamp(-0.5, 0.5)
+}
+
+/// Azimuthal vorticity du_r/dz - du_z/dr at the interior corners [g, f] (zero on the
+/// boundary corners, where free slip and symmetry make the shear vanish).
+pub fn vorticity(model: &Model, y: &[f64]) -> Array2<f64> {
+    let g = &model.grid;
+    let (nr, nz) = (g.nr, g.nz);
+    let fl = model.fields(y);
+    let ur = |j: usize, f: usize| fl.u_r_faces[j * (nr + 1) + f];
+    let uz = |gz: usize, i: usize| fl.u_z_faces[gz * nr + i];
+    let mut w = Array2::zeros((nz + 1, nr + 1));
+    for gz in 1..nz {
+        for f in 1..nr {
+            w[[gz, f]] = (ur(gz, f) - ur(gz - 1, f)) / g.dz - (uz(gz, f) - uz(gz, f - 1)) / g.dr;
+        }
+    }
+    w
+}
+
 pub fn roll(model: &Model, y: &[f64]) -> Roll {
     let g = &model.grid;
     let psi = stream_function(model, y);
@@ -99,11 +131,36 @@ pub fn roll(model: &Model, y: &[f64]) -> Roll {
             }
         }
     }
+    let (gz, f, v) = best;
+    let max_speed_ratio = max_speed_ratio(model, y);
+    if v == 0.0 || max_speed_ratio < AT_REST {
+        return Roll {
+            eye_r: 0.0,
+            eye_z: 0.0,
+            psi: v,
+            omega: 0.0,
+            max_speed_ratio,
+        };
+    }
+    // sub-cell: parabolas through the neighbouring corners (boundary corners hold psi = 0)
+    let dr_off = parabola_vertex(psi[[gz, f - 1]], v, psi[[gz, f + 1]]);
+    let dz_off = parabola_vertex(psi[[gz - 1, f]], v, psi[[gz + 1, f]]);
+    let eye_r = g.r_face(f) + dr_off * g.dr;
+    let eye_z = g.z_face(gz) + dz_off * g.dz;
+    // bilinear interpolation of the corner vorticity at the eye
+    let w = vorticity(model, y);
+    let (fr, fz) = (f as f64 + dr_off, gz as f64 + dz_off);
+    let (f0, g0) = (fr.floor() as usize, fz.floor() as usize);
+    let (tr, tz) = (fr - f0 as f64, fz - g0 as f64);
+    let at = |a: usize, b: usize| w[[a.min(g.nz), b.min(g.nr)]];
+    let vort = (1.0 - tz) * ((1.0 - tr) * at(g0, f0) + tr * at(g0, f0 + 1))
+        + tz * ((1.0 - tr) * at(g0 + 1, f0) + tr * at(g0 + 1, f0 + 1));
     Roll {
-        eye_r: g.r_face(best.1),
-        eye_z: g.z_face(best.0),
-        psi: best.2,
-        max_speed_ratio: max_speed_ratio(model, y),
+        eye_r,
+        eye_z,
+        psi: v,
+        omega: 0.5 * vort,
+        max_speed_ratio,
     }
 }
 

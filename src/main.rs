@@ -121,10 +121,11 @@ fn summary(report: &Report) -> ExitCode {
         )
     } else {
         format!(
-            "{} (eye near r* = {:.2}, z* = {:.2}; max |u|/sqrt(T) = {:.3})",
+            "{} (eye at r* = {:.2}, z* = {:.2}, Omega* = {:.4}; max |u|/sqrt(T) = {:.3})",
             r.direction(),
             r.eye_r,
             r.eye_z,
+            r.omega,
             r.max_speed_ratio
         )
     };

@@ -19,8 +19,9 @@
 //! - `/grid/r` (nr), `/grid/z` (nz): cell centres; `/grid/r_faces` (nr+1),
 //!   `/grid/z_faces` (nz+1): cell faces.
 //! - `/series/time`, `/series/residual`, `/series/mass`,
-//!   `/series/mean_flow_energy`: 1-D, chunked, unlimited maximum length, one
-//!   value per row appended by [`Writer::append_series`]. All four always
+//!   `/series/mean_flow_energy`, `/series/eye_r`, `/series/eye_z`,
+//!   `/series/omega`: 1-D, chunked, unlimited maximum length, one
+//!   value per row appended by [`Writer::append_series`]. All of them always
 //!   have the same length: every dataset is resized before any is written.
 //!   Their fill value is NaN, so a row cut short by a crash shows as NaN
 //!   rather than as a plausible zero.
@@ -35,7 +36,8 @@
 //!   (nz, nr), `/steady/u_r_faces` (nz, nr+1), `/steady/u_z_faces` (nz+1, nr):
 //!   the final state, written by [`Writer::write_steady`], with attributes
 //!   `converged` (`u8`, 1 or 0), `residual` (f64), `time` (f64), `steps`
-//!   (`u64`), `wall_seconds` (f64) and `reason` (string: why the run stopped,
+//!   (`u64`), `wall_seconds` (f64), `eye_r`, `eye_z`, `omega` (f64: the roll's
+//!   eye and angular velocity there) and `reason` (string: why the run stopped,
 //!   `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
 //!   overwritten), so `/steady` is complete only when all six attributes are
@@ -66,15 +68,26 @@ use ndarray::Array2;
 /// Version of the file layout described in the module documentation.
 pub const FORMAT_VERSION: &str = "1";
 
-const SERIES: [&str; 4] = ["time", "residual", "mass", "mean_flow_energy"];
+const SERIES: [&str; 7] = [
+    "time",
+    "residual",
+    "mass",
+    "mean_flow_energy",
+    "eye_r",
+    "eye_z",
+    "omega",
+];
 const SNAPSHOT_FIELDS: [&str; 4] = ["eta", "T", "u_r", "u_z"];
 const STEADY_FIELDS: [&str; 7] = ["eta", "T", "P", "u_r", "u_z", "u_r_faces", "u_z_faces"];
-const STEADY_ATTRS: [&str; 6] = [
+const STEADY_ATTRS: [&str; 9] = [
     "converged",
     "residual",
     "time",
     "steps",
     "wall_seconds",
+    "eye_r",
+    "eye_z",
+    "omega",
     "reason",
 ];
 /// Rows per chunk of the `/series` datasets (4 KiB chunks).
@@ -178,6 +191,10 @@ pub struct SeriesRow {
     pub residual: f64,
     pub mass: f64,
     pub mean_flow_energy: f64,
+    /// Roll eye position (r*, z*) and angular velocity Omega* there (NaN-free: 0 at rest).
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
 }
 
 /// How a run ended; stored as attributes of `/steady`.
@@ -188,6 +205,10 @@ pub struct SteadyInfo {
     pub time: f64,
     pub steps: u64,
     pub wall_seconds: f64,
+    /// Roll eye (r*, z*) and angular velocity Omega* at it.
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
     /// Why the run stopped: "steady state reached", or the failure.
     pub reason: String,
 }
@@ -198,7 +219,7 @@ pub struct Writer {
     file: File,
     nr: usize,
     nz: usize,
-    series: [Dataset; 4],
+    series: [Dataset; 7],
     n_series: usize,
     snapshot_time: Dataset,
     snapshot_fields: [Dataset; 4],
@@ -484,12 +505,12 @@ impl Writer {
             file.dataset(&format!("{group}/{name}"))
                 .map_err(|_| not_vibrobed(path, format!("no /{group}/{name}")))
         };
-        let series = [
-            open("series", SERIES[0])?,
-            open("series", SERIES[1])?,
-            open("series", SERIES[2])?,
-            open("series", SERIES[3])?,
-        ];
+        let series: [Dataset; 7] = SERIES
+            .iter()
+            .map(|name| open("series", name))
+            .collect::<Result<Vec<_>, _>>()?
+            .try_into()
+            .expect("one dataset per series name");
         // a kill during an append can leave one dataset a row longer: keep the common rows
         let n_series = series.iter().map(|d| d.shape()[0]).min().unwrap_or(0);
         let snapshot_time = open("snapshots", "time")?;
@@ -527,7 +548,15 @@ impl Writer {
     /// Appends one row to every `/series` dataset and flushes the file.
     pub fn append_series(&mut self, row: &SeriesRow) -> Result<(), OutputError> {
         let i = self.n_series;
-        let values = [row.time, row.residual, row.mass, row.mean_flow_energy];
+        let values = [
+            row.time,
+            row.residual,
+            row.mass,
+            row.mean_flow_energy,
+            row.eye_r,
+            row.eye_z,
+            row.omega,
+        ];
         // Resize all first so the four lengths stay equal; if a write fails the
         // next append resizes to the same length and overwrites this row.
         for (ds, name) in self.series.iter().zip(SERIES) {
@@ -646,6 +675,9 @@ impl Writer {
         write_scalar_attr(&group, path, "time", &info.time)?;
         write_scalar_attr(&group, path, "steps", &info.steps)?;
         write_scalar_attr(&group, path, "wall_seconds", &info.wall_seconds)?;
+        write_scalar_attr(&group, path, "eye_r", &info.eye_r)?;
+        write_scalar_attr(&group, path, "eye_z", &info.eye_z)?;
+        write_scalar_attr(&group, path, "omega", &info.omega)?;
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, "reason", &reason)?;
         self.flush()
@@ -1237,6 +1269,9 @@ mod tests {
             residual: 10f64.powi(-(i as i32)),
             mass: 1.0 + i as f64,
             mean_flow_energy: 0.1 * i as f64,
+            eye_r: 1.0,
+            eye_z: 2.0,
+            omega: 0.01 * i as f64,
         }
     }
 
@@ -1247,6 +1282,9 @@ mod tests {
             time: 12.5,
             steps: 1234,
             wall_seconds: 3.25,
+            eye_r: 10.5,
+            eye_z: 3.5,
+            omega: 0.02,
             reason: "steady state reached".into(),
         }
     }
@@ -1330,7 +1368,10 @@ mod tests {
                     "time" => r.time,
                     "residual" => r.residual,
                     "mass" => r.mass,
-                    _ => r.mean_flow_energy,
+                    "mean_flow_energy" => r.mean_flow_energy,
+                    "eye_r" => r.eye_r,
+                    "eye_z" => r.eye_z,
+                    _ => r.omega,
                 })
                 .collect();
             assert_eq!(ds.read_raw::<f64>().unwrap(), expected, "{name}");
@@ -1422,6 +1463,9 @@ mod tests {
             time: 3.0,
             steps: 7,
             wall_seconds: 0.5,
+            eye_r: 0.0,
+            eye_z: 0.0,
+            omega: 0.0,
             reason: "solver diverged: NaN in T".into(),
         };
         w.write_steady(&second, &failed).unwrap();

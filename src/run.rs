@@ -148,11 +148,15 @@ const BAR_LENGTH: u64 = 1000;
 impl Observer for RunObserver<'_> {
     fn step(&mut self, info: &StepInfo, y: &[f64]) -> Result<()> {
         let y = &*self.full(y);
+        let r = roll(self.model, y);
         self.writer.append_series(&SeriesRow {
             time: info.time,
             residual: info.residual,
             mass: self.model.particles(y),
             mean_flow_energy: mean_flow_energy(self.model, y),
+            eye_r: r.eye_r,
+            eye_z: r.eye_z,
+            omega: r.omega,
         })?;
         // progress: log10 of the residual, from the first one toward the tolerance
         let lr = info.residual.max(1e-300).log10();
@@ -377,6 +381,7 @@ fn march(
         None => "steady state reached".to_string(),
         Some(f) => f.to_string(),
     };
+    let roll = roll(&model, &outcome.y);
     writer
         .write_steady(
             &field_set(&model, &outcome.y),
@@ -386,13 +391,15 @@ fn march(
                 time: outcome.time,
                 steps: outcome.steps as u64,
                 wall_seconds: outcome.wall_seconds,
+                eye_r: roll.eye_r,
+                eye_z: roll.eye_z,
+                omega: roll.omega,
                 reason,
             },
         )
         .map_err(|e| runtime(e.into()))?;
     let path = writer.path().to_path_buf();
     writer.finish().map_err(|e| runtime(e.into()))?;
-    let roll = roll(&model, &outcome.y);
     Ok(Report {
         case_name: case.name.clone(),
         steady_tol: case.run.steady_tol,

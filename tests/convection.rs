@@ -92,3 +92,45 @@ fn column_initial_state_is_uniform_and_at_rest() {
     assert_eq!(col.grid.nr, 1);
     assert_eq!(col.physics.restitution_wall, 1.0);
 }
+
+/// The paper's trend (its Figs 9-10, 13): a larger base amplitude weakens the roll's
+/// angular velocity and lifts its eye; the roll keeps its sense.
+#[test]
+fn larger_amplitude_weakens_the_roll_and_lifts_the_eye() {
+    let roll_at = |vb: f64| {
+        let case = Case::load(
+            Path::new("cases/paper-vb1.14.toml"),
+            &[format!("drive.vb={vb}")],
+        )
+        .unwrap();
+        let model = run::model_of(&case);
+        let (y0, t0) = run::initial_state(&case, &model).unwrap();
+        let out = integrate(
+            &model,
+            y0,
+            t0,
+            &run::settings(&case),
+            &mut vibrobed::integrate::Silent,
+        );
+        assert!(out.converged(), "Vb = {vb}: {:?}", out.failure);
+        diagnostics::roll(&model, &out.y)
+    };
+    let (low, high) = (roll_at(1.14), roll_at(1.54));
+    eprintln!("Vb 1.14: {low:?}\nVb 1.54: {high:?}");
+    assert!(
+        low.omega > 0.0 && high.omega > 0.0,
+        "the usual sense has Omega* > 0"
+    );
+    assert!(
+        high.omega < low.omega,
+        "Omega* {} at 1.54 vs {} at 1.14",
+        high.omega,
+        low.omega
+    );
+    assert!(
+        high.eye_z > low.eye_z,
+        "eye at z = {} vs {}",
+        high.eye_z,
+        low.eye_z
+    );
+}
