@@ -9,6 +9,7 @@
 pub mod boundary;
 pub mod case;
 pub mod closure;
+pub mod convergence;
 pub mod diagnostics;
 pub mod equations;
 pub mod grid;

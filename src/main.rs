@@ -43,6 +43,24 @@ enum Command {
     },
     /// Print a summary of an output file.
     Info { file: PathBuf },
+    /// Grid and tolerance convergence: cost and error of each answer against the
+    /// Richardson-extrapolated one; writes output/<case>-convergence.csv and .md.
+    Convergence {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Grids, each twice as fine as the one before, e.g. 8x16,16x32,32x64.
+        #[arg(long, value_delimiter = ',', default_value = "6x12,12x24,24x48")]
+        grids: Vec<String>,
+        /// Integrator tolerances to try on the finest grid but one, e.g. 1e-4,1e-6.
+        #[arg(long, value_delimiter = ',')]
+        rtol: Vec<f64>,
+        /// Runs at once (each is single-threaded; memory grows with the finest grid).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Override a case key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -93,6 +111,13 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Convergence {
+            case,
+            grids,
+            rtol,
+            jobs,
+            sets,
+        } => convergence(&case, &grids, &rtol, jobs, &sets),
         Command::Info { file } => match vibrobed::output::info(&file) {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");
@@ -169,4 +194,62 @@ fn peak_memory() -> String {
         })
         .map(|kb| format!("{:.0} MiB", kb / 1024.0))
         .unwrap_or_else(|| "unknown".into())
+}
+
+/// `vibrobed convergence`: run the study and write its tables.
+fn convergence(
+    case: &std::path::Path,
+    grids: &[String],
+    rtols: &[f64],
+    jobs: usize,
+    sets: &[String],
+) -> ExitCode {
+    let case = match Case::load(case, sets) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut parsed = Vec::new();
+    for g in grids {
+        match g
+            .split_once('x')
+            .and_then(|(a, b)| Some((a.trim().parse().ok()?, b.trim().parse().ok()?)))
+        {
+            Some((nr, nz)) if nr >= 2 && nz >= 2 => parsed.push((nr, nz)),
+            _ => {
+                eprintln!("error: --grids {g}: expected NRxNZ with both >= 2, e.g. 8x16");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let study = match vibrobed::convergence::study(&case, &parsed, rtols, jobs) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return ExitCode::from(if e.to_string().starts_with("--grids") {
+                2
+            } else {
+                1
+            });
+        }
+    };
+    let dir = std::path::Path::new("output");
+    let csv = dir.join(format!("{}-convergence.csv", case.name));
+    let md = dir.join(format!("{}-convergence.md", case.name));
+    let markdown = study.markdown(&case.name);
+    for (path, text) in [(&csv, study.csv()), (&md, markdown.clone())] {
+        if let Err(e) = std::fs::write(path, text) {
+            eprintln!("error: cannot write {}: {e}", path.display());
+            return ExitCode::from(1);
+        }
+    }
+    let _ = write!(
+        std::io::stdout(),
+        "{markdown}\nwritten: {} and {}\n",
+        csv.display(),
+        md.display()
+    );
+    ExitCode::SUCCESS
 }

@@ -1,0 +1,287 @@
+//! Grid and tolerance convergence of a case: run it on a sequence of grids (each twice as
+//! fine as the one before) and at several integrator tolerances, and report the cost and
+//! the error of every answer against the Richardson-extrapolated one.
+//!
+//! Scalars (eye position, Omega*, max |u| / sqrt(T)) are extrapolated from the two finest
+//! grids with the order observed on the three finest (or 2, the discretization's order, if
+//! fewer grids or an unclear order). Fields (eta, T) are compared on each grid's cells
+//! with the finest two grids restricted to it (cell averages of the nested finer cells),
+//! extrapolated with order 2.
+
+use crate::case::Case;
+use crate::diagnostics::{max_speed_ratio, roll};
+use crate::equations::Model;
+use crate::integrate::{Silent, integrate};
+use crate::run::{initial_state, model_of, settings};
+use anyhow::{Result, bail};
+use rayon::prelude::*;
+use std::fmt::Write;
+use std::time::Instant;
+
+/// One run of the study.
+#[derive(Clone, Debug)]
+pub struct Point {
+    pub nr: usize,
+    pub nz: usize,
+    pub rtol: f64,
+    pub unknowns: usize,
+    pub converged: bool,
+    pub steps: usize,
+    pub jacobians: usize,
+    pub factorizations: usize,
+    pub wall_seconds: f64,
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
+    pub max_speed: f64,
+    /// Cell-centred eta and T, [j * nr + i].
+    pub eta: Vec<f64>,
+    pub temperature: Vec<f64>,
+}
+
+fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
+    let sets = [
+        format!("grid.nr={nr}"),
+        format!("grid.nz={nz}"),
+        format!("run.rtol={rtol}"),
+    ];
+    let mut table: toml::Table = toml::from_str(&case.to_toml())?;
+    crate::case::apply_overrides(&mut table, &sets)?;
+    let text = toml::to_string(&table)?;
+    let case = Case::from_toml(&text, "convergence", &case.name, &[])?;
+    let start = Instant::now();
+    let model: Model = model_of(&case);
+    let (y0, t0) = initial_state(&case, &model)?;
+    let out = integrate(&model, y0, t0, &settings(&case), &mut Silent);
+    let wall = start.elapsed().as_secs_f64();
+    let r = roll(&model, &out.y);
+    let g = &model.grid;
+    let eta = (0..g.cells())
+        .map(|c| crate::closure::packing(model.effective_density(out.y[c])))
+        .collect();
+    let temperature = out.y[g.cells()..2 * g.cells()].to_vec();
+    Ok(Point {
+        nr,
+        nz,
+        rtol,
+        unknowns: g.unknowns(),
+        converged: out.converged(),
+        steps: out.steps,
+        jacobians: out.work.jacobian_evaluations,
+        factorizations: out.lu_factorizations,
+        wall_seconds: wall,
+        eye_r: r.eye_r,
+        eye_z: r.eye_z,
+        omega: r.omega,
+        max_speed: max_speed_ratio(&model, &out.y),
+        eta,
+        temperature,
+    })
+}
+
+/// Cell averages of a field on a grid `factor` times finer in each direction.
+fn restrict(fine: &[f64], nr_fine: usize, factor: usize, nr: usize, nz: usize) -> Vec<f64> {
+    let mut out = vec![0.0; nr * nz];
+    for j in 0..nz {
+        for i in 0..nr {
+            let mut s = 0.0;
+            let mut w = 0.0;
+            for a in 0..factor {
+                for b in 0..factor {
+                    let (jf, if_) = (j * factor + a, i * factor + b);
+                    // annular cells: weight by the fine cell's radius
+                    let r = if_ as f64 + 0.5;
+                    s += r * fine[jf * nr_fine + if_];
+                    w += r;
+                }
+            }
+            out[j * nr + i] = s / w;
+        }
+    }
+    out
+}
+
+/// Relative L2 difference (volume-weighted by radius) of two fields on an nr x nz grid.
+fn l2(a: &[f64], b: &[f64], nr: usize) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        let r = (k % nr) as f64 + 0.5;
+        num += r * (x - y).powi(2);
+        den += r * y.powi(2);
+    }
+    (num / den).sqrt()
+}
+
+/// The study's result.
+pub struct Study {
+    pub points: Vec<Point>,
+    /// Extrapolated eye_r, eye_z, omega, max_speed and the order used for each.
+    pub exact: [f64; 4],
+    pub order: [f64; 4],
+    /// Per grid point (same order as `points`), errors of the scalars and of eta, T.
+    pub errors: Vec<[f64; 6]>,
+}
+
+fn scalars(p: &Point) -> [f64; 4] {
+    [p.eye_r, p.eye_z, p.omega, p.max_speed]
+}
+
+/// Run the grids (at the case's rtol) and the tolerances (at the finest grid but one).
+pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) -> Result<Study> {
+    if grids.len() < 2 {
+        bail!("--grids: at least two grids are needed for an error estimate");
+    }
+    for w in grids.windows(2) {
+        if w[1].0 != 2 * w[0].0 || w[1].1 != 2 * w[0].1 {
+            bail!(
+                "--grids: each grid must be twice as fine as the one before ({}x{} then {}x{})",
+                w[0].0,
+                w[0].1,
+                w[1].0,
+                w[1].1
+            );
+        }
+    }
+    let base = grids[grids.len().saturating_sub(2)];
+    let mut specs: Vec<(usize, usize, f64)> =
+        grids.iter().map(|&(r, z)| (r, z, case.run.rtol)).collect();
+    specs.extend(rtols.iter().map(|&t| (base.0, base.1, t)));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()?;
+    let points: Vec<Point> = pool.install(|| {
+        specs
+            .par_iter()
+            .map(|&(r, z, t)| run_point(case, r, z, t))
+            .collect::<Result<Vec<_>>>()
+    })?;
+    let ng = grids.len();
+    let (f1, f2) = (scalars(&points[ng - 1]), scalars(&points[ng - 2]));
+    let mut exact = [0.0; 4];
+    let mut order = [2.0; 4];
+    for q in 0..4 {
+        if ng >= 3 {
+            let f3 = scalars(&points[ng - 3])[q];
+            let ratio = (f3 - f2[q]) / (f2[q] - f1[q]);
+            if ratio.is_finite() && ratio > 1.0 {
+                order[q] = ratio.log2().clamp(0.5, 4.0);
+            }
+        }
+        exact[q] = f1[q] + (f1[q] - f2[q]) / (2f64.powf(order[q]) - 1.0);
+    }
+    let (fine, medium) = (&points[ng - 1], &points[ng - 2]);
+    let errors = points
+        .iter()
+        .map(|p| {
+            let mut e = [0.0; 6];
+            for q in 0..4 {
+                e[q] = ((scalars(p)[q] - exact[q]) / exact[q]).abs();
+            }
+            for (k, (pf, mf, pp)) in [
+                (&fine.eta, &medium.eta, &p.eta),
+                (&fine.temperature, &medium.temperature, &p.temperature),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if p.nr > fine.nr || fine.nr % p.nr != 0 {
+                    e[4 + k] = f64::NAN;
+                    continue;
+                }
+                if p.nr == fine.nr && p.nz == fine.nz {
+                    // the finest grid: its error estimate |fine - medium| / 3 on the medium cells
+                    let a = restrict(pf, fine.nr, 2, medium.nr, medium.nz);
+                    let ext: Vec<f64> = a.iter().zip(mf).map(|(x, y)| x + (x - y) / 3.0).collect();
+                    e[4 + k] = l2(&a, &ext, medium.nr);
+                    continue;
+                }
+                let a = restrict(pf, fine.nr, fine.nr / p.nr, p.nr, p.nz);
+                let b = restrict(mf, medium.nr, medium.nr / p.nr, p.nr, p.nz);
+                let ext: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + (x - y) / 3.0).collect();
+                e[4 + k] = l2(pp, &ext, p.nr);
+            }
+            e
+        })
+        .collect();
+    Ok(Study {
+        points,
+        exact,
+        order,
+        errors,
+    })
+}
+
+impl Study {
+    /// CSV: one row per run.
+    pub fn csv(&self) -> String {
+        let mut s = String::from(
+            "nr,nz,rtol,unknowns,converged,steps,jacobians,lu_factorizations,wall_seconds,eye_r,eye_z,omega,max_u_over_sqrt_t,err_eye_r,err_eye_z,err_omega,err_max_u,err_l2_eta,err_l2_T\n",
+        );
+        for (p, e) in self.points.iter().zip(&self.errors) {
+            let _ = writeln!(
+                s,
+                "{},{},{:e},{},{},{},{},{},{:.4},{:.6},{:.6},{:.6e},{:.6e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e}",
+                p.nr,
+                p.nz,
+                p.rtol,
+                p.unknowns,
+                p.converged as u8,
+                p.steps,
+                p.jacobians,
+                p.factorizations,
+                p.wall_seconds,
+                p.eye_r,
+                p.eye_z,
+                p.omega,
+                p.max_speed,
+                e[0],
+                e[1],
+                e[2],
+                e[3],
+                e[4],
+                e[5]
+            );
+        }
+        s
+    }
+
+    /// Markdown table with the extrapolated values and observed orders.
+    pub fn markdown(&self, case: &str) -> String {
+        let mut s = format!("# Convergence of {case}\n\n");
+        let _ = writeln!(
+            s,
+            "Richardson-extrapolated: eye r* = {:.4}, z* = {:.4}, Omega* = {:.5}, max |u|/sqrt(T) = {:.4} (orders {:.2}, {:.2}, {:.2}, {:.2}).\n",
+            self.exact[0],
+            self.exact[1],
+            self.exact[2],
+            self.exact[3],
+            self.order[0],
+            self.order[1],
+            self.order[2],
+            self.order[3]
+        );
+        s.push_str("| grid | rtol | unknowns | steps | Jacobians | LUs | wall s | err eye r | err eye z | err Omega | err max u | L2 eta | L2 T |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for (p, e) in self.points.iter().zip(&self.errors) {
+            let _ = writeln!(
+                s,
+                "| {}x{} | {:.0e} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                p.nr,
+                p.nz,
+                p.rtol,
+                p.unknowns,
+                p.steps,
+                p.jacobians,
+                p.factorizations,
+                p.wall_seconds,
+                e[0],
+                e[1],
+                e[2],
+                e[3],
+                e[4],
+                e[5]
+            );
+        }
+        s
+    }
+}
