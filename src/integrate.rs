@@ -263,6 +263,8 @@ pub enum Failure {
         "step budget exhausted: {steps} steps reached t = {time:.6} with step size {step:.3e} (the steps stay small; raise run.max_steps or refine the grid)"
     )]
     StepBudget { steps: usize, time: f64, step: f64 },
+    #[error("Newton's method failed: {0}")]
+    Newton(String),
     #[error("interrupted at t = {time:.6}")]
     Interrupted { time: f64 },
 }

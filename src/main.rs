@@ -40,6 +40,10 @@ enum Command {
         /// Overwrite an existing output file.
         #[arg(long)]
         force: bool,
+        /// How to find the steady state: march in time (bdf) or solve the steady equations
+        /// directly (newton, the baseline).
+        #[arg(long, value_enum, default_value = "bdf")]
+        method: vibrobed::run::Method,
     },
     /// Print a summary of an output file.
     Info { file: PathBuf },
@@ -73,6 +77,7 @@ fn main() -> ExitCode {
             sets,
             quiet,
             force,
+            method,
         } => {
             // Ctrl-C: finish the current step, write the state, mark the file not converged
             let _ = ctrlc::set_handler(|| {
@@ -95,6 +100,7 @@ fn main() -> ExitCode {
                             output,
                             force,
                             quiet,
+                            method,
                         },
                     )
                 }

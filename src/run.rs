@@ -20,6 +20,18 @@ pub struct RunOptions {
     pub output: PathBuf,
     pub force: bool,
     pub quiet: bool,
+    pub method: Method,
+}
+
+/// How the steady state is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// March the unsteady equations in time with BDF until they stop changing.
+    Bdf,
+    /// Solve the discrete steady equations directly by Newton's method (with the mass
+    /// constraint), from the same initial state: the baseline the time march is measured
+    /// against.
+    Newton,
 }
 
 /// What a run reports at the end.
@@ -277,7 +289,70 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
     })?;
     let writer = Writer::create(&opts.output, opts.force, &meta(case, &model.grid))
         .map_err(|e| RunError::Input(e.into()))?;
-    march(case, model, writer, y0, t0, opts.quiet, false, start)
+    match opts.method {
+        Method::Bdf => march(case, model, writer, y0, t0, opts.quiet, false, start),
+        Method::Newton => newton(case, model, writer, y0, t0, start),
+    }
+}
+
+/// `--method newton`: the initial state as the first snapshot, Newton's steady state as the
+/// last snapshot, one series row, and /steady.
+fn newton(
+    case: &Case,
+    model: Model,
+    mut writer: Writer,
+    y0: Vec<f64>,
+    t0: f64,
+    start: std::time::Instant,
+) -> Result<Report, RunError> {
+    let runtime = |e: anyhow::Error| RunError::Runtime(e);
+    writer
+        .write_snapshot(t0, &field_set(&model, &y0))
+        .map_err(|e| runtime(e.into()))?;
+    let mut opts = crate::newton::NewtonOptions::new(case.bed.particles);
+    opts.tol = case.run.steady_tol;
+    let n = crate::newton::solve_steady(&model, &y0, &opts);
+    let failure = n.failure.clone().map(crate::integrate::Failure::Newton);
+    let y = if failure.is_none() {
+        n.y.clone()
+    } else {
+        y0.clone()
+    };
+    let outcome = Outcome {
+        y,
+        time: t0,
+        residual: n.residual,
+        steps: n.iterations,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        work: crate::integrate::Work {
+            rhs_evaluations: 0,
+            jacobian_evaluations: n.jacobians,
+        },
+        lu_factorizations: n.factorizations,
+        failure,
+    };
+    let r = roll(&model, &outcome.y);
+    if outcome.converged() {
+        writer
+            .write_snapshot(t0, &field_set(&model, &outcome.y))
+            .map_err(|e| runtime(e.into()))?;
+    }
+    writer
+        .append_series(&SeriesRow {
+            time: t0,
+            residual: if outcome.residual.is_finite() {
+                outcome.residual
+            } else {
+                0.0
+            },
+            mass: model.particles(&outcome.y),
+            mean_flow_energy: mean_flow_energy(&model, &outcome.y),
+            eye_r: r.eye_r,
+            eye_z: r.eye_z,
+            omega: r.omega,
+        })
+        .map_err(|e| runtime(e.into()))?;
+    finish(case, model, writer, outcome, false)
 }
 
 /// Continue a killed or interrupted run from the last state its file holds, appending to
@@ -347,7 +422,6 @@ fn march(
     resumed: bool,
     start: std::time::Instant,
 ) -> Result<Report, RunError> {
-    let runtime = |e: anyhow::Error| RunError::Runtime(e);
     let bar = progress_bar(quiet, case.run.steady_tol);
     // model only what the case needs: an elastic wall keeps a uniform bed uniform
     let column = (case.run.reduce && model.physics.restitution_wall == 1.0)
@@ -377,17 +451,34 @@ fn march(
     bar.finish_and_clear();
     // the whole run, initial column included
     outcome.wall_seconds = start.elapsed().as_secs_f64();
+    finish(case, model, writer, outcome, reduced)
+}
+
+/// Write /steady and close the file.
+fn finish(
+    case: &Case,
+    model: Model,
+    mut writer: Writer,
+    outcome: Outcome,
+    reduced: bool,
+) -> Result<Report, RunError> {
+    let runtime = |e: anyhow::Error| RunError::Runtime(e);
     let reason = match &outcome.failure {
         None => "steady state reached".to_string(),
         Some(f) => f.to_string(),
     };
     let roll = roll(&model, &outcome.y);
+    let residual = if outcome.residual.is_finite() {
+        outcome.residual
+    } else {
+        0.0
+    };
     writer
         .write_steady(
             &field_set(&model, &outcome.y),
             &SteadyInfo {
                 converged: outcome.converged(),
-                residual: outcome.residual,
+                residual,
                 time: outcome.time,
                 steps: outcome.steps as u64,
                 wall_seconds: outcome.wall_seconds,

@@ -138,6 +138,7 @@ fn elastic_wall_run_on_one_column_matches_the_full_grid() {
                 output,
                 force: false,
                 quiet: true,
+                method: vibrobed::run::Method::Bdf,
             },
         )
         .unwrap();

@@ -1,0 +1,449 @@
+//! The steady state solved directly: Newton's method on the discrete steady equations
+//! f(y) = 0, with the same right-hand side and the same exact (dual-number) Jacobian as
+//! the time march, as a baseline for `vibrobed run --method newton`.
+//!
+//! f(y) = 0 alone is singular: the continuity rows are conservative, so
+//! sum_i V_i f_{n,i} = 0 identically (V_i the cell volume over 2 pi), the Jacobian has that
+//! left null vector, and the particle number is not fixed by f = 0 (the time march fixes it
+//! by conserving the initial one). Here the continuity row of the first cell (j, i) = (0, 0)
+//! is replaced by the mass constraint
+//!
+//!   F_0(y) = (2 pi sum_cells V n - N) / (2 pi V_0) = 0,
+//!
+//! divided by V_0 like the finite-volume row it replaces; its Jacobian row is dense over
+//! the density unknowns, with entries V_i / V_0. The dropped row is implied by the others:
+//! f_{n,0} = -sum_{i != 0} V_i f_{n,i} / V_0, so F = 0 is f = 0 at N particles.
+//!
+//! Each iteration assembles the sparse Jacobian of f at the iterate, one dual-number JVP per
+//! colour of a greedy column colouring of the stencil pattern (diffsol's, as the time march
+//! uses), overwrites the constraint row, factorizes it with faer's supernodal sparse LU
+//! (symbolic analysis once) and takes the Newton step with a backtracking line search on
+//! the scaled residual: halve the step until the residual decreases, at most
+//! [`MAX_HALVINGS`] times, rejecting steps that leave the physical states
+//! ([`check_state`]).
+
+use crate::equations::Model;
+use crate::integrate::check_state;
+use crate::jacobian::{jvp, sparsity_pattern};
+use diffsol::jacobian::coloring::nonzeros2graph;
+use diffsol::jacobian::greedy_coloring::color_graph_greedy;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::lu::{LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par};
+use std::f64::consts::PI;
+use std::time::Instant;
+
+/// Most halvings of a Newton step before the line search gives up.
+pub const MAX_HALVINGS: usize = 10;
+
+/// Relative error of the particle number below which the mass constraint counts as held.
+pub const MASS_TOL: f64 = 1e-12;
+
+/// Sufficient decrease of the line search: accept a step length `lambda` when the merit
+/// falls to at most (1 - ARMIJO lambda) of its value.
+const ARMIJO: f64 = 1e-4;
+
+/// Settings of one Newton solve.
+#[derive(Clone, Debug)]
+pub struct NewtonOptions {
+    /// Converged when `Model::scaled_residual` of f falls below this (and the particle
+    /// number holds to [`MASS_TOL`]).
+    pub tol: f64,
+    /// Most Newton iterations (Jacobians) before the solve stops as failed.
+    pub max_iterations: usize,
+    /// The particle number N the steady state holds.
+    pub particles: f64,
+}
+
+impl NewtonOptions {
+    /// Tolerance 1e-8 (the default `run.steady_tol`), at most 50 iterations.
+    pub fn new(particles: f64) -> Self {
+        Self {
+            tol: 1e-8,
+            max_iterations: 50,
+            particles,
+        }
+    }
+}
+
+/// The end of a Newton solve.
+#[derive(Clone, Debug)]
+pub struct NewtonOutcome {
+    /// The last accepted iterate (the steady state when converged).
+    pub y: Vec<f64>,
+    /// `Model::scaled_residual` of f at `y`.
+    pub residual: f64,
+    /// Newton steps taken (accepted).
+    pub iterations: usize,
+    /// Jacobian assemblies.
+    pub jacobians: usize,
+    /// Numeric LU factorizations.
+    pub factorizations: usize,
+    pub wall_seconds: f64,
+    /// `None` when converged; otherwise why the solve stopped.
+    pub failure: Option<String>,
+}
+
+impl NewtonOutcome {
+    pub fn converged(&self) -> bool {
+        self.failure.is_none()
+    }
+}
+
+/// The constrained steady system F(y) = 0 and its sparse Jacobian.
+struct SteadySystem<'a> {
+    model: &'a Model,
+    particles: f64,
+    /// The continuity row replaced by the mass constraint.
+    row: usize,
+    /// Columns of each colour: no two share a row of the Jacobian (the constraint row
+    /// excepted, which is not computed by JVPs).
+    colours: Vec<Vec<usize>>,
+    /// Pattern of J_F in compressed columns: that of J_f without its row `row`, plus the
+    /// dense constraint row over the density columns.
+    symbolic: SymbolicSparseColMat<usize>,
+    values: Vec<f64>,
+    lu: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factor_scratch: MemBuffer,
+    solve_scratch: MemBuffer,
+}
+
+impl<'a> SteadySystem<'a> {
+    fn new(model: &'a Model, particles: f64) -> Result<Self, String> {
+        let g = &model.grid;
+        let n = g.unknowns();
+        let cells = g.cells();
+        let row = g.n_index(0, 0);
+        let mut pattern: Vec<(usize, usize)> = sparsity_pattern(model)
+            .into_iter()
+            .filter(|&(r, _)| r != row)
+            .collect();
+        // colour the JVP-computed part only: the dense row would give every density column
+        // a colour of its own
+        let colour_of = color_graph_greedy(&nonzeros2graph(&pattern, n));
+        let ncolours = colour_of.iter().copied().max().unwrap_or(0);
+        let mut colours = vec![Vec::new(); ncolours];
+        for (col, &c) in colour_of.iter().enumerate() {
+            // diffsol's colours start at 1
+            colours[c - 1].push(col);
+        }
+        pattern.extend((0..cells).map(|c| (row, c)));
+        pattern.sort_unstable_by_key(|&(r, c)| (c, r));
+        pattern.dedup();
+        let mut col_ptr = vec![0usize; n + 1];
+        for &(_, c) in &pattern {
+            col_ptr[c + 1] += 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let row_idx: Vec<usize> = pattern.iter().map(|&(r, _)| r).collect();
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let lu = factorize_symbolic_lu(symbolic.as_ref(), params)
+            .map_err(|e| format!("symbolic LU of the Jacobian pattern failed: {e:?}"))?;
+        let factor_scratch =
+            MemBuffer::new(lu.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
+        let solve_scratch = MemBuffer::new(lu.solve_in_place_scratch::<f64>(1, Par::Seq));
+        let values = vec![0.0; pattern.len()];
+        Ok(Self {
+            model,
+            particles,
+            row,
+            colours,
+            symbolic,
+            values,
+            lu,
+            numeric: NumericLu::new(),
+            factor_scratch,
+            solve_scratch,
+        })
+    }
+
+    /// Relative error of the particle number.
+    fn mass_error(&self, y: &[f64]) -> f64 {
+        (self.model.particles(y) - self.particles).abs() / self.particles
+    }
+
+    /// The constraint row's value: (2 pi sum V n - N) / (2 pi V_0).
+    fn constraint(&self, y: &[f64]) -> f64 {
+        (self.model.particles(y) - self.particles) / (2.0 * PI * self.model.grid.volume(0))
+    }
+
+    /// Assemble J_F at `y` into `values`.
+    fn assemble(&mut self, y: &[f64]) {
+        let g = &self.model.grid;
+        let n = y.len();
+        let col_ptr = self.symbolic.col_ptr();
+        let row_idx = self.symbolic.row_idx();
+        let mut seed = vec![0.0; n];
+        let mut out = vec![0.0; n];
+        for cols in &self.colours {
+            for &c in cols {
+                seed[c] = 1.0;
+            }
+            jvp(self.model, y, &seed, &mut out);
+            for &c in cols {
+                seed[c] = 0.0;
+                let entries = col_ptr[c]..col_ptr[c + 1];
+                let rows = &row_idx[entries.clone()];
+                for (&r, v) in rows.iter().zip(&mut self.values[entries]) {
+                    if r != self.row {
+                        *v = out[r];
+                    }
+                }
+            }
+        }
+        // the constraint row: d F_0 / d n_(j,i) = V_i / V_0 (cell (j, i) is unknown j nr + i)
+        let v0 = g.volume(0);
+        for c in 0..g.cells() {
+            let p =
+                col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].partition_point(|&r| r < self.row);
+            debug_assert_eq!(row_idx[p], self.row);
+            self.values[p] = g.volume(c % g.nr) / v0;
+        }
+    }
+
+    /// Factorize the assembled matrix and overwrite `b` with J_F^{-1} b.
+    fn factorize_and_solve(&mut self, b: &mut [f64]) -> Result<(), String> {
+        let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
+        let lu = self
+            .lu
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                a,
+                Par::Seq,
+                MemStack::new(&mut self.factor_scratch),
+                Default::default(),
+            )
+            .map_err(|e| format!("the Jacobian is singular (sparse LU: {e:?})"))?;
+        let n = b.len();
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(b, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.solve_scratch),
+        );
+        if let Some(k) = b.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "the Jacobian is numerically singular: the Newton step is not finite (unknown {k})"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A state's residual and merit.
+struct Eval {
+    f: Vec<f64>,
+    residual: f64,
+    mass_error: f64,
+}
+
+impl Eval {
+    fn new(sys: &SteadySystem, y: &[f64]) -> Self {
+        let mut f = vec![0.0; y.len()];
+        sys.model.rhs(y, &mut f);
+        let residual = sys.model.scaled_residual(y, &f);
+        Self {
+            f,
+            residual,
+            mass_error: sys.mass_error(y),
+        }
+    }
+    /// The line search's merit: the scaled residual of f and the relative mass error.
+    fn merit(&self) -> f64 {
+        self.residual.hypot(self.mass_error)
+    }
+}
+
+/// Solve f(y) = 0 holding `opts.particles` by Newton's method from `y0`.
+pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOutcome {
+    let start = Instant::now();
+    let mut out = NewtonOutcome {
+        y: y0.to_vec(),
+        residual: f64::NAN,
+        iterations: 0,
+        jacobians: 0,
+        factorizations: 0,
+        wall_seconds: 0.0,
+        failure: None,
+    };
+    let finish = |mut out: NewtonOutcome, failure: Option<String>| {
+        out.failure = failure;
+        out.wall_seconds = start.elapsed().as_secs_f64();
+        out
+    };
+    let n = model.grid.unknowns();
+    if y0.len() != n {
+        let msg = format!("the initial state has {} unknowns, the grid {n}", y0.len());
+        return finish(out, Some(msg));
+    }
+    if !(opts.particles.is_finite() && opts.particles > 0.0) {
+        let msg = format!("particles = {} is not a positive number", opts.particles);
+        return finish(out, Some(msg));
+    }
+    if let Some(f) = check_state(model, y0, 0.0) {
+        return finish(out, Some(format!("the initial state is not physical: {f}")));
+    }
+    let mut sys = match SteadySystem::new(model, opts.particles) {
+        Ok(s) => s,
+        Err(e) => return finish(out, Some(e)),
+    };
+    let mut y = y0.to_vec();
+    let mut eval = Eval::new(&sys, &y);
+    let mut step = vec![0.0; n];
+    loop {
+        out.residual = eval.residual;
+        if !eval.residual.is_finite() {
+            out.y = y;
+            let msg = "the residual is not finite at the initial state".to_string();
+            return finish(out, Some(msg));
+        }
+        if eval.residual < opts.tol && eval.mass_error <= MASS_TOL {
+            out.y = y;
+            return finish(out, None);
+        }
+        if out.iterations >= opts.max_iterations {
+            let msg = format!(
+                "iteration limit: {} Newton iterations left the residual at {:.3e} (tol {:.1e}), \
+                 particle number off by {:.1e} relative",
+                out.iterations, eval.residual, opts.tol, eval.mass_error
+            );
+            out.y = y;
+            return finish(out, Some(msg));
+        }
+        sys.assemble(&y);
+        out.jacobians += 1;
+        // -F(y): f with the constraint in the replaced row
+        for (s, f) in step.iter_mut().zip(&eval.f) {
+            *s = -f;
+        }
+        step[sys.row] = -sys.constraint(&y);
+        out.factorizations += 1;
+        if let Err(e) = sys.factorize_and_solve(&mut step) {
+            out.y = y;
+            let msg = format!("Newton iteration {}: {e}", out.iterations + 1);
+            return finish(out, Some(msg));
+        }
+        // backtracking on the merit, inside the physical states
+        let merit = eval.merit();
+        let mut lambda = 1.0;
+        let mut accepted = None;
+        let mut last_rejection = String::new();
+        for _ in 0..=MAX_HALVINGS {
+            let trial: Vec<f64> = y.iter().zip(&step).map(|(a, d)| a + lambda * d).collect();
+            if let Some(f) = check_state(model, &trial, 0.0) {
+                last_rejection = format!("not physical ({f})");
+            } else {
+                let e = Eval::new(&sys, &trial);
+                if e.merit().is_finite() && e.merit() <= (1.0 - ARMIJO * lambda) * merit {
+                    accepted = Some((trial, e));
+                    break;
+                }
+                last_rejection = format!(
+                    "residual {:.3e}, mass error {:.1e}, against {:.3e}, {:.1e}",
+                    e.residual, e.mass_error, eval.residual, eval.mass_error
+                );
+            }
+            lambda *= 0.5;
+        }
+        match accepted {
+            Some((trial, e)) => {
+                y = trial;
+                eval = e;
+                out.iterations += 1;
+            }
+            None => {
+                let msg = format!(
+                    "Newton iteration {}: no decrease of the residual {:.3e} (tol {:.1e}) along \
+                     the Newton step down to {MAX_HALVINGS} halvings; at step length 2^-{MAX_HALVINGS}: \
+                     {last_rejection}",
+                    out.iterations + 1,
+                    eval.residual,
+                    opts.tol
+                );
+                out.y = y;
+                return finish(out, Some(msg));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closure::Closure;
+    use crate::equations::Physics;
+    use crate::grid::Grid;
+    use crate::jacobian::probe_state;
+
+    fn model() -> Model {
+        let physics = Physics {
+            closure: Closure::GarzoDufty,
+            restitution: 0.9,
+            restitution_base: 0.8,
+            restitution_wall: 0.7,
+            vb: 1.2,
+            flux_factor: 1.0,
+        };
+        Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
+    }
+
+    /// The premise: the continuity rows weighted by the cell volumes sum to zero.
+    #[test]
+    fn volume_weighted_continuity_rows_cancel() {
+        let model = model();
+        let g = &model.grid;
+        let y = probe_state(&model);
+        let mut f = vec![0.0; y.len()];
+        model.rhs(&y, &mut f);
+        let (mut sum, mut size) = (0.0, 0.0);
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                let term = g.volume(i) * f[g.n_index(j, i)];
+                sum += term;
+                size += term.abs();
+            }
+        }
+        assert!(sum.abs() < 1e-14 * size, "{sum:e} of {size:e}");
+    }
+
+    /// The coloured assembly is the dual-number Jacobian, with the mass row in row 0.
+    #[test]
+    fn assembled_jacobian_is_the_jvp_with_the_mass_row() {
+        let model = model();
+        let g = &model.grid;
+        let y = probe_state(&model);
+        let mut sys = SteadySystem::new(&model, 1.0).expect("system");
+        sys.assemble(&y);
+        let n = y.len();
+        let v: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
+        let mut jv = vec![0.0; n];
+        let (col_ptr, row_idx) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
+        for c in 0..n {
+            for p in col_ptr[c]..col_ptr[c + 1] {
+                jv[row_idx[p]] += sys.values[p] * v[c];
+            }
+        }
+        let mut exact = vec![0.0; n];
+        jvp(&model, &y, &v, &mut exact);
+        exact[sys.row] = (0..g.cells())
+            .map(|c| g.volume(c % g.nr) / g.volume(0) * v[c])
+            .sum();
+        for k in 0..n {
+            assert!(
+                (jv[k] - exact[k]).abs() <= 1e-12 * (1.0 + exact[k].abs()),
+                "row {k}: {} vs {}",
+                jv[k],
+                exact[k]
+            );
+        }
+    }
+}
