@@ -468,19 +468,11 @@ pub fn integrate(
         );
     }
     next_snapshot += settings.snapshot_every;
-    loop {
+    // every exit of the time loop: the state to report, its time and residual, and why
+    let (y_end, t_end, residual, failure) = loop {
         if residual < settings.steady_tol {
             let state = solver.state();
-            return Outcome {
-                y: slice(state.y).to_vec(),
-                time: state.t,
-                residual,
-                steps,
-                wall_seconds: start.elapsed().as_secs_f64(),
-                work: problem.eqn.work(),
-                lu_factorizations: lu(&solver),
-                failure: None,
-            };
+            break (slice(state.y).to_vec(), state.t, residual, None);
         }
         let (t_now, y_now) = {
             let s = solver.state();
@@ -492,45 +484,21 @@ pub fn integrate(
                 residual,
                 tol: settings.steady_tol,
             };
-            return fail(
-                y_now,
-                t_now,
-                residual,
-                steps,
-                f,
-                problem.eqn.work(),
-                lu(&solver),
-            );
+            break (y_now, t_now, residual, Some(f));
         }
         if let Err(e) = solver.step() {
             let f = Failure::Solver {
                 time: t_now,
                 message: format!("{e}; fastest-changing unknown: {}", fastest(model, &y_now)),
             };
-            return fail(
-                y_now,
-                t_now,
-                residual,
-                steps,
-                f,
-                problem.eqn.work(),
-                lu(&solver),
-            );
+            break (y_now, t_now, residual, Some(f));
         }
         steps += 1;
         let state = solver.state();
         let (time, h) = (state.t, state.h);
         let y = slice(state.y).to_vec();
         if let Some(f) = check_state(model, &y, time) {
-            return fail(
-                y_now,
-                t_now,
-                residual,
-                steps,
-                f,
-                problem.eqn.work(),
-                lu(&solver),
-            );
+            break (y_now, t_now, residual, Some(f));
         }
         // snapshots every `snapshot_every`; once a step spans several snapshot times, only
         // the last of them is written (the states in between are interpolants of one step)
@@ -542,15 +510,7 @@ pub fn integrate(
                 Err(_) => y.clone(),
             };
             if let Err(e) = observer.snapshot(ts, &ys) {
-                return fail(
-                    y,
-                    time,
-                    residual,
-                    steps,
-                    Failure::Observer(e.to_string()),
-                    problem.eqn.work(),
-                    lu(&solver),
-                );
+                break (y, time, residual, Some(Failure::Observer(e.to_string())));
             }
             next_snapshot = ts + settings.snapshot_every;
         }
@@ -559,15 +519,7 @@ pub fn integrate(
         if !new_residual.is_finite() {
             let index = dy.iter().position(|v| !v.is_finite()).unwrap_or(0);
             let f = Failure::NonFinite { time, index };
-            return fail(
-                y_now,
-                t_now,
-                residual,
-                steps,
-                f,
-                problem.eqn.work(),
-                lu(&solver),
-            );
+            break (y_now, t_now, residual, Some(f));
         }
         residual = new_residual;
         if steps >= settings.max_steps {
@@ -576,11 +528,11 @@ pub fn integrate(
                 time,
                 step: h,
             };
-            return fail(y, time, residual, steps, f, problem.eqn.work(), lu(&solver));
+            break (y, time, residual, Some(f));
         }
         if observer.interrupted() {
             let f = Failure::Interrupted { time };
-            return fail(y, time, residual, steps, f, problem.eqn.work(), lu(&solver));
+            break (y, time, residual, Some(f));
         }
         let info = StepInfo {
             time,
@@ -590,15 +542,17 @@ pub fn integrate(
             wall_seconds: start.elapsed().as_secs_f64(),
         };
         if let Err(e) = observer.step(&info, &y) {
-            return fail(
-                y,
-                time,
-                residual,
-                steps,
-                Failure::Observer(e.to_string()),
-                problem.eqn.work(),
-                lu(&solver),
-            );
+            break (y, time, residual, Some(Failure::Observer(e.to_string())));
         }
+    };
+    Outcome {
+        y: y_end,
+        time: t_end,
+        residual,
+        steps,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        work: problem.eqn.work(),
+        lu_factorizations: lu(&solver),
+        failure,
     }
 }
