@@ -224,6 +224,10 @@ pub struct Writer {
     snapshot_time: Dataset,
     snapshot_fields: [Dataset; 4],
     n_snapshots: usize,
+    /// Times of the snapshots written so far (for the XDMF index).
+    snapshot_times: Vec<f64>,
+    /// Whether /steady has been written (for the XDMF index).
+    has_steady: bool,
 }
 
 /// Attaches the file path and a description to HDF5 errors.
@@ -473,6 +477,8 @@ impl Writer {
                 .try_into()
                 .expect("one dataset per snapshot field was created"),
             n_snapshots: 0,
+            snapshot_times: Vec::new(),
+            has_steady: false,
         };
         writer.flush()?;
         Ok(writer)
@@ -515,6 +521,10 @@ impl Writer {
         let n_series = series.iter().map(|d| d.shape()[0]).min().unwrap_or(0);
         let snapshot_time = open("snapshots", "time")?;
         let n_snapshots = snapshot_time.shape()[0];
+        let snapshot_times: Vec<f64> = snapshot_time
+            .read_raw()
+            .ctx(path, || "reading /snapshots/time".into())?;
+        let has_steady = file.group("steady").is_ok();
         let snapshot_fields = [
             open("snapshots", SNAPSHOT_FIELDS[0])?,
             open("snapshots", SNAPSHOT_FIELDS[1])?,
@@ -534,6 +544,8 @@ impl Writer {
             snapshot_time,
             snapshot_fields,
             n_snapshots,
+            snapshot_times,
+            has_steady,
         };
         w.flush()?;
         Ok(w)
@@ -600,7 +612,71 @@ impl Writer {
             })?;
         self.flush()?;
         self.n_snapshots = k + 1;
-        Ok(())
+        self.snapshot_times.truncate(k);
+        self.snapshot_times.push(time);
+        self.write_xdmf()
+    }
+
+    /// Path of the XDMF index beside the HDF5 file.
+    pub fn xdmf_path(&self) -> PathBuf {
+        self.path.with_extension("xdmf")
+    }
+
+    /// Rewrite the XDMF index (atomically: a temporary file renamed over the old one), so
+    /// ParaView opens the snapshots as a time series on the r-z grid, and /steady as a
+    /// grid of its own.
+    fn write_xdmf(&self) -> Result<(), OutputError> {
+        let h5 = self
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let (nr, nz) = (self.nr, self.nz);
+        let mut x = String::from(
+            "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n",
+        );
+        let geometry = format!(
+            "<Topology TopologyType=\"2DRectMesh\" Dimensions=\"{} {}\"/>\n<Geometry GeometryType=\"VXVY\">\n<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/grid/r_faces</DataItem>\n<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/grid/z_faces</DataItem>\n</Geometry>\n",
+            nz + 1,
+            nr + 1,
+            nr + 1,
+            nz + 1
+        );
+        x.push_str(
+            "<Grid Name=\"snapshots\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+        );
+        for (k, t) in self.snapshot_times.iter().enumerate() {
+            x.push_str(&format!("<Grid Name=\"snapshot {k}\" GridType=\"Uniform\">\n<Time Value=\"{t:e}\"/>\n{geometry}"));
+            for name in SNAPSHOT_FIELDS {
+                x.push_str(&format!(
+                    "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 {nz} {nr}\" Type=\"HyperSlab\">\n<DataItem Dimensions=\"3 3\" Format=\"XML\">{k} 0 0 1 1 1 1 {nz} {nr}</DataItem>\n<DataItem Dimensions=\"{} {nz} {nr}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/snapshots/{name}</DataItem>\n</DataItem>\n</Attribute>\n",
+                    self.snapshot_times.len()
+                ));
+            }
+            x.push_str("</Grid>\n");
+        }
+        x.push_str("</Grid>\n");
+        if self.has_steady {
+            x.push_str(&format!(
+                "<Grid Name=\"steady\" GridType=\"Uniform\">\n{geometry}"
+            ));
+            for name in ["eta", "T", "P", "u_r", "u_z"] {
+                x.push_str(&format!(
+                    "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n<DataItem Dimensions=\"{nz} {nr}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/steady/{name}</DataItem>\n</Attribute>\n"
+                ));
+            }
+            x.push_str("</Grid>\n");
+        }
+        x.push_str("</Domain>\n</Xdmf>\n");
+        let target = self.xdmf_path();
+        let tmp = target.with_extension("xdmf.tmp");
+        std::fs::write(&tmp, x)
+            .and_then(|_| std::fs::rename(&tmp, &target))
+            .map_err(|source| OutputError::Io {
+                path: target.clone(),
+                context: "writing the XDMF index".into(),
+                source,
+            })
     }
 
     /// Writes (or overwrites, if called twice) the `/steady` group and its
@@ -680,7 +756,9 @@ impl Writer {
         write_scalar_attr(&group, path, "omega", &info.omega)?;
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, "reason", &reason)?;
-        self.flush()
+        self.flush()?;
+        self.has_steady = true;
+        self.write_xdmf()
     }
 
     /// Sets the root attribute `complete = 1`, flushes and closes the file.

@@ -60,6 +60,17 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
     assert!(eta.iter().all(|e| e.is_finite() && *e > 0.0 && *e < 0.65));
     drop(h5);
 
+    // the XDMF index beside the file lists every snapshot and the steady grid
+    let xdmf = std::fs::read_to_string(file.with_extension("xdmf")).unwrap();
+    assert_eq!(xdmf.matches("<Grid Name=\"snapshot ").count(), k);
+    assert!(xdmf.contains("<Grid Name=\"steady\""));
+    assert!(xdmf.contains("vb.h5:/snapshots/T") && xdmf.contains("vb.h5:/grid/r_faces"));
+    assert_eq!(
+        xdmf.matches("<Grid").count(),
+        xdmf.matches("</Grid>").count()
+    );
+    assert!(xdmf.trim_end().ends_with("</Xdmf>"));
+
     let info = vibrobed().arg("info").arg(&file).output().unwrap();
     assert!(info.status.success());
     assert!(String::from_utf8_lossy(&info.stdout).contains("paper-vb1.14"));
