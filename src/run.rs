@@ -340,11 +340,7 @@ fn newton(
     writer
         .append_series(&SeriesRow {
             time: t0,
-            residual: if outcome.residual.is_finite() {
-                outcome.residual
-            } else {
-                0.0
-            },
+            residual: reportable(outcome.residual),
             mass: model.particles(&outcome.y),
             mean_flow_energy: mean_flow_energy(&model, &outcome.y),
             eye_r: r.eye_r,
@@ -454,6 +450,12 @@ fn march(
     finish(case, model, writer, outcome, reduced)
 }
 
+/// A residual that can be written: a run that failed before one was computed (e.g. the
+/// integrator could not be built) records -1, never a NaN and never a plausible 0.
+fn reportable(residual: f64) -> f64 {
+    if residual.is_finite() { residual } else { -1.0 }
+}
+
 /// Write /steady and close the file.
 fn finish(
     case: &Case,
@@ -468,11 +470,7 @@ fn finish(
         Some(f) => f.to_string(),
     };
     let roll = roll(&model, &outcome.y);
-    let residual = if outcome.residual.is_finite() {
-        outcome.residual
-    } else {
-        0.0
-    };
+    let residual = reportable(outcome.residual);
     writer
         .write_steady(
             &field_set(&model, &outcome.y),

@@ -67,6 +67,7 @@ fn sigkill_leaves_every_snapshot_written_before_it() {
     let ref_time = read(&reference, "snapshots/time");
     let ref_t = read(&reference, "snapshots/T");
     let cells = 16 * 32;
+    let mut checked = 0;
     for (k, at) in moments(5, full).into_iter().enumerate() {
         let file = dir.path().join(format!("killed-{k}.h5"));
         let mut child = start(&file, &["--set", "run.snapshot_every=2"]);
@@ -95,7 +96,10 @@ fn sigkill_leaves_every_snapshot_written_before_it() {
             "kill {k} at {at:.2} s of {full:.2} s: {} snapshots intact",
             time.len()
         );
+        checked += 1;
     }
+    // the kill moments fall in the time loop, after the file exists: most must be checked
+    assert!(checked >= 3, "only {checked} of 5 kills hit a written file");
 }
 
 #[test]
