@@ -94,6 +94,10 @@ pub struct Drive {
     /// Frequency f in Hz.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frequency_hz: Option<f64>,
+    /// Dimensionless amplitude A0* = A0 / d (with `frequency_hz` and `bed.diameter_mm`),
+    /// the paper's parameter in Figs 13-15.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a0: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -389,9 +393,42 @@ impl Case {
     /// Vb*, from `drive.vb` or from the dimensional drive.
     pub fn vb(&self) -> Result<f64, CaseError> {
         let d = &self.drive;
-        let allowed =
-            "either drive.vb, or drive.amplitude_mm with drive.frequency_hz and bed.diameter_mm";
-        match (d.vb, d.amplitude_mm, d.frequency_hz) {
+        let allowed = "exactly one of drive.vb, drive.amplitude_mm or drive.a0 (A0/d), either of the last two with drive.frequency_hz and bed.diameter_mm";
+        let given = || {
+            let keys = [
+                ("vb", d.vb),
+                ("amplitude_mm", d.amplitude_mm),
+                ("a0", d.a0),
+                ("frequency_hz", d.frequency_hz),
+            ];
+            let set: Vec<String> = keys
+                .iter()
+                .filter_map(|(k, v)| v.map(|v| format!("{k} = {v}")))
+                .collect();
+            if set.is_empty() {
+                "(none given)".to_string()
+            } else {
+                set.join(", ")
+            }
+        };
+        // A0 in mm, from amplitude_mm or from a0 = A0 / d
+        let amplitude = match (d.amplitude_mm, d.a0) {
+            (Some(a), None) => Some(("drive.amplitude_mm", a, a)),
+            (None, Some(a0)) => Some((
+                "drive.a0",
+                a0,
+                a0 * self.bed.diameter_mm.unwrap_or(f64::NAN),
+            )),
+            (None, None) => None,
+            (Some(_), Some(_)) => {
+                return Err(CaseError::Invalid {
+                    key: "drive",
+                    value: given(),
+                    allowed: allowed.into(),
+                });
+            }
+        };
+        match (d.vb, amplitude, d.frequency_hz) {
             (Some(vb), None, None) => {
                 if vb.is_finite() && vb > 0.0 {
                     Ok(vb)
@@ -403,14 +440,14 @@ impl Case {
                     })
                 }
             }
-            (None, Some(a), Some(f)) => {
+            (None, Some((amplitude_key, given, a)), Some(f)) => {
                 let dmm = self.bed.diameter_mm.ok_or_else(|| CaseError::Invalid {
                     key: "bed.diameter_mm",
                     value: "(missing)".into(),
-                    allowed: "the particle diameter in mm, needed with drive.amplitude_mm".into(),
+                    allowed: format!("the particle diameter in mm, needed with {amplitude_key}"),
                 })?;
                 for (key, v) in [
-                    ("drive.amplitude_mm", a),
+                    (amplitude_key, given),
                     ("drive.frequency_hz", f),
                     ("bed.diameter_mm", dmm),
                 ] {
@@ -429,10 +466,7 @@ impl Case {
             }
             _ => Err(CaseError::Invalid {
                 key: "drive",
-                value: format!(
-                    "vb = {:?}, amplitude_mm = {:?}, frequency_hz = {:?}",
-                    d.vb, d.amplitude_mm, d.frequency_hz
-                ),
+                value: given(),
                 allowed: allowed.into(),
             }),
         }
@@ -515,6 +549,22 @@ mod tests {
             .replace("height = 30", "height = 30\ndiameter_mm = 5");
         let c = Case::from_toml(&text, "t", "s", &[]).unwrap();
         assert!((c.vb().unwrap() - 1.14).abs() < 0.02, "{}", c.vb().unwrap());
+    }
+
+    #[test]
+    fn dimensionless_amplitude_matches_paper() {
+        // A0* = 0.228 at f = 50 Hz with d = 5 mm is the same drive as A0 = 1.14 mm
+        let text = BASE
+            .replace("vb = 1.14", "a0 = 0.228\nfrequency_hz = 50")
+            .replace("height = 30", "height = 30\ndiameter_mm = 5");
+        let c = Case::from_toml(&text, "t", "s", &[]).unwrap();
+        assert!((c.vb().unwrap() - 1.14).abs() < 0.02, "{}", c.vb().unwrap());
+        // both amplitudes at once is refused, naming the keys
+        let both = text.replace("a0 = 0.228", "a0 = 0.228\namplitude_mm = 1.14");
+        let e = Case::from_toml(&both, "t", "s", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a0") && e.contains("amplitude_mm"), "{e}");
     }
 
     #[test]

@@ -155,7 +155,7 @@ fn rows(dir: &Path) -> Vec<Row> {
             what: "both drives",
             case: good(),
             args: set("drive.amplitude_mm=1.1"),
-            words: &["drive", "either"],
+            words: &["drive", "exactly one of"],
         },
         Row {
             what: "dimensional drive without diameter",
