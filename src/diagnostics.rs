@@ -1,7 +1,7 @@
 //! Diagnostics of a state, defined once: cell-centred fields, the Stokes stream function of
 //! the mass flux, the roll's eye and sense, the mean-flow energy and max |u| / sqrt(T).
 
-use crate::closure::{packing, pressure};
+use crate::closure::{contact_value, packing, pressure};
 use crate::equations::Model;
 use crate::output::FieldSet;
 use ndarray::Array2;
@@ -26,6 +26,7 @@ pub fn field_set(model: &Model, y: &[f64]) -> FieldSet {
     let u_z = Array2::from_shape_fn((nz, nr), |(j, i)| {
         0.5 * (u_z_faces[[j, i]] + u_z_faces[[j + 1, i]])
     });
+    let knudsen = knudsen(model, y);
     FieldSet {
         eta,
         temperature,
@@ -34,7 +35,56 @@ pub fn field_set(model: &Model, y: &[f64]) -> FieldSet {
         u_z,
         u_r_faces,
         u_z_faces,
+        knudsen,
     }
+}
+
+/// Heights z* at which the series record the radial density contrast
+/// eta_wall - eta_axis (the paper's Figs 4-7 profiles are read at these heights).
+pub const CONTRAST_HEIGHTS: [f64; 3] = [1.0, 3.0, 5.0];
+
+/// eta_wall - eta_axis at height `z`: the packing fraction in the cell next to the sidewall
+/// minus the one on the axis, each interpolated linearly in z between cell centres
+/// (clamped to the first and last centre). Positive when the bed is denser at the wall, as
+/// it is under a dissipative wall with the roll down there. Zero on a single column.
+pub fn eta_contrast(model: &Model, y: &[f64], z: f64) -> f64 {
+    let g = &model.grid;
+    let x = ((z / g.dz) - 0.5).clamp(0.0, (g.nz - 1) as f64);
+    let j0 = (x.floor() as usize).min(g.nz.saturating_sub(2));
+    let j1 = (j0 + 1).min(g.nz - 1);
+    let t = x - j0 as f64;
+    let eta_at = |i: usize| packing((1.0 - t) * y[g.n_index(j0, i)] + t * y[g.n_index(j1, i)]);
+    eta_at(g.nr - 1) - eta_at(0)
+}
+
+/// The local Knudsen number at the cell centres, indexed [z, r]: the mean free path
+/// lambda = 1 / (sqrt(2) pi n g0(eta)) (Chapman & Cowling's dense-gas value, d = 1) over
+/// the shorter of the two gradient lengths, T / |grad T| and n / |grad n|:
+/// Kn = lambda max(|grad ln T|, |grad ln n|). Gradients are central differences between
+/// neighbouring cells, one-sided at the boundaries. Hydrodynamics is trusted where
+/// Kn << 1; the paper attributes its discrepancies at altitude to Kn approaching 1.
+pub fn knudsen(model: &Model, y: &[f64]) -> Array2<f64> {
+    let g = &model.grid;
+    let (nr, nz) = (g.nr, g.nz);
+    let n = |j: usize, i: usize| model.effective_density(y[g.n_index(j, i)]);
+    let ln_n = Array2::from_shape_fn((nz, nr), |(j, i)| n(j, i).ln());
+    let ln_t = Array2::from_shape_fn((nz, nr), |(j, i)| y[g.t_index(j, i)].max(1e-300).ln());
+    // central difference of a cell field, one-sided at the ends; 0 along a single cell
+    let slope = |a: &Array2<f64>, j: usize, i: usize, axial: bool| -> f64 {
+        let (len, k, h) = if axial { (nz, j, g.dz) } else { (nr, i, g.dr) };
+        if len < 2 {
+            return 0.0;
+        }
+        let (lo, hi) = (k.saturating_sub(1), (k + 1).min(len - 1));
+        let at = |m: usize| if axial { a[[m, i]] } else { a[[j, m]] };
+        (at(hi) - at(lo)) / ((hi - lo) as f64 * h)
+    };
+    Array2::from_shape_fn((nz, nr), |(j, i)| {
+        let nn = n(j, i);
+        let lambda = 1.0 / (2f64.sqrt() * std::f64::consts::PI * nn * contact_value(packing(nn)));
+        let grad = |a: &Array2<f64>| slope(a, j, i, false).hypot(slope(a, j, i, true));
+        lambda * grad(&ln_t).max(grad(&ln_n))
+    })
 }
 
 /// Stokes stream function of the mass flux n u at the cell corners [g, f]:
@@ -185,4 +235,133 @@ pub fn max_speed_ratio(model: &Model, y: &[f64]) -> f64 {
     (2 * g.cells()..g.unknowns())
         .map(|k| y[k].abs() / s[k])
         .fold(0.0, f64::max)
+}
+
+/// Fraction of the steady Omega* that defines the roll formation time.
+pub const FORMATION_FRACTION: f64 = 0.9;
+
+/// The roll formation time: when Omega*(t) first reaches [`FORMATION_FRACTION`] of its
+/// steady value `steady` (same sign), interpolated linearly between the two series rows
+/// that bracket the crossing. `None` when there is no roll (`steady` is zero or not
+/// finite) or the series never gets there.
+pub fn formation_time(time: &[f64], omega: &[f64], steady: f64) -> Option<f64> {
+    if !steady.is_finite() || steady == 0.0 {
+        return None;
+    }
+    let target = FORMATION_FRACTION;
+    let frac = |w: f64| w / steady;
+    let mut prev: Option<(f64, f64)> = None;
+    for (&t, &w) in time.iter().zip(omega) {
+        if !(t.is_finite() && w.is_finite()) {
+            continue;
+        }
+        let x = frac(w);
+        if x >= target {
+            return Some(match prev {
+                Some((t0, x0)) if x0 < target && x != x0 => {
+                    t0 + (t - t0) * (target - x0) / (x - x0)
+                }
+                _ => t,
+            });
+        }
+        prev = Some((t, x));
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closure::Closure;
+    use crate::equations::Physics;
+    use crate::grid::Grid;
+
+    fn model(nr: usize, nz: usize) -> Model {
+        let physics = Physics {
+            closure: Closure::Jenkins,
+            restitution: 0.9,
+            restitution_base: 0.9,
+            restitution_wall: 0.7,
+            vb: 1.2,
+            flux_factor: 1.0,
+        };
+        Model::new(Grid::new(nr, nz, 5.0, 20.0), physics)
+    }
+
+    /// An isothermal barometric column n = n0 exp(-z / T): ln n is linear in z, so the
+    /// differences are exact and Kn = lambda / T with lambda = 1 / (sqrt(2) pi n g0).
+    #[test]
+    fn knudsen_of_a_barometric_column() {
+        let m = model(3, 16);
+        let g = &m.grid;
+        let (n0, t) = (0.4, 2.5);
+        let mut y = vec![0.0; g.unknowns()];
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                y[g.n_index(j, i)] = n0 * (-g.z_centre(j) / t).exp();
+                y[g.t_index(j, i)] = t;
+            }
+        }
+        let kn = knudsen(&m, &y);
+        for j in 0..g.nz {
+            let n = y[g.n_index(j, 0)];
+            let eta = std::f64::consts::PI * n / 6.0;
+            let g0 = (2.0 - eta) / (2.0 * (1.0 - eta).powi(3));
+            let expected = 1.0 / (2f64.sqrt() * std::f64::consts::PI * n * g0 * t);
+            for i in 0..g.nr {
+                let rel = (kn[[j, i]] - expected).abs() / expected;
+                assert!(rel < 1e-9, "cell ({j}, {i}): {} vs {expected}", kn[[j, i]]);
+            }
+        }
+    }
+
+    /// eta_wall - eta_axis from a density that is linear in r and z: the difference of the
+    /// outermost and innermost cell centres, interpolated in z.
+    #[test]
+    fn contrast_of_a_linear_density() {
+        let m = model(5, 10);
+        let g = &m.grid;
+        let mut y = vec![1.0; g.unknowns()];
+        let n = |r: f64, z: f64| 0.3 + 0.02 * r - 0.01 * z;
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                y[g.n_index(j, i)] = n(g.r_centre(i), g.z_centre(j));
+            }
+        }
+        let (r_in, r_out) = (g.r_centre(0), g.r_centre(g.nr - 1));
+        for z in [1.0, 3.0, 5.0, 7.3] {
+            let expected = std::f64::consts::PI / 6.0 * (n(r_out, z) - n(r_in, z));
+            let got = eta_contrast(&m, &y, z);
+            assert!(
+                (got - expected).abs() < 1e-13,
+                "z = {z}: {got} vs {expected}"
+            );
+        }
+        // below the first centre: clamped to it
+        let first = std::f64::consts::PI / 6.0 * (n(r_out, g.z_centre(0)) - n(r_in, g.z_centre(0)));
+        assert!((eta_contrast(&m, &y, 0.1) - first).abs() < 1e-13);
+    }
+
+    #[test]
+    fn formation_time_of_an_exponential_rise() {
+        // Omega = W (1 - exp(-t / tau)) reaches 0.9 W at t = tau ln 10
+        let (w, tau) = (-0.02, 250.0);
+        let time: Vec<f64> = (0..=4000).map(|k| k as f64).collect();
+        let omega: Vec<f64> = time.iter().map(|t| w * (1.0 - (-t / tau).exp())).collect();
+        let t90 = formation_time(&time, &omega, w).unwrap();
+        assert!((t90 - tau * 10f64.ln()).abs() < 0.05, "{t90}");
+    }
+
+    #[test]
+    fn formation_time_needs_a_roll_and_a_crossing() {
+        let time = [0.0, 1.0, 2.0];
+        assert_eq!(formation_time(&time, &[0.0, 0.0, 0.0], 0.0), None);
+        assert_eq!(formation_time(&time, &[0.0, 0.1, 0.5], 1.0), None);
+        // a roll of the wrong sign does not count; the crossing is interpolated
+        let t = formation_time(&time, &[-1.0, 0.2, 1.0], 1.0).unwrap();
+        assert!((t - 1.875).abs() < 1e-12, "{t}");
+        // NaN rows are skipped
+        let t = formation_time(&time, &[0.0, f64::NAN, 1.0], 1.0).unwrap();
+        assert!((t - 1.8).abs() < 1e-12, "{t}");
+    }
 }

@@ -21,3 +21,4 @@ pub mod newton;
 pub mod output;
 pub mod run;
 pub mod scalar;
+pub mod sweep;

@@ -45,6 +45,35 @@ enum Command {
         #[arg(long, value_enum, default_value = "bdf")]
         method: vibrobed::run::Method,
     },
+    /// Run a case over a product of parameter values, in parallel: one HDF5 file per point
+    /// and a summary table (summary.csv, summary.h5) in output/<case>-sweep/.
+    Sweep {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// A key and its values, e.g. --vary restitution.wall=1.0,0.9,0.8 (repeatable: the
+        /// product of all is run; the first key varies fastest).
+        #[arg(long, value_name = "KEY=V1,V2,...", required = true)]
+        vary: Vec<vibrobed::sweep::Vary>,
+        /// Points run at once (each run is single-threaded).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Start each point from the steady state of the one before it along the first
+        /// --vary key (parameter continuation).
+        #[arg(long)]
+        continuation: bool,
+        /// Directory of the point files and the summary (default output/<case>-sweep).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Override a case key for every point (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// No line per finished point.
+        #[arg(short, long)]
+        quiet: bool,
+        /// Overwrite existing point files and summary.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print a summary of an output file.
     Info { file: PathBuf },
     /// Grid and tolerance convergence: cost and error of each answer against the
@@ -124,6 +153,16 @@ fn main() -> ExitCode {
             jobs,
             sets,
         } => convergence(&case, &grids, &rtol, jobs, &sets),
+        Command::Sweep {
+            case,
+            vary,
+            jobs,
+            continuation,
+            output,
+            sets,
+            quiet,
+            force,
+        } => sweep(&case, &vary, jobs, continuation, output, sets, quiet, force),
         Command::Info { file } => match vibrobed::output::info(&file) {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");
@@ -173,13 +212,17 @@ fn summary(report: &Report) -> ExitCode {
         o.wall_seconds,
         peak_memory(),
     );
+    let formation = match report.formation_time {
+        Some(t) => format!("  formation Omega* reached 90% of its steady value at t* = {t:.4e}\n"),
+        None => String::new(),
+    };
     let note = if report.reduced {
         "  model     elastic sidewall and a radially uniform start: solved on one radial column (exact)\n"
     } else {
         ""
     };
     // a closed stdout (e.g. piped into head) is not an error of the run
-    let _ = write!(std::io::stdout(), "{text}{note}");
+    let _ = write!(std::io::stdout(), "{text}{formation}{note}");
     if o.converged() {
         ExitCode::SUCCESS
     } else {
@@ -258,4 +301,61 @@ fn convergence(
         md.display()
     );
     ExitCode::SUCCESS
+}
+
+/// `vibrobed sweep`: run the points and print the summary table.
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    case_path: &std::path::Path,
+    vary: &[vibrobed::sweep::Vary],
+    jobs: usize,
+    continuation: bool,
+    output: Option<PathBuf>,
+    sets: Vec<String>,
+    quiet: bool,
+    force: bool,
+) -> ExitCode {
+    let _ = ctrlc::set_handler(|| {
+        vibrobed::run::INTERRUPT.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    let case = match Case::load(case_path, &sets) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let opts = vibrobed::sweep::SweepOptions {
+        dir: output.unwrap_or_else(|| vibrobed::sweep::default_dir(&case)),
+        jobs,
+        continuation,
+        force,
+        sets,
+        quiet,
+    };
+    match vibrobed::sweep::sweep(case_path, vary, &opts) {
+        Ok(summary) => {
+            let text = vibrobed::sweep::csv_text(&summary.keys, &summary.results);
+            let converged = summary.results.iter().filter(|r| r.converged).count();
+            let _ = write!(
+                std::io::stdout(),
+                "{text}\n{converged} of {} points reached steady state\nwritten: {} and {}\n",
+                summary.results.len(),
+                summary.csv.display(),
+                summary.h5.display()
+            );
+            if summary.all_converged() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                RunError::Input(_) => ExitCode::from(2),
+                RunError::Runtime(_) => ExitCode::from(1),
+            }
+        }
+    }
 }

@@ -20,27 +20,31 @@
 //!   `/grid/z_faces` (nz+1): cell faces.
 //! - `/series/time`, `/series/residual`, `/series/mass`,
 //!   `/series/mean_flow_energy`, `/series/eye_r`, `/series/eye_z`,
-//!   `/series/omega`: 1-D, chunked, unlimited maximum length, one
+//!   `/series/omega`, `/series/eta_contrast_z1`, `_z3`, `_z5` (eta_wall - eta_axis
+//!   at z* = 1, 3, 5): 1-D, chunked, unlimited maximum length, one
 //!   value per row appended by [`Writer::append_series`]. All of them always
 //!   have the same length: every dataset is resized before any is written.
 //!   Their fill value is NaN, so a row cut short by a crash shows as NaN
 //!   rather than as a plausible zero.
 //! - `/snapshots/time` (k) and `/snapshots/eta`, `/snapshots/T`,
-//!   `/snapshots/u_r`, `/snapshots/u_z` (k, nz, nr): chunked one snapshot per
+//!   `/snapshots/u_r`, `/snapshots/u_z`, `/snapshots/Kn` (local Knudsen number) (k, nz, nr): chunked one snapshot per
 //!   chunk, unlimited along k. [`Writer::write_snapshot`] writes (and
-//!   flushes) the four fields first and extends `/snapshots/time` last, so
+//!   flushes) the fields first and extends `/snapshots/time` last, so
 //!   **the length of `/snapshots/time` is the number of complete snapshots**:
 //!   a field dataset may be one entry longer after a crash, and a reader
 //!   must trust `/snapshots/time`, never the field datasets' length.
-//! - `/steady/eta`, `/steady/T`, `/steady/P`, `/steady/u_r`, `/steady/u_z`
-//!   (nz, nr), `/steady/u_r_faces` (nz, nr+1), `/steady/u_z_faces` (nz+1, nr):
+//! - `/steady/eta`, `/steady/T`, `/steady/P`, `/steady/u_r`, `/steady/u_z`,
+//!   `/steady/Kn` (nz, nr), `/steady/u_r_faces` (nz, nr+1), `/steady/u_z_faces` (nz+1, nr):
 //!   the final state, written by [`Writer::write_steady`], with attributes
 //!   `converged` (`u8`, 1 or 0), `residual` (f64), `time` (f64), `steps`
 //!   (`u64`), `wall_seconds` (f64), `eye_r`, `eye_z`, `omega` (f64: the roll's
-//!   eye and angular velocity there) and `reason` (string: why the run stopped,
+//!   eye and angular velocity there), `max_speed_ratio` (max |u| / sqrt(T)),
+//!   `formation_time` (how long after the initial state Omega* first reached 90%
+//!   of its steady value; -1
+//!   when there is no roll or the run did not converge) and `reason` (string: why the run stopped,
 //!   `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
-//!   overwritten), so `/steady` is complete only when all six attributes are
+//!   overwritten), so `/steady` is complete only when all its attributes are
 //!   present; [`read_last_state`] ignores an incomplete `/steady`.
 //!
 //! # Crash safety
@@ -66,9 +70,11 @@ use hdf5::{Dataset, File, Group, H5Type, Location};
 use ndarray::Array2;
 
 /// Version of the file layout described in the module documentation.
-pub const FORMAT_VERSION: &str = "1";
+pub const FORMAT_VERSION: &str = "2";
 
-const SERIES: [&str; 7] = [
+/// Number of `/series` datasets.
+const N_SERIES: usize = 10;
+const SERIES: [&str; N_SERIES] = [
     "time",
     "residual",
     "mass",
@@ -76,10 +82,24 @@ const SERIES: [&str; 7] = [
     "eye_r",
     "eye_z",
     "omega",
+    "eta_contrast_z1",
+    "eta_contrast_z3",
+    "eta_contrast_z5",
 ];
-const SNAPSHOT_FIELDS: [&str; 4] = ["eta", "T", "u_r", "u_z"];
-const STEADY_FIELDS: [&str; 7] = ["eta", "T", "P", "u_r", "u_z", "u_r_faces", "u_z_faces"];
-const STEADY_ATTRS: [&str; 9] = [
+/// Number of `/snapshots` fields.
+const N_SNAPSHOT: usize = 5;
+const SNAPSHOT_FIELDS: [&str; N_SNAPSHOT] = ["eta", "T", "u_r", "u_z", "Kn"];
+const STEADY_FIELDS: [&str; 8] = [
+    "eta",
+    "T",
+    "P",
+    "u_r",
+    "u_z",
+    "u_r_faces",
+    "u_z_faces",
+    "Kn",
+];
+const STEADY_ATTRS: [&str; 11] = [
     "converged",
     "residual",
     "time",
@@ -88,6 +108,8 @@ const STEADY_ATTRS: [&str; 9] = [
     "eye_r",
     "eye_z",
     "omega",
+    "max_speed_ratio",
+    "formation_time",
     "reason",
 ];
 /// Rows per chunk of the `/series` datasets (4 KiB chunks).
@@ -182,6 +204,8 @@ pub struct FieldSet {
     pub u_r_faces: Array2<f64>,
     /// Vertical velocity on vertical faces (nz+1, nr).
     pub u_z_faces: Array2<f64>,
+    /// Local Knudsen number (nz, nr), see [`crate::diagnostics::knudsen`].
+    pub knudsen: Array2<f64>,
 }
 
 /// One row of the `/series` datasets.
@@ -195,6 +219,8 @@ pub struct SeriesRow {
     pub eye_r: f64,
     pub eye_z: f64,
     pub omega: f64,
+    /// eta_wall - eta_axis at z* = 1, 3, 5 ([`crate::diagnostics::CONTRAST_HEIGHTS`]).
+    pub eta_contrast: [f64; 3],
 }
 
 /// How a run ended; stored as attributes of `/steady`.
@@ -209,6 +235,11 @@ pub struct SteadyInfo {
     pub eye_r: f64,
     pub eye_z: f64,
     pub omega: f64,
+    /// max |u| / sqrt(T) of the final state.
+    pub max_speed_ratio: f64,
+    /// When Omega* first reached 90% of its steady value, or -1 (no roll, or not
+    /// converged).
+    pub formation_time: f64,
     /// Why the run stopped: "steady state reached", or the failure.
     pub reason: String,
 }
@@ -219,10 +250,10 @@ pub struct Writer {
     file: File,
     nr: usize,
     nz: usize,
-    series: [Dataset; 7],
+    series: [Dataset; N_SERIES],
     n_series: usize,
     snapshot_time: Dataset,
-    snapshot_fields: [Dataset; 4],
+    snapshot_fields: [Dataset; N_SNAPSHOT],
     n_snapshots: usize,
     /// Times of the snapshots written so far (for the XDMF index).
     snapshot_times: Vec<f64>,
@@ -511,7 +542,7 @@ impl Writer {
             file.dataset(&format!("{group}/{name}"))
                 .map_err(|_| not_vibrobed(path, format!("no /{group}/{name}")))
         };
-        let series: [Dataset; 7] = SERIES
+        let series: [Dataset; N_SERIES] = SERIES
             .iter()
             .map(|name| open("series", name))
             .collect::<Result<Vec<_>, _>>()?
@@ -525,12 +556,12 @@ impl Writer {
             .read_raw()
             .ctx(path, || "reading /snapshots/time".into())?;
         let has_steady = file.group("steady").is_ok();
-        let snapshot_fields = [
-            open("snapshots", SNAPSHOT_FIELDS[0])?,
-            open("snapshots", SNAPSHOT_FIELDS[1])?,
-            open("snapshots", SNAPSHOT_FIELDS[2])?,
-            open("snapshots", SNAPSHOT_FIELDS[3])?,
-        ];
+        let snapshot_fields: [Dataset; N_SNAPSHOT] = SNAPSHOT_FIELDS
+            .iter()
+            .map(|name| open("snapshots", name))
+            .collect::<Result<Vec<_>, _>>()?
+            .try_into()
+            .expect("one dataset per snapshot field");
         file.attr("complete")
             .and_then(|a| a.write_scalar(&0u8))
             .ctx(path, || "setting attribute complete = 0".into())?;
@@ -568,8 +599,11 @@ impl Writer {
             row.eye_r,
             row.eye_z,
             row.omega,
+            row.eta_contrast[0],
+            row.eta_contrast[1],
+            row.eta_contrast[2],
         ];
-        // Resize all first so the four lengths stay equal; if a write fails the
+        // Resize all first so the lengths stay equal; if a write fails the
         // next append resizes to the same length and overwrites this row.
         for (ds, name) in self.series.iter().zip(SERIES) {
             ds.resize(i + 1)
@@ -588,7 +622,13 @@ impl Writer {
     /// fields are written and flushed before `/snapshots/time` is extended.
     pub fn write_snapshot(&mut self, time: f64, fields: &FieldSet) -> Result<(), OutputError> {
         let shape = (self.nz, self.nr);
-        let arrays = [&fields.eta, &fields.temperature, &fields.u_r, &fields.u_z];
+        let arrays = [
+            &fields.eta,
+            &fields.temperature,
+            &fields.u_r,
+            &fields.u_z,
+            &fields.knudsen,
+        ];
         for (arr, name) in arrays.iter().zip(SNAPSHOT_FIELDS) {
             check_shape(&self.path, &format!("snapshot field {name}"), arr, shape)?;
         }
@@ -660,7 +700,7 @@ impl Writer {
             x.push_str(&format!(
                 "<Grid Name=\"steady\" GridType=\"Uniform\">\n{geometry}"
             ));
-            for name in ["eta", "T", "P", "u_r", "u_z"] {
+            for name in ["eta", "T", "P", "u_r", "u_z", "Kn"] {
                 x.push_str(&format!(
                     "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n<DataItem Dimensions=\"{nz} {nr}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/steady/{name}</DataItem>\n</Attribute>\n"
                 ));
@@ -754,6 +794,8 @@ impl Writer {
         write_scalar_attr(&group, path, "eye_r", &info.eye_r)?;
         write_scalar_attr(&group, path, "eye_z", &info.eye_z)?;
         write_scalar_attr(&group, path, "omega", &info.omega)?;
+        write_scalar_attr(&group, path, "max_speed_ratio", &info.max_speed_ratio)?;
+        write_scalar_attr(&group, path, "formation_time", &info.formation_time)?;
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, "reason", &reason)?;
         self.flush()?;
@@ -781,13 +823,31 @@ impl Writer {
         file.close().ctx(&path, || "closing the file".into())
     }
 
+    /// The rows written so far of the series `name` (e.g. `"omega"`), earlier runs' rows
+    /// included when the file was reopened by [`Writer::open_append`].
+    pub fn read_series(&self, name: &str) -> Result<Vec<f64>, OutputError> {
+        let k = SERIES
+            .iter()
+            .position(|n| *n == name)
+            .ok_or_else(|| invalid(&self.path, format!("no series named {name}")))?;
+        self.series[k]
+            .read_slice_1d::<f64, _>(0..self.n_series)
+            .map(|a| a.to_vec())
+            .ctx(&self.path, || format!("reading /series/{name}"))
+    }
+
+    /// Time of the first snapshot (the run's initial state), if one was written.
+    pub fn first_snapshot_time(&self) -> Option<f64> {
+        self.snapshot_times.first().copied()
+    }
+
     /// The path of the file being written.
     pub fn path(&self) -> &Path {
         &self.path
     }
 }
 
-fn steady_arrays(fields: &FieldSet) -> [&Array2<f64>; 7] {
+fn steady_arrays(fields: &FieldSet) -> [&Array2<f64>; 8] {
     [
         &fields.eta,
         &fields.temperature,
@@ -796,10 +856,11 @@ fn steady_arrays(fields: &FieldSet) -> [&Array2<f64>; 7] {
         &fields.u_z,
         &fields.u_r_faces,
         &fields.u_z_faces,
+        &fields.knudsen,
     ]
 }
 
-fn steady_shapes(nz: usize, nr: usize) -> [(usize, usize); 7] {
+fn steady_shapes(nz: usize, nr: usize) -> [(usize, usize); 8] {
     [
         (nz, nr),
         (nz, nr),
@@ -808,6 +869,7 @@ fn steady_shapes(nz: usize, nr: usize) -> [(usize, usize); 7] {
         (nz, nr),
         (nz, nr + 1),
         (nz + 1, nr),
+        (nz, nr),
     ]
 }
 
@@ -1205,7 +1267,7 @@ fn steady_missing(steady: &Group) -> Vec<String> {
 
 /// The last state stored in a file, for continuing a run.
 ///
-/// Uses `/steady` if it is present and complete (all datasets and all six
+/// Uses `/steady` if it is present and complete (all datasets and all
 /// attributes; `time` comes from its `time` attribute). Otherwise uses the
 /// last complete snapshot (the last entry of `/snapshots/time`); a snapshot
 /// does not store the pressure or the face velocities, so `pressure`,
@@ -1238,6 +1300,7 @@ pub fn read_last_state(path: &Path) -> Result<StoredState, OutputError> {
                 u_z: next(),
                 u_r_faces: next(),
                 u_z_faces: next(),
+                knudsen: next(),
             };
             return Ok(StoredState {
                 fields,
@@ -1289,6 +1352,7 @@ pub fn read_last_state(path: &Path) -> Result<StoredState, OutputError> {
         temperature: next(),
         u_r: next(),
         u_z: next(),
+        knudsen: next(),
         pressure: Array2::zeros((nz, nr)),
         u_r_faces: Array2::zeros((nz, nr + 1)),
         u_z_faces: Array2::zeros((nz + 1, nr)),
@@ -1338,6 +1402,7 @@ mod tests {
             u_z: f(5.0, (nz, nr)),
             u_r_faces: f(6.0, (nz, nr + 1)),
             u_z_faces: f(7.0, (nz + 1, nr)),
+            knudsen: f(8.0, (nz, nr)),
         }
     }
 
@@ -1350,6 +1415,7 @@ mod tests {
             eye_r: 1.0,
             eye_z: 2.0,
             omega: 0.01 * i as f64,
+            eta_contrast: [0.1, 0.2 + i as f64, 0.3],
         }
     }
 
@@ -1363,6 +1429,8 @@ mod tests {
             eye_r: 10.5,
             eye_z: 3.5,
             omega: 0.02,
+            max_speed_ratio: 0.03,
+            formation_time: 1e4,
             reason: "steady state reached".into(),
         }
     }
@@ -1449,7 +1517,11 @@ mod tests {
                     "mean_flow_energy" => r.mean_flow_energy,
                     "eye_r" => r.eye_r,
                     "eye_z" => r.eye_z,
-                    _ => r.omega,
+                    "omega" => r.omega,
+                    "eta_contrast_z1" => r.eta_contrast[0],
+                    "eta_contrast_z3" => r.eta_contrast[1],
+                    "eta_contrast_z5" => r.eta_contrast[2],
+                    other => panic!("series {other} not checked"),
                 })
                 .collect();
             assert_eq!(ds.read_raw::<f64>().unwrap(), expected, "{name}");
@@ -1544,6 +1616,8 @@ mod tests {
             eye_r: 0.0,
             eye_z: 0.0,
             omega: 0.0,
+            max_speed_ratio: 0.0,
+            formation_time: -1.0,
             reason: "solver diverged: NaN in T".into(),
         };
         w.write_steady(&second, &failed).unwrap();

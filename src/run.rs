@@ -2,7 +2,9 @@
 //! and progress bar hung on it as an observer, and the steady state written at the end.
 
 use crate::case::{Case, Initial};
-use crate::diagnostics::{Roll, field_set, mean_flow_energy, roll};
+use crate::diagnostics::{
+    CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
+};
 use crate::equations::Model;
 use crate::grid::Grid;
 use crate::initial;
@@ -44,7 +46,25 @@ pub struct Report {
     pub path: PathBuf,
     pub outcome: Outcome,
     pub roll: Roll,
+    /// How long after the initial state Omega* first reached 90% of its steady value
+    /// (converged runs with a roll).
+    pub formation_time: Option<f64>,
     pub model: Model,
+}
+
+/// One `/series` row of a state.
+fn series_row(model: &Model, time: f64, residual: f64, y: &[f64]) -> SeriesRow {
+    let r = roll(model, y);
+    SeriesRow {
+        time,
+        residual,
+        mass: model.particles(y),
+        mean_flow_energy: mean_flow_energy(model, y),
+        eye_r: r.eye_r,
+        eye_z: r.eye_z,
+        omega: r.omega,
+        eta_contrast: CONTRAST_HEIGHTS.map(|z| eta_contrast(model, y, z)),
+    }
 }
 
 /// Default output path: `output/<case name>.h5`.
@@ -160,16 +180,8 @@ const BAR_LENGTH: u64 = 1000;
 impl Observer for RunObserver<'_> {
     fn step(&mut self, info: &StepInfo, y: &[f64]) -> Result<()> {
         let y = &*self.full(y);
-        let r = roll(self.model, y);
-        self.writer.append_series(&SeriesRow {
-            time: info.time,
-            residual: info.residual,
-            mass: self.model.particles(y),
-            mean_flow_energy: mean_flow_energy(self.model, y),
-            eye_r: r.eye_r,
-            eye_z: r.eye_z,
-            omega: r.omega,
-        })?;
+        self.writer
+            .append_series(&series_row(self.model, info.time, info.residual, y))?;
         // progress: log10 of the residual, from the first one toward the tolerance
         let lr = info.residual.max(1e-300).log10();
         let start = *self.log_start.get_or_insert(lr.max(self.log_tol + 1.0));
@@ -331,22 +343,18 @@ fn newton(
         lu_factorizations: n.factorizations,
         failure,
     };
-    let r = roll(&model, &outcome.y);
     if outcome.converged() {
         writer
             .write_snapshot(t0, &field_set(&model, &outcome.y))
             .map_err(|e| runtime(e.into()))?;
     }
     writer
-        .append_series(&SeriesRow {
-            time: t0,
-            residual: reportable(outcome.residual),
-            mass: model.particles(&outcome.y),
-            mean_flow_energy: mean_flow_energy(&model, &outcome.y),
-            eye_r: r.eye_r,
-            eye_z: r.eye_z,
-            omega: r.omega,
-        })
+        .append_series(&series_row(
+            &model,
+            t0,
+            reportable(outcome.residual),
+            &outcome.y,
+        ))
         .map_err(|e| runtime(e.into()))?;
     finish(case, model, writer, outcome, false)
 }
@@ -471,6 +479,18 @@ fn finish(
     };
     let roll = roll(&model, &outcome.y);
     let residual = reportable(outcome.residual);
+    let formation = if outcome.converged() && roll.max_speed_ratio >= crate::diagnostics::AT_REST {
+        let time = writer.read_series("time").map_err(|e| runtime(e.into()))?;
+        let omega = writer.read_series("omega").map_err(|e| runtime(e.into()))?;
+        // measured from the initial state (a continuation starts at the earlier run's time)
+        let start = writer
+            .first_snapshot_time()
+            .or(time.first().copied())
+            .unwrap_or(0.0);
+        formation_time(&time, &omega, roll.omega).map(|t| t - start)
+    } else {
+        None
+    };
     writer
         .write_steady(
             &field_set(&model, &outcome.y),
@@ -483,6 +503,8 @@ fn finish(
                 eye_r: roll.eye_r,
                 eye_z: roll.eye_z,
                 omega: roll.omega,
+                max_speed_ratio: roll.max_speed_ratio,
+                formation_time: formation.unwrap_or(-1.0),
                 reason,
             },
         )
@@ -496,6 +518,7 @@ fn finish(
         path,
         outcome,
         roll,
+        formation_time: formation,
         model,
     })
 }
