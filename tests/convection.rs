@@ -134,3 +134,13 @@ fn larger_amplitude_weakens_the_roll_and_lifts_the_eye() {
         low.eye_z
     );
 }
+
+/// The paper's tests of what drives the roll (section 5.2): with elastic particles (e = 1)
+/// or an elastic base (eb = 1) and the dissipative sidewall unchanged, the bed still
+/// convects, with the usual sense.
+#[test]
+fn elastic_particles_or_base_still_convect() {
+    for file in ["cases/paper-e1.toml", "cases/paper-eb1.toml"] {
+        conserves_mass_and_convects_one_roll(Case::load(Path::new(file), &[]).expect(file));
+    }
+}
