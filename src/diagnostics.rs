@@ -110,14 +110,15 @@ pub fn stream_function(model: &Model, y: &[f64]) -> Array2<f64> {
 #[derive(Clone, Copy, Debug)]
 pub struct Roll {
     /// Eye position (r*, z*): the extremum of the stream function, located to sub-cell
-    /// accuracy by a parabola through the corner values around the extreme corner.
+    /// accuracy as the peak of its bicubic interpolant around the extreme corner.
     pub eye_r: f64,
     pub eye_z: f64,
     /// The stream function at the extreme corner; positive for up at the axis and down at
     /// the wall.
     pub psi: f64,
     /// Angular velocity Omega* of the roll at the eye: half the azimuthal vorticity
-    /// du_r/dz - du_z/dr, interpolated from the corners; positive for the usual roll.
+    /// du_r/dz - du_z/dr, bicubically interpolated from the corners; positive for the usual
+    /// roll.
     pub omega: f64,
     /// max |u| / sqrt(T) over the grid.
     pub max_speed_ratio: f64,
@@ -142,14 +143,69 @@ impl Roll {
     }
 }
 
-/// Vertex offset, in units of the spacing, of the parabola through (-1, a), (0, b), (1, c);
-/// 0 when the three points do not bracket an extremum.
-fn parabola_vertex(a: f64, b: f64, c: f64) -> f64 {
-    let curvature = a - 2.0 * b + c;
-    if curvature == 0.0 {
-        return 0.0;
+/// Lagrange interpolation weights at `x` on the `len` unit-spaced nodes `x0, x0 + 1, ...`.
+fn lagrange_weights(x: f64, x0: usize, len: usize) -> [f64; 4] {
+    let mut w = [0.0; 4];
+    for (i, wi) in w.iter_mut().enumerate().take(len) {
+        let xi = (x0 + i) as f64;
+        *wi = (0..len)
+            .filter(|&k| k != i)
+            .map(|k| (x - (x0 + k) as f64) / (xi - (x0 + k) as f64))
+            .product();
     }
-    (0.5 * (a - c) / curvature).clamp(-0.5, 0.5)
+    w
+}
+
+/// First node and number of nodes of the local cubic stencil around `x` on `n` nodes
+/// (fewer than four nodes: all of them).
+fn stencil(x: f64, n: usize) -> (usize, usize) {
+    let len = n.min(4);
+    let first = (x.floor() as isize - 1).clamp(0, (n - len) as isize) as usize;
+    (first, len)
+}
+
+/// A corner field [g, f] at fractional corner indices (fr along r, fz along z): local
+/// bicubic (tensor-product cubic Lagrange on the 4 x 4 nearest corners), fourth-order
+/// accurate for a smooth field.
+pub fn interpolate_corners(a: &Array2<f64>, fr: f64, fz: f64) -> f64 {
+    let (nz1, nr1) = a.dim();
+    let (r0, rl) = stencil(fr, nr1);
+    let (z0, zl) = stencil(fz, nz1);
+    let wr = lagrange_weights(fr, r0, rl);
+    let wz = lagrange_weights(fz, z0, zl);
+    let mut v = 0.0;
+    for (b, wzb) in wz.iter().enumerate().take(zl) {
+        for (c, wrc) in wr.iter().enumerate().take(rl) {
+            v += wzb * wrc * a[[z0 + b, r0 + c]];
+        }
+    }
+    v
+}
+
+/// Where `sign * a` peaks near the corner (gz, f), in fractional corner indices: a search
+/// on the bicubic interpolant over the two cells around the corner, refined by successive
+/// zooms to ~1e-6 of a cell.
+fn peak_of_interpolant(a: &Array2<f64>, gz: usize, f: usize, sign: f64) -> (f64, f64) {
+    let (nz1, nr1) = a.dim();
+    let (r_max, z_max) = ((nr1 - 1) as f64, (nz1 - 1) as f64);
+    let (mut cr, mut cz, mut half) = (f as f64, gz as f64, 1.0);
+    const SAMPLES: usize = 20;
+    for _ in 0..8 {
+        let mut best = (f64::NEG_INFINITY, cr, cz);
+        for p in 0..=SAMPLES {
+            let x = (cr - half + 2.0 * half * p as f64 / SAMPLES as f64).clamp(0.0, r_max);
+            for q in 0..=SAMPLES {
+                let y = (cz - half + 2.0 * half * q as f64 / SAMPLES as f64).clamp(0.0, z_max);
+                let v = sign * interpolate_corners(a, x, y);
+                if v > best.0 {
+                    best = (v, x, y);
+                }
+            }
+        }
+        (cr, cz) = (best.1, best.2);
+        half /= 5.0;
+    }
+    (cr, cz)
 }
 
 /// Azimuthal vorticity du_r/dz - du_z/dr at the interior corners [g, f] (zero on the
@@ -192,19 +248,13 @@ pub fn roll(model: &Model, y: &[f64]) -> Roll {
             max_speed_ratio,
         };
     }
-    // sub-cell: parabolas through the neighbouring corners (boundary corners hold psi = 0)
-    let dr_off = parabola_vertex(psi[[gz, f - 1]], v, psi[[gz, f + 1]]);
-    let dz_off = parabola_vertex(psi[[gz - 1, f]], v, psi[[gz + 1, f]]);
-    let eye_r = g.r_face(f) + dr_off * g.dr;
-    let eye_z = g.z_face(gz) + dz_off * g.dz;
-    // bilinear interpolation of the corner vorticity at the eye
-    let w = vorticity(model, y);
-    let (fr, fz) = (f as f64 + dr_off, gz as f64 + dz_off);
-    let (f0, g0) = (fr.floor() as usize, fz.floor() as usize);
-    let (tr, tz) = (fr - f0 as f64, fz - g0 as f64);
-    let at = |a: usize, b: usize| w[[a.min(g.nz), b.min(g.nr)]];
-    let vort = (1.0 - tz) * ((1.0 - tr) * at(g0, f0) + tr * at(g0, f0 + 1))
-        + tz * ((1.0 - tr) * at(g0 + 1, f0) + tr * at(g0 + 1, f0 + 1));
+    // sub-cell: the peak of the bicubic interpolant of psi (boundary corners hold psi = 0)
+    let (fr, fz) = peak_of_interpolant(&psi, gz, f, v.signum());
+    let eye_r = fr * g.dr;
+    let eye_z = fz * g.dz;
+    // the corner vorticity (zero on the boundary: free slip and symmetry), interpolated
+    // the same way
+    let vort = interpolate_corners(&vorticity(model, y), fr, fz);
     Roll {
         eye_r,
         eye_z,
@@ -340,6 +390,33 @@ mod tests {
         // below the first centre: clamped to it
         let first = std::f64::consts::PI / 6.0 * (n(r_out, g.z_centre(0)) - n(r_in, g.z_centre(0)));
         assert!((eta_contrast(&m, &y, 0.1) - first).abs() < 1e-13);
+    }
+
+    /// The interpolant is exact for cubics, and its peak is found to ~1e-6 of a cell.
+    #[test]
+    fn bicubic_interpolation_and_peak() {
+        let cubic = |x: f64, y: f64| 1.0 + 0.3 * x - 0.2 * y * y + 0.01 * x.powi(3) * y;
+        let a = Array2::from_shape_fn((9, 7), |(j, i)| cubic(i as f64, j as f64));
+        for (x, y) in [(0.3, 0.2), (2.7, 4.4), (5.9, 7.95), (6.0, 8.0)] {
+            let v = interpolate_corners(&a, x, y);
+            assert!((v - cubic(x, y)).abs() < 1e-12, "({x}, {y}): {v}");
+        }
+        // a peak at (3.37, 4.61): -(x - 3.37)^2 - 2 (y - 4.61)^2 + 0.1 (x - 3.37)(y - 4.61)
+        let bump = |x: f64, y: f64| {
+            let (p, q) = (x - 3.37, y - 4.61);
+            5.0 - p * p - 2.0 * q * q + 0.1 * p * q
+        };
+        let b = Array2::from_shape_fn((9, 7), |(j, i)| bump(i as f64, j as f64));
+        let (x, y) = peak_of_interpolant(&b, 5, 3, 1.0);
+        assert!(
+            (x - 3.37).abs() < 1e-5 && (y - 4.61).abs() < 1e-5,
+            "({x}, {y})"
+        );
+        let (x, y) = peak_of_interpolant(&b.mapv(|v| -v), 5, 3, -1.0);
+        assert!(
+            (x - 3.37).abs() < 1e-5 && (y - 4.61).abs() < 1e-5,
+            "({x}, {y})"
+        );
     }
 
     #[test]
