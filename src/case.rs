@@ -178,6 +178,11 @@ pub struct RunOptions {
     /// run whose steps stay small crawls instead of relaxing.
     #[serde(default = "default_max_steps")]
     pub max_steps: i64,
+    /// Estimate the grid error of the roll's eye and Omega* (default false): the case is
+    /// solved again on the grid half as fine (nr/2 x nz/2), and the two answers give the
+    /// Richardson estimate of the error and the extrapolated values. Needs even nr and nz.
+    #[serde(default)]
+    pub error_estimate: bool,
 }
 
 fn default_max_steps() -> i64 {
@@ -214,6 +219,7 @@ impl Default for RunOptions {
             rtol: default_rtol(),
             reduce: true,
             max_steps: default_max_steps(),
+            error_estimate: false,
         }
     }
 }
@@ -379,6 +385,17 @@ impl Case {
         }
         if r.max_steps < 1 {
             return Err(invalid("run.max_steps", r.max_steps, "an integer >= 1"));
+        }
+        if r.error_estimate {
+            for (key, n) in [("grid.nr", self.grid.nr), ("grid.nz", self.grid.nz)] {
+                if n % 2 != 0 || n < 4 {
+                    return Err(invalid(
+                        key,
+                        n,
+                        "an even number >= 4 with run.error_estimate = true (the estimate solves the case again on the grid half as fine)",
+                    ));
+                }
+            }
         }
         if r.initial.is_empty() {
             return Err(invalid(

@@ -216,13 +216,31 @@ fn summary(report: &Report) -> ExitCode {
         Some(t) => format!("  formation Omega* reached 90% of its steady value at t* = {t:.4e}\n"),
         None => String::new(),
     };
+    let estimate = match &report.estimate {
+        Ok(e) => format!(
+            "  accuracy  grid error estimate (vs {} x {}): eye r* +- {:.3}, z* +- {:.3}, Omega* +- {:.1e} ({:.1}%); extrapolated: eye ({:.2}, {:.2}), Omega* = {:.4}\n",
+            e.coarse.0,
+            e.coarse.1,
+            e.eye_r_error,
+            e.eye_z_error,
+            e.omega_error,
+            100.0 * e.omega_error / r.omega.abs(),
+            e.eye_r,
+            e.eye_z,
+            e.omega
+        ),
+        Err(why) if report.error_estimate_requested => {
+            format!("  accuracy  no grid error estimate: {why}\n")
+        }
+        Err(_) => String::new(),
+    };
     let note = if report.reduced {
         "  model     elastic sidewall and a radially uniform start: solved on one radial column (exact)\n"
     } else {
         ""
     };
     // a closed stdout (e.g. piped into head) is not an error of the run
-    let _ = write!(std::io::stdout(), "{text}{formation}{note}");
+    let _ = write!(std::io::stdout(), "{text}{formation}{estimate}{note}");
     if o.converged() {
         ExitCode::SUCCESS
     } else {

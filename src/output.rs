@@ -40,9 +40,12 @@
 //!   (`u64`), `wall_seconds` (f64), `eye_r`, `eye_z`, `omega` (f64: the roll's
 //!   eye and angular velocity there), `max_speed_ratio` (max |u| / sqrt(T)),
 //!   `formation_time` (how long after the initial state Omega* first reached 90%
-//!   of its steady value; -1
-//!   when there is no roll or the run did not converge) and `reason` (string: why the run stopped,
-//!   `"steady state reached"` or the failure). The attributes are written
+//!   of its steady value; -1 when there is no roll or the run did not converge),
+//!   with `run.error_estimate` also `estimate_coarse_grid` (string, e.g. `"5x18"`),
+//!   `eye_r_extrapolated`, `eye_z_extrapolated`, `omega_extrapolated`,
+//!   `eye_r_error`, `eye_z_error`, `omega_error` (f64: Richardson values and
+//!   estimated absolute errors, see [`Estimate`]), and last `reason` (string: why
+//!   the run stopped, `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
 //!   overwritten), so `/steady` is complete only when all its attributes are
 //!   present; [`read_last_state`] ignores an incomplete `/steady`.
@@ -242,6 +245,41 @@ pub struct SteadyInfo {
     pub formation_time: f64,
     /// Why the run stopped: "steady state reached", or the failure.
     pub reason: String,
+    /// The grid-error estimate (`run.error_estimate`), when one was made.
+    pub estimate: Option<Estimate>,
+}
+
+/// Richardson estimate of the grid error of the roll's scalars, from this grid and the one
+/// half as fine: for a second-order scheme the error of the answer f_h is about
+/// (f_h - f_2h) / 3, and f_h + (f_h - f_2h) / 3 is the extrapolated value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// The coarse grid (nr, nz).
+    pub coarse: (usize, usize),
+    /// Extrapolated eye and Omega*.
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
+    /// Estimated error (absolute) of this grid's eye and Omega*.
+    pub eye_r_error: f64,
+    pub eye_z_error: f64,
+    pub omega_error: f64,
+}
+
+impl Estimate {
+    /// From this grid's (eye_r, eye_z, omega) and the coarse grid's.
+    pub fn richardson(coarse: (usize, usize), fine: [f64; 3], half: [f64; 3]) -> Estimate {
+        let d = [0, 1, 2].map(|k| (fine[k] - half[k]) / 3.0);
+        Estimate {
+            coarse,
+            eye_r: fine[0] + d[0],
+            eye_z: fine[1] + d[1],
+            omega: fine[2] + d[2],
+            eye_r_error: d[0].abs(),
+            eye_z_error: d[1].abs(),
+            omega_error: d[2].abs(),
+        }
+    }
 }
 
 /// Incremental writer of one output file (see the module documentation).
@@ -796,6 +834,20 @@ impl Writer {
         write_scalar_attr(&group, path, "omega", &info.omega)?;
         write_scalar_attr(&group, path, "max_speed_ratio", &info.max_speed_ratio)?;
         write_scalar_attr(&group, path, "formation_time", &info.formation_time)?;
+        if let Some(e) = &info.estimate {
+            let coarse = format!("{}x{}", e.coarse.0, e.coarse.1);
+            write_string_attr(&group, path, "estimate_coarse_grid", &coarse)?;
+            for (name, v) in [
+                ("eye_r_extrapolated", e.eye_r),
+                ("eye_z_extrapolated", e.eye_z),
+                ("omega_extrapolated", e.omega),
+                ("eye_r_error", e.eye_r_error),
+                ("eye_z_error", e.eye_z_error),
+                ("omega_error", e.omega_error),
+            ] {
+                write_scalar_attr(&group, path, name, &v)?;
+            }
+        }
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, "reason", &reason)?;
         self.flush()?;
@@ -1432,6 +1484,11 @@ mod tests {
             max_speed_ratio: 0.03,
             formation_time: 1e4,
             reason: "steady state reached".into(),
+            estimate: Some(Estimate::richardson(
+                (2, 3),
+                [10.0, 3.0, 0.02],
+                [9.4, 3.3, 0.017],
+            )),
         }
     }
 
@@ -1619,6 +1676,7 @@ mod tests {
             max_speed_ratio: 0.0,
             formation_time: -1.0,
             reason: "solver diverged: NaN in T".into(),
+            estimate: None,
         };
         w.write_steady(&second, &failed).unwrap();
         w.finish().unwrap();

@@ -9,7 +9,7 @@ use crate::equations::Model;
 use crate::grid::Grid;
 use crate::initial;
 use crate::integrate::{Observer, Outcome, Settings, Silent, StepInfo, integrate};
-use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
+use crate::output::{Estimate, Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -46,6 +46,10 @@ pub struct Report {
     pub path: PathBuf,
     pub outcome: Outcome,
     pub roll: Roll,
+    /// The grid-error estimate (`run.error_estimate`), or why there is none.
+    pub estimate: Result<Estimate, String>,
+    /// The case asked for the estimate.
+    pub error_estimate_requested: bool,
     /// How long after the initial state Omega* first reached 90% of its steady value
     /// (converged runs with a roll).
     pub formation_time: Option<f64>,
@@ -458,6 +462,31 @@ fn march(
     finish(case, model, writer, outcome, reduced)
 }
 
+/// `run.error_estimate`: solve the case again, from its own initial state and in memory, on
+/// the grid half as fine, and compare the roll's eye and Omega*.
+fn estimate_error(case: &Case, fine: &Roll) -> Result<Estimate, String> {
+    let mut coarse = case.clone();
+    coarse.grid.nr /= 2;
+    coarse.grid.nz /= 2;
+    coarse.run.error_estimate = false;
+    let (nr, nz) = (coarse.grid.nr as usize, coarse.grid.nz as usize);
+    let model = model_of(&coarse);
+    let (y0, t0) = initial_state(&coarse, &model).map_err(|e| format!("{e:#}"))?;
+    let out = integrate(&model, y0, t0, &settings(&coarse), &mut Silent);
+    if let Some(f) = out.failure {
+        return Err(format!("the {nr} x {nz} grid did not converge: {f}"));
+    }
+    let half = roll(&model, &out.y);
+    if half.max_speed_ratio < crate::diagnostics::AT_REST {
+        return Err(format!("no roll on the {nr} x {nz} grid"));
+    }
+    Ok(Estimate::richardson(
+        (nr, nz),
+        [fine.eye_r, fine.eye_z, fine.omega],
+        [half.eye_r, half.eye_z, half.omega],
+    ))
+}
+
 /// A residual that can be written: a run that failed before one was computed (e.g. the
 /// integrator could not be built) records -1, never a NaN and never a plausible 0.
 fn reportable(residual: f64) -> f64 {
@@ -469,7 +498,7 @@ fn finish(
     case: &Case,
     model: Model,
     mut writer: Writer,
-    outcome: Outcome,
+    mut outcome: Outcome,
     reduced: bool,
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
@@ -479,7 +508,20 @@ fn finish(
     };
     let roll = roll(&model, &outcome.y);
     let residual = reportable(outcome.residual);
-    let formation = if outcome.converged() && roll.max_speed_ratio >= crate::diagnostics::AT_REST {
+    let has_roll = roll.max_speed_ratio >= crate::diagnostics::AT_REST;
+    let estimate = if !case.run.error_estimate {
+        Err("not requested (run.error_estimate = false)".to_string())
+    } else if !outcome.converged() {
+        Err("the run did not converge".to_string())
+    } else if !has_roll {
+        Err("no roll to estimate".to_string())
+    } else {
+        let start = std::time::Instant::now();
+        let e = estimate_error(case, &roll);
+        outcome.wall_seconds += start.elapsed().as_secs_f64();
+        e
+    };
+    let formation = if outcome.converged() && has_roll {
         let time = writer.read_series("time").map_err(|e| runtime(e.into()))?;
         let omega = writer.read_series("omega").map_err(|e| runtime(e.into()))?;
         // measured from the initial state (a continuation starts at the earlier run's time)
@@ -506,6 +548,7 @@ fn finish(
                 max_speed_ratio: roll.max_speed_ratio,
                 formation_time: formation.unwrap_or(-1.0),
                 reason,
+                estimate: estimate.clone().ok(),
             },
         )
         .map_err(|e| runtime(e.into()))?;
@@ -519,6 +562,8 @@ fn finish(
         outcome,
         roll,
         formation_time: formation,
+        estimate,
+        error_estimate_requested: case.run.error_estimate,
         model,
     })
 }

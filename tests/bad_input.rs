@@ -164,6 +164,17 @@ fn rows(dir: &Path) -> Vec<Row> {
             words: &["bed.diameter_mm"],
         },
         Row {
+            what: "error estimate on an odd grid",
+            case: good(),
+            args: vec![
+                "--set".into(),
+                "run.error_estimate=true".into(),
+                "--set".into(),
+                "grid.nz=13".into(),
+            ],
+            words: &["grid.nz", "13", "even"],
+        },
+        Row {
             what: "malformed TOML",
             case: good().replace("[grid]", "[grid"),
             args: vec![],

@@ -30,10 +30,10 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
     assert!(stdout.contains(&file.display().to_string()), "{stdout}");
 
     let h5 = hdf5::File::open(&file).unwrap();
-    let (nr, nz) = (12, 24);
+    let (nr, nz) = (10, 36);
     assert_eq!(h5.dataset("grid/r").unwrap().shape(), vec![nr]);
     assert_eq!(h5.dataset("grid/z_faces").unwrap().shape(), vec![nz + 1]);
-    for name in ["eta", "T", "P", "u_r", "u_z"] {
+    for name in ["eta", "T", "P", "u_r", "u_z", "Kn"] {
         assert_eq!(
             h5.dataset(&format!("steady/{name}")).unwrap().shape(),
             vec![nz, nr],
@@ -50,10 +50,40 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
     );
     let k = h5.dataset("snapshots/time").unwrap().shape()[0];
     assert!(k >= 2);
-    assert_eq!(h5.dataset("snapshots/T").unwrap().shape(), vec![k, nz, nr]);
+    for name in ["eta", "T", "u_r", "u_z", "Kn"] {
+        let shape = h5.dataset(&format!("snapshots/{name}")).unwrap().shape();
+        assert_eq!(shape, vec![k, nz, nr], "{name}");
+    }
+    let rows = h5.dataset("series/time").unwrap().shape();
+    for name in [
+        "eta_contrast_z1",
+        "eta_contrast_z3",
+        "eta_contrast_z5",
+        "omega",
+    ] {
+        let shape = h5.dataset(&format!("series/{name}")).unwrap().shape();
+        assert_eq!(shape, rows, "{name}");
+    }
     let steady = h5.group("steady").unwrap();
     let converged: i64 = steady.attr("converged").unwrap().read_scalar().unwrap();
     assert_eq!(converged, 1);
+    // the case asks for the grid-error estimate; the roll forms after the start
+    let coarse: hdf5::types::VarLenUnicode = steady
+        .attr("estimate_coarse_grid")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    assert_eq!(coarse.as_str(), "5x18");
+    for name in [
+        "omega_error",
+        "omega_extrapolated",
+        "formation_time",
+        "max_speed_ratio",
+    ] {
+        let v: f64 = steady.attr(name).unwrap().read_scalar().unwrap();
+        assert!(v > 0.0, "{name} = {v}");
+    }
+    assert!(stdout.contains("grid error estimate"), "{stdout}");
     let mass: Vec<f64> = h5.dataset("series/mass").unwrap().read_raw().unwrap();
     assert!(mass.iter().all(|m| (m / 700.0 - 1.0).abs() < 1e-10));
     let eta: Vec<f64> = h5.dataset("steady/eta").unwrap().read_raw().unwrap();

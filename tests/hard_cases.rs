@@ -116,6 +116,13 @@ fn hard_cases_converge_or_fail_cleanly() {
             "-q",
             "--set",
             "run.max_steps=1500",
+            // the grid these cases were tuned on, without the grid-error companion solve
+            "--set",
+            "grid.nr=12",
+            "--set",
+            "grid.nz=24",
+            "--set",
+            "run.error_estimate=false",
             "-o",
         ])
         .arg(&file);

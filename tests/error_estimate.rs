@@ -1,0 +1,90 @@
+//! `run.error_estimate`: the Richardson estimate from the case grid and the grid half as
+//! fine is checked against a run on the grid twice as fine, which it has not seen.
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(dir: &Path, name: &str, sets: &[&str]) -> (std::path::PathBuf, String) {
+    let file = dir.join(name);
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vibrobed"));
+    cmd.args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
+        .arg(&file);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (file, String::from_utf8_lossy(&out.stdout).to_string())
+}
+
+fn attr(file: &Path, name: &str) -> f64 {
+    hdf5::File::open(file)
+        .unwrap()
+        .group("steady")
+        .unwrap()
+        .attr(name)
+        .unwrap()
+        .read_scalar()
+        .unwrap()
+}
+
+#[test]
+fn estimate_predicts_the_finer_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let (est, stdout) = run(
+        dir.path(),
+        "est.h5",
+        &["grid.nr=8", "grid.nz=24", "run.error_estimate=true"],
+    );
+    assert!(
+        stdout.contains("grid error estimate (vs 4 x 12)"),
+        "{stdout}"
+    );
+    let (fine, _) = run(
+        dir.path(),
+        "fine.h5",
+        &["grid.nr=16", "grid.nz=48", "run.error_estimate=false"],
+    );
+    // Omega* only: the eye on the 4 x 12 half grid is outside the asymptotic range (its
+    // estimate is indicative, as the README says)
+    let (h, ex, e) = (
+        attr(&est, "omega"),
+        attr(&est, "omega_extrapolated"),
+        attr(&est, "omega_error"),
+    );
+    let h2 = attr(&fine, "omega");
+    eprintln!("Omega*: 8x24 {h}, extrapolated {ex} +- {e}, 16x48 {h2}");
+    // the extrapolation moves the answer toward the finer grid's
+    assert!((ex - h2).abs() < (h - h2).abs());
+    // second order: the error of h is about 4/3 of its distance to the finer answer
+    let actual = 4.0 / 3.0 * (h - h2).abs();
+    assert!(
+        e > 0.4 * actual && e < 2.5 * actual,
+        "estimated {e}, from the finer grid {actual}"
+    );
+}
+
+#[test]
+fn no_estimate_without_a_roll() {
+    let dir = tempfile::tempdir().unwrap();
+    let (file, stdout) = run(
+        dir.path(),
+        "elastic.h5",
+        &[
+            "grid.nr=8",
+            "grid.nz=24",
+            "run.error_estimate=true",
+            "restitution.wall=1",
+        ],
+    );
+    assert!(
+        stdout.contains("no grid error estimate: no roll"),
+        "{stdout}"
+    );
+    let f = hdf5::File::open(&file).unwrap();
+    assert!(f.group("steady").unwrap().attr("omega_error").is_err());
+}
