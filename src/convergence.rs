@@ -30,6 +30,8 @@ pub struct Point {
     pub jacobians: usize,
     pub factorizations: usize,
     pub wall_seconds: f64,
+    /// Peak heap of the run in MiB (NaN when the counting allocator is not installed).
+    pub peak_heap_mib: f64,
     pub eye_r: f64,
     pub eye_z: f64,
     pub omega: f64,
@@ -44,16 +46,22 @@ fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
         format!("grid.nr={nr}"),
         format!("grid.nz={nz}"),
         format!("run.rtol={rtol}"),
+        // the study is the error estimate
+        "run.error_estimate=false".to_string(),
     ];
     let mut table: toml::Table = toml::from_str(&case.to_toml())?;
     crate::case::apply_overrides(&mut table, &sets)?;
     let text = toml::to_string(&table)?;
     let case = Case::from_toml(&text, "convergence", &case.name, &[])?;
     let start = Instant::now();
+    let live = crate::memory::live();
+    crate::memory::reset_peak();
     let model: Model = model_of(&case);
     let (y0, t0) = initial_state(&case, &model)?;
     let out = integrate(&model, y0, t0, &settings(&case), &mut Silent);
     let wall = start.elapsed().as_secs_f64();
+    let peak_heap_mib =
+        crate::memory::peak_since_reset(live).map_or(f64::NAN, |b| b as f64 / (1024.0 * 1024.0));
     let r = roll(&model, &out.y);
     let g = &model.grid;
     let eta = (0..g.cells())
@@ -70,6 +78,7 @@ fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
         jacobians: out.work.jacobian_evaluations,
         factorizations: out.lu_factorizations,
         wall_seconds: wall,
+        peak_heap_mib,
         eye_r: r.eye_r,
         eye_z: r.eye_z,
         omega: r.omega,
@@ -152,7 +161,15 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
     let points: Vec<Point> = pool.install(|| {
         specs
             .par_iter()
-            .map(|&(r, z, t)| run_point(case, r, z, t))
+            // each on a fresh thread, so that every run's peak heap includes the per-thread
+            // buffers (e.g. the 16 MiB matrix-multiply pages) a run in its own process has
+            .map(|&(r, z, t)| {
+                std::thread::scope(|s| {
+                    s.spawn(|| run_point(case, r, z, t))
+                        .join()
+                        .unwrap_or_else(|_| bail!("the {r}x{z} run panicked"))
+                })
+            })
             .collect::<Result<Vec<_>>>()
     })?;
     let ng = grids.len();
@@ -215,12 +232,12 @@ impl Study {
     /// CSV: one row per run.
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "nr,nz,rtol,unknowns,converged,steps,jacobians,lu_factorizations,wall_seconds,eye_r,eye_z,omega,max_u_over_sqrt_t,err_eye_r,err_eye_z,err_omega,err_max_u,err_l2_eta,err_l2_T\n",
+            "nr,nz,rtol,unknowns,converged,steps,jacobians,lu_factorizations,wall_seconds,peak_heap_mib,eye_r,eye_z,omega,max_u_over_sqrt_t,err_eye_r,err_eye_z,err_omega,err_max_u,err_l2_eta,err_l2_T\n",
         );
         for (p, e) in self.points.iter().zip(&self.errors) {
             let _ = writeln!(
                 s,
-                "{},{},{:e},{},{},{},{},{},{:.4},{:.6},{:.6},{:.6e},{:.6e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e}",
+                "{},{},{:e},{},{},{},{},{},{:.4},{:.2},{:.6},{:.6},{:.6e},{:.6e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e}",
                 p.nr,
                 p.nz,
                 p.rtol,
@@ -230,6 +247,7 @@ impl Study {
                 p.jacobians,
                 p.factorizations,
                 p.wall_seconds,
+                p.peak_heap_mib,
                 p.eye_r,
                 p.eye_z,
                 p.omega,
@@ -260,12 +278,12 @@ impl Study {
             self.order[2],
             self.order[3]
         );
-        s.push_str("| grid | rtol | unknowns | steps | Jacobians | LUs | wall s | err eye r | err eye z | err Omega | err max u | L2 eta | L2 T |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| grid | rtol | unknowns | steps | Jacobians | LUs | wall s | peak heap MiB | err eye r | err eye z | err Omega | err max u | L2 eta | L2 T |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (p, e) in self.points.iter().zip(&self.errors) {
             let _ = writeln!(
                 s,
-                "| {}x{} | {:.0e} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                "| {}x{} | {:.0e} | {} | {} | {} | {} | {:.2} | {:.1} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
                 p.nr,
                 p.nz,
                 p.rtol,
@@ -274,6 +292,7 @@ impl Study {
                 p.jacobians,
                 p.factorizations,
                 p.wall_seconds,
+                p.peak_heap_mib,
                 e[0],
                 e[1],
                 e[2],

@@ -17,6 +17,7 @@ pub mod initial;
 pub mod integrate;
 pub mod jacobian;
 pub mod linear_solver;
+pub mod memory;
 pub mod newton;
 pub mod output;
 pub mod run;

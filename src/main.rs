@@ -96,7 +96,12 @@ enum Command {
     },
 }
 
+/// Counts heap bytes per thread, so `vibrobed convergence` can report each run's peak.
+#[global_allocator]
+static ALLOCATOR: vibrobed::memory::Tracking = vibrobed::memory::Tracking;
+
 fn main() -> ExitCode {
+    ALLOCATOR.installed();
     let cli = Cli::parse();
     match cli.command {
         Command::Run {

@@ -45,3 +45,40 @@ fn grids_must_double() {
         .expect("refused");
     assert!(e.to_string().contains("twice"), "{e}");
 }
+
+/// The command writes its tables where it runs, with each run's peak heap: a few MiB at
+/// least, and more on the finer grid.
+#[test]
+fn command_reports_peak_heap_per_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("output")).unwrap();
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/paper-vb1.14.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .current_dir(dir.path())
+        .arg("convergence")
+        .arg(&case)
+        .args(["--grids", "4x8,8x16,16x32", "--jobs", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv =
+        std::fs::read_to_string(dir.path().join("output/paper-vb1.14-convergence.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == "peak_heap_mib").unwrap();
+    let peaks: Vec<f64> = lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(peaks.len(), 3);
+    assert!(peaks.iter().all(|&p| p > 0.1), "{peaks:?}");
+    assert!(peaks[2] > peaks[0], "{peaks:?}");
+    assert!(
+        dir.path()
+            .join("output/paper-vb1.14-convergence.md")
+            .is_file()
+    );
+}
