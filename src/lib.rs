@@ -19,5 +19,6 @@ pub mod jacobian;
 pub mod linear_solver;
 pub mod newton;
 pub mod output;
+pub mod plot;
 pub mod run;
 pub mod scalar;
