@@ -17,6 +17,7 @@
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ndarray::Array2;
 use plotters::coord::Shift;
@@ -458,13 +459,16 @@ fn input_error(path: &Path, what: impl Into<String>) -> PlotError {
 }
 
 /// The temporary file a PNG is drawn to: in the same directory (so the rename is atomic),
-/// hidden, and ending in `.png` (plotters picks the format from the extension).
+/// hidden, unique to this process and call, and ending in `.png` (plotters picks the format
+/// from the extension).
 fn temp_path(path: &Path) -> PathBuf {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "plot".into());
-    path.with_file_name(format!(".{stem}.{}.tmp.png", std::process::id()))
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{stem}.{}-{call}.tmp.png", std::process::id()))
 }
 
 /// Draws a `size` PNG with `draw` to a temporary file and renames it to `path`.
@@ -713,7 +717,7 @@ const FM_BAR_WIDTH: u32 = 28;
 const FM_BAR_LABELS: u32 = 104;
 const FM_MARGIN: u32 = 12;
 const FM_MAX_PLOT_HEIGHT: f64 = 1000.0;
-const FM_MIN_PLOT_HEIGHT: f64 = 280.0;
+const FM_MIN_PLOT_HEIGHT: f64 = 200.0;
 
 /// Plot width and height in pixels: physical aspect (square cells on a uniform grid), at
 /// most `FM_MAX_PLOT_HEIGHT` tall.
@@ -854,7 +858,12 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
     };
 
     let (pw, ph) = field_plot_size(m.radius, m.height);
-    let height = FM_TITLE + ph + FM_BOTTOM + FM_MARGIN;
+    let note_h = if max_speed.is_some() && !no_flow {
+        26
+    } else {
+        0
+    };
+    let height = FM_TITLE + ph + FM_BOTTOM + note_h + FM_MARGIN;
     let used = FM_LEFT + pw + FM_BAR_GAP + FM_BAR_WIDTH + FM_BAR_LABELS;
     let x0 = (FM_WIDTH.saturating_sub(used) / 2).max(FM_MARGIN) as i32;
     let size = (FM_WIDTH, height);
@@ -873,7 +882,7 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
         let rf = cell_faces(m.r, 0.0, m.radius);
         let zf = cell_faces(m.z, 0.0, m.height);
         let cell_colour = |v: f64| {
-            if colour_axis.contains(v) || (v.is_finite() && !(m.log_colour && v <= 0.0)) {
+            if v.is_finite() && (!m.log_colour || v > 0.0) {
                 viridis(colour_axis.frac(v))
             } else {
                 MISSING
@@ -949,6 +958,16 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
                     arrows += 1;
                 }
             }
+            // The arrows' scale, on a line of its own under the axis name.
+            let note = format!("arrows: largest |u| = {} √(g d)", fmt_num(vmax));
+            root.draw_text(
+                &note,
+                &font(LABEL_SIZE).pos(Pos::new(HPos::Center, VPos::Bottom)),
+                (
+                    (px.start + px.end) / 2,
+                    py.end + (FM_BOTTOM + note_h) as i32 - 2,
+                ),
+            )?;
         }
 
         // Eye.
@@ -2177,6 +2196,91 @@ mod tests {
         assert!(err.to_string().contains("'omega' has 3 values"), "{err}");
     }
 
+    /// Pixels of exactly colour `c` (plotters' lines are not anti-aliased).
+    fn count_colour(img: &RgbImage, c: RGBColor) -> usize {
+        img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count()
+    }
+
+    #[test]
+    fn missing_omega_is_a_gap_not_a_line_to_zero() {
+        let out = Out::new("startup_gap");
+        // A linear time axis (less than two decades), the NaN half on the left.
+        let time: Vec<f64> = (0..200).map(|k| f64::from(k) + 10.0).collect();
+        let mut omega = vec![f64::NAN; 200];
+        omega[100..].fill(1.0);
+        let eye: Vec<f64> = vec![5.0; 200];
+        let s = Startup {
+            title: "gap".into(),
+            time: &time,
+            omega: &omega,
+            eye_r: &eye,
+            eye_z: &eye,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: None,
+            steady_omega: None,
+            extra: vec![],
+        };
+        let path = out.path("gap.png");
+        startup(&path, &s).unwrap();
+        let gap = count_colour(&load(&path), palette(0));
+        // The same history with zeros instead of NaN: a line along the bottom and a step.
+        let mut zeros = omega.clone();
+        zeros[..100].fill(0.0);
+        let path = out.path("zeros.png");
+        startup(&path, &Startup { omega: &zeros, ..s }).unwrap();
+        let zero = count_colour(&load(&path), palette(0));
+        // The plot is ~620 px wide and the line 2 px thick: ~620 px of line for half of it.
+        assert!(gap > 400, "{gap} line pixels");
+        assert!(zero > gap + 800, "{zero} with zeros vs {gap} with NaN");
+    }
+
+    #[test]
+    fn log_time_leaves_out_t_zero() {
+        let out = Out::new("startup_t0");
+        let (mut time, omega, eye_r, eye_z) = startup_data();
+        time[0] = 0.0;
+        let s = Startup {
+            title: "t = 0 first".into(),
+            time: &time,
+            omega: &omega,
+            eye_r: &eye_r,
+            eye_z: &eye_z,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: Some(0.0),
+            steady_omega: None,
+            extra: vec![],
+        };
+        startup(&out.path("t0.png"), &s).unwrap();
+    }
+
+    #[test]
+    fn fine_grids_thin_the_arrows_and_wide_boxes_still_fit() {
+        let out = Out::new("field_map_shapes");
+        let b = bed(96, 192);
+        let eta = field(&b, |r, z| 0.3 + 0.01 * r - 0.005 * z);
+        let (ur, uz) = roll(&b);
+        let mut m = map(&b, &eta, "96 x 192");
+        m.velocity = Some((&ur, &uz));
+        let l = draw_field_map(&out.path("fine.png"), &m).unwrap();
+        // About one arrow per 18 px: (500 / 18) x (1000 / 18), not 96 x 192.
+        assert!(l.arrows > 500 && l.arrows < 2500, "{} arrows", l.arrows);
+
+        let wide = Bed {
+            r: (0..40).map(|i| (f64::from(i) + 0.5) * 1.25).collect(),
+            z: (0..8).map(|j| (f64::from(j) + 0.5) * 1.25).collect(),
+            radius: 50.0,
+            height: 10.0,
+        };
+        let f = field(&wide, |r, z| r * z);
+        let path = out.path("wide.png");
+        let l = draw_field_map(&path, &map(&wide, &f, "wide")).unwrap();
+        assert_eq!(load(&path).dimensions(), l.size);
+        assert_eq!(l.size.0, 800);
+        assert!(l.plot.0.len() > 400 && l.plot.1.len() >= 200);
+    }
+
     #[test]
     fn sweep_marks_unconverged_points_and_skips_nan() {
         let out = Out::new("sweep");
@@ -2274,8 +2378,18 @@ mod tests {
             .map(|e| e.unwrap().file_name().into_string().unwrap())
             .collect();
         assert_eq!(names, vec!["map.png".to_string()]);
-        assert!(!temp_path(&path).exists());
-        assert!(temp_path(&path).to_string_lossy().ends_with(".tmp.png"));
+        let tmp = temp_path(&path);
+        assert_eq!(tmp.parent(), path.parent());
+        let name = tmp.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            name.starts_with(".map.") && name.ends_with(".tmp.png"),
+            "{name}"
+        );
+        assert_ne!(
+            temp_path(&path),
+            tmp,
+            "each call has its own temporary file"
+        );
 
         let err = field_map(&out.path("map.jpg"), &map(&b, &f, "t")).unwrap_err();
         assert!(err.to_string().contains(".png"), "{err}");
