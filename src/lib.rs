@@ -20,6 +20,7 @@ pub mod linear_solver;
 pub mod memory;
 pub mod newton;
 pub mod output;
+pub mod plot;
 pub mod run;
 pub mod scalar;
 pub mod sweep;
