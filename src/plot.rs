@@ -298,6 +298,17 @@ impl Ranged for Axis {
     }
 }
 
+/// The largest over the smallest of the positive finite values (1 if there are none).
+fn positive_ratio(values: impl IntoIterator<Item = f64>) -> f64 {
+    let (lo, hi) = values
+        .into_iter()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if hi >= lo { hi / lo } else { 1.0 }
+}
+
 /// A 1-2-5 step giving at most about `n` intervals over `span`.
 fn nice_step(span: f64, n: usize) -> f64 {
     let raw = span / n as f64;
@@ -1151,8 +1162,9 @@ pub fn profiles(path: &Path, p: &Profiles) -> Result<(), PlotError> {
         false,
     );
     // A log T axis if the positive temperatures span more than a decade.
+    let t_ratio = positive_ratio(p.curves.iter().flat_map(|c| c.temperature.iter().copied()));
     let t_axis = match t_log {
-        Some(a) if a.hi / a.lo > 10.0 * 1.2 => a,
+        Some(a) if t_ratio > 10.0 => a,
         _ => t_lin,
     };
 
@@ -1238,14 +1250,7 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
     }
     check_box(path, s.radius, s.height)?;
     // Log time if the positive times span more than two decades; t <= 0 is then left out.
-    let (t_lo, t_hi) = s
-        .time
-        .iter()
-        .filter(|t| t.is_finite() && **t > 0.0)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
-            (a.min(*t), b.max(*t))
-        });
-    let log_time = t_hi > t_lo && t_hi / t_lo > 100.0;
+    let log_time = positive_ratio(s.time.iter().copied()) > 100.0;
     let t_ok = |t: f64| t.is_finite() && (!log_time || t > 0.0);
     let usable = |v: &[f64]| v.iter().zip(s.time).any(|(v, t)| v.is_finite() && t_ok(*t));
     for (name, v) in &series {
@@ -1472,7 +1477,7 @@ pub fn sweep(path: &Path, s: &SweepPlot) -> Result<(), PlotError> {
         .ok_or_else(|| input_error(path, "sweep: x has no finite values"))?;
     let all_positive = s.x.iter().all(|x| !x.is_finite() || *x > 0.0);
     let x_axis = match Axis::fit(s.x.iter().copied(), true, false) {
-        Some(a) if all_positive && a.hi / a.lo > 100.0 * 1.2 => a,
+        Some(a) if all_positive && positive_ratio(s.x.iter().copied()) > 100.0 => a,
         _ => lin_x,
     };
     let mut order: Vec<usize> = (0..n).filter(|k| s.x[*k].is_finite()).collect();
@@ -2419,6 +2424,8 @@ mod tests {
         assert_eq!(fmt_tick(0.001), "0.001");
         assert_eq!(fmt_num(0.019908), "0.0199");
         assert_eq!(fmt_num(412.3), "412");
+        assert_eq!(positive_ratio([0.0, 2.0, f64::NAN, 50.0, -3.0]), 25.0);
+        assert_eq!(positive_ratio([f64::NAN, 0.0]), 1.0);
     }
 
     #[test]
