@@ -90,6 +90,12 @@ pub fn knudsen(model: &Model, y: &[f64]) -> Array2<f64> {
 /// Stokes stream function of the mass flux n u at the cell corners [g, f]:
 /// psi = integral_0^r r' n u_z dr' along each axial face row, so that
 /// n u_z = (1/r) d psi/dr and n u_r = -(1/r) d psi/dz.
+///
+/// While the bed settles or expands, each row carries a net vertical flux, and psi so
+/// defined would not vanish at the wall. That uniform part (the row's mean flux, which
+/// contributes psi_R (r / R)^2) is removed, so psi is the circulation on top of the
+/// vertical compaction flow and vanishes on every boundary; in a steady state the net flux
+/// is zero and nothing is removed.
 pub fn stream_function(model: &Model, y: &[f64]) -> Array2<f64> {
     let g = &model.grid;
     let (nr, nz) = (g.nr, g.nz);
@@ -101,6 +107,9 @@ pub fn stream_function(model: &Model, y: &[f64]) -> Array2<f64> {
             let n_face = 0.5 * (fl.n[g.cell(gz - 1, i)] + fl.n[g.cell(gz, i)]);
             acc += g.r_centre(i) * g.dr * n_face * fl.u_z_faces[gz * nr + i];
             psi[[gz, i + 1]] = acc;
+        }
+        for f in 1..=nr {
+            psi[[gz, f]] -= acc * (g.r_face(f) / g.radius).powi(2);
         }
     }
     psi
@@ -390,6 +399,39 @@ mod tests {
         // below the first centre: clamped to it
         let first = std::f64::consts::PI / 6.0 * (n(r_out, g.z_centre(0)) - n(r_in, g.z_centre(0)));
         assert!((eta_contrast(&m, &y, 0.1) - first).abs() < 1e-13);
+    }
+
+    /// A bed settling uniformly (the same n u_z across each row) has no circulation: psi is
+    /// zero everywhere, and in general it vanishes at the wall.
+    #[test]
+    fn uniform_settling_is_no_roll() {
+        let m = model(6, 8);
+        let g = &m.grid;
+        let mut y = vec![0.0; g.unknowns()];
+        for j in 0..g.nz {
+            for i in 0..g.nr {
+                y[g.n_index(j, i)] = 0.2;
+                y[g.t_index(j, i)] = 1.0;
+            }
+        }
+        for gz in 1..g.nz {
+            for i in 0..g.nr {
+                y[g.u_z_face_index(gz, i)] = -0.01 * gz as f64;
+            }
+        }
+        let psi = stream_function(&m, &y);
+        assert!(psi.iter().all(|p| p.abs() < 1e-15), "{psi:?}");
+        // a non-uniform profile: a circulation, still zero at the wall
+        for gz in 1..g.nz {
+            for i in 0..g.nr {
+                y[g.u_z_face_index(gz, i)] = 0.01 * (3.0 - i as f64);
+            }
+        }
+        let psi = stream_function(&m, &y);
+        assert!(psi.iter().any(|p| p.abs() > 1e-3));
+        for gz in 0..=g.nz {
+            assert!(psi[[gz, g.nr]].abs() < 1e-15);
+        }
     }
 
     /// The interpolant is exact for cubics, and its peak is found to ~1e-6 of a cell.
