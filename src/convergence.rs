@@ -123,7 +123,9 @@ fn l2(a: &[f64], b: &[f64], nr: usize) -> f64 {
 
 /// The study's result.
 pub struct Study {
+    /// The grid runs first (as many as `grids`), then the tolerance runs.
     pub points: Vec<Point>,
+    pub grids: usize,
     /// Extrapolated eye_r, eye_z, omega, max_speed and the order used for each.
     pub exact: [f64; 4],
     pub order: [f64; 4],
@@ -222,6 +224,7 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
         .collect();
     Ok(Study {
         points,
+        grids: ng,
         exact,
         order,
         errors,
@@ -229,6 +232,39 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
 }
 
 impl Study {
+    /// The work-precision diagram (PNG): relative error of the eye and Omega* against wall
+    /// time, one point per grid, with the 1% line.
+    pub fn work_precision_png(
+        &self,
+        path: &std::path::Path,
+        case: &str,
+    ) -> Result<(), crate::plot::PlotError> {
+        let grid = &self.points[..self.grids];
+        let wall: Vec<f64> = grid.iter().map(|p| p.wall_seconds).collect();
+        let labels: Vec<String> = grid.iter().map(|p| format!("{}x{}", p.nr, p.nz)).collect();
+        let errors: Vec<Vec<f64>> = (0..3)
+            .map(|q| self.errors[..self.grids].iter().map(|e| e[q]).collect())
+            .collect();
+        let series = ["eye r*", "eye z*", "Ω*"]
+            .iter()
+            .zip(&errors)
+            .map(|(label, e)| crate::plot::WorkSeries {
+                label: label.to_string(),
+                wall_seconds: &wall,
+                error: e,
+                point_labels: labels.clone(),
+            })
+            .collect();
+        crate::plot::work_precision(
+            path,
+            &crate::plot::WorkPrecision {
+                title: format!("{case}: error against wall time"),
+                series,
+                tolerance: Some(0.01),
+            },
+        )
+    }
+
     /// CSV: one row per run.
     pub fn csv(&self) -> String {
         let mut s = String::from(

@@ -12,6 +12,7 @@ pub mod closure;
 pub mod convergence;
 pub mod diagnostics;
 pub mod equations;
+pub mod figures;
 pub mod grid;
 pub mod initial;
 pub mod integrate;

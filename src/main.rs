@@ -74,6 +74,15 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Write the figures of a run file (field map, Knudsen map, profiles, start-up) or of a
+    /// sweep summary (Omega* and the eye against the varied key) as PNGs beside it.
+    Plot {
+        /// A run's HDF5 file, or a sweep's summary.h5.
+        file: PathBuf,
+        /// Radii r* of the vertical profiles (default: axis, mid-radius, wall).
+        #[arg(long = "r", value_delimiter = ',', value_name = "R1,R2,...")]
+        radii: Vec<f64>,
+    },
     /// Print a summary of an output file.
     Info { file: PathBuf },
     /// Grid and tolerance convergence: cost and error of each answer against the
@@ -168,6 +177,18 @@ fn main() -> ExitCode {
             quiet,
             force,
         } => sweep(&case, &vary, jobs, continuation, output, sets, quiet, force),
+        Command::Plot { file, radii } => match vibrobed::figures::plot_file(&file, &radii) {
+            Ok(written) => {
+                for w in written {
+                    let _ = writeln!(std::io::stdout(), "written: {}", w.display());
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e:#}");
+                ExitCode::from(1)
+            }
+        },
         Command::Info { file } => match vibrobed::output::info(&file) {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");
@@ -317,11 +338,17 @@ fn convergence(
             return ExitCode::from(1);
         }
     }
+    let png = dir.join(format!("{}-convergence.png", case.name));
+    if let Err(e) = study.work_precision_png(&png, &case.name) {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
     let _ = write!(
         std::io::stdout(),
-        "{markdown}\nwritten: {} and {}\n",
+        "{markdown}\nwritten: {}, {} and {}\n",
         csv.display(),
-        md.display()
+        md.display(),
+        png.display()
     );
     ExitCode::SUCCESS
 }

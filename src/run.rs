@@ -462,6 +462,14 @@ fn march(
     finish(case, model, writer, outcome, reduced)
 }
 
+/// No output, but Ctrl-C stops it.
+struct Interruptible;
+impl Observer for Interruptible {
+    fn interrupted(&self) -> bool {
+        INTERRUPT.load(Ordering::Relaxed)
+    }
+}
+
 /// `run.error_estimate`: solve the case again, from its own initial state and in memory, on
 /// the grid half as fine, and compare the roll's eye and Omega*.
 fn estimate_error(case: &Case, fine: &Roll) -> Result<Estimate, String> {
@@ -472,7 +480,7 @@ fn estimate_error(case: &Case, fine: &Roll) -> Result<Estimate, String> {
     let (nr, nz) = (coarse.grid.nr as usize, coarse.grid.nz as usize);
     let model = model_of(&coarse);
     let (y0, t0) = initial_state(&coarse, &model).map_err(|e| format!("{e:#}"))?;
-    let out = integrate(&model, y0, t0, &settings(&coarse), &mut Silent);
+    let out = integrate(&model, y0, t0, &settings(&coarse), &mut Interruptible);
     if let Some(f) = out.failure {
         return Err(format!("the {nr} x {nz} grid did not converge: {f}"));
     }

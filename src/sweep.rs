@@ -109,7 +109,7 @@ impl Summary {
 }
 
 /// File-name-safe form of a value.
-fn slug(s: &str) -> String {
+pub fn slug(s: &str) -> String {
     s.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_' | '+') {

@@ -108,7 +108,16 @@ fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
     let reference = dir.path().join("reference.h5");
     // both runs go to a tight residual: two states that each meet steady_tol differ by
     // about steady_tol times the slowest relaxation time
-    let tight = ["--set", "run.steady_tol=1e-10"];
+    // (rtol 1e-7: at the default 1e-5 the march can stall just above 1e-10 and reach t_end;
+    // without the error estimate's second solve, so that half way is in the time loop)
+    let tight = [
+        "--set",
+        "run.steady_tol=1e-10",
+        "--set",
+        "run.rtol=1e-7",
+        "--set",
+        "run.error_estimate=false",
+    ];
     let t0 = Instant::now();
     assert!(start(&reference, &tight).wait().unwrap().success());
     let full = t0.elapsed();

@@ -1,0 +1,308 @@
+//! `vibrobed plot FILE`: the figures of a run file or of a sweep summary, as PNGs next to
+//! the file. Reads the HDF5 layout of [`crate::output`] and [`crate::sweep`] and hands
+//! plain data to [`crate::plot`].
+//!
+//! For a run `<stem>.h5`: `<stem>-field.png` (eta with the mean velocity and the eye, as
+//! the paper's Figs 9-10), `<stem>-knudsen.png` (the local Knudsen number), and
+//! `<stem>-profiles.png` (eta and T against z* at chosen radii, Figs 4-7) of the final
+//! state (`/steady`, or the last snapshot of an unfinished run), and `<stem>-startup.png`
+//! (Omega*(t), the eye's path and eta_wall - eta_axis at z* = 1, 3, 5). For a sweep
+//! `summary.h5`: `summary-<key>.png` per combination of the other keys (Omega* and the eye
+//! against the first varied key, Figs 13 and 15).
+
+use crate::diagnostics::{AT_REST, CONTRAST_HEIGHTS};
+use crate::output::read_last_state;
+use crate::plot::{self, FieldMap, Profile, Profiles, Startup, SweepPlot};
+use anyhow::{Context, Result, anyhow, bail};
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+
+/// Write the figures of `file`; returns the PNGs written. `radii`: r* of the vertical
+/// profiles (default: the axis cell, mid-radius and the cell at the wall).
+pub fn plot_file(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
+    if crate::sweep::is_summary(file) {
+        return plot_summary(file);
+    }
+    plot_run(file, radii)
+}
+
+fn png(file: &Path, suffix: &str) -> PathBuf {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    file.with_file_name(format!("{stem}-{suffix}.png"))
+}
+
+fn read_vec(f: &hdf5::File, name: &str) -> Result<Vec<f64>> {
+    f.dataset(name)
+        .and_then(|d| d.read_raw())
+        .with_context(|| format!("reading /{name}"))
+}
+
+fn attr_f64(g: &hdf5::Group, name: &str) -> Option<f64> {
+    g.attr(name).ok().and_then(|a| a.read_scalar().ok())
+}
+
+fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
+    let state = read_last_state(file)?;
+    let f = hdf5::File::open(file).with_context(|| format!("opening {}", file.display()))?;
+    let r = read_vec(&f, "grid/r")?;
+    let z = read_vec(&f, "grid/z")?;
+    let r_faces = read_vec(&f, "grid/r_faces")?;
+    let z_faces = read_vec(&f, "grid/z_faces")?;
+    let (radius, height) = (
+        *r_faces
+            .last()
+            .ok_or_else(|| anyhow!("empty /grid/r_faces"))?,
+        *z_faces
+            .last()
+            .ok_or_else(|| anyhow!("empty /grid/z_faces"))?,
+    );
+    let name = crate::output::info(file)
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("case:").map(|s| s.trim().to_string()))
+        })
+        .unwrap_or_else(|| file.display().to_string());
+    let steady = f.group("steady").ok();
+    let converged = steady
+        .as_ref()
+        .and_then(|g| g.attr("converged").ok())
+        .and_then(|a| a.read_scalar::<u8>().ok())
+        == Some(1);
+    let what = if converged {
+        "steady state".to_string()
+    } else {
+        format!("t* = {:.4e}, not converged", state.time)
+    };
+    let roll = steady.as_ref().and_then(|g| {
+        let speed = attr_f64(g, "max_speed_ratio")?;
+        (speed >= AT_REST).then(|| (attr_f64(g, "eye_r"), attr_f64(g, "eye_z")))
+    });
+    let eye = match roll {
+        Some((Some(er), Some(ez))) => Some((er, ez)),
+        _ => None,
+    };
+    let fields = &state.fields;
+    let mut written = Vec::new();
+
+    let out = png(file, "field");
+    plot::field_map(
+        &out,
+        &FieldMap {
+            title: format!("{name}: {what}"),
+            r: &r,
+            z: &z,
+            radius,
+            height,
+            colour: &fields.eta,
+            colour_label: "packing fraction η".into(),
+            log_colour: false,
+            // a resting bed's residual velocities are noise, not flow
+            velocity: roll.map(|_| (&fields.u_r, &fields.u_z)),
+            eye,
+        },
+    )?;
+    written.push(out);
+
+    let out = png(file, "knudsen");
+    plot::field_map(
+        &out,
+        &FieldMap {
+            title: format!("{name}: local Knudsen number"),
+            r: &r,
+            z: &z,
+            radius,
+            height,
+            colour: &fields.knudsen,
+            colour_label: "Kn = λ / gradient length".into(),
+            log_colour: true,
+            velocity: None,
+            eye,
+        },
+    )?;
+    written.push(out);
+
+    // vertical profiles at the cells nearest the chosen radii
+    let default = [0.0, 0.5 * radius, radius];
+    let chosen = if radii.is_empty() {
+        &default[..]
+    } else {
+        radii
+    };
+    let mut columns: Vec<usize> = chosen
+        .iter()
+        .map(|&rr| {
+            (0..r.len())
+                .min_by(|&a, &b| (r[a] - rr).abs().total_cmp(&(r[b] - rr).abs()))
+                .unwrap_or(0)
+        })
+        .collect();
+    columns.dedup();
+    let etas: Vec<Vec<f64>> = columns
+        .iter()
+        .map(|&i| fields.eta.column(i).to_vec())
+        .collect();
+    let temps: Vec<Vec<f64>> = columns
+        .iter()
+        .map(|&i| fields.temperature.column(i).to_vec())
+        .collect();
+    let out = png(file, "profiles");
+    plot::profiles(
+        &out,
+        &Profiles {
+            title: format!("{name}: vertical profiles, {what}"),
+            z: &z,
+            curves: columns
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| Profile {
+                    label: format!("r* = {:.2}", r[i]),
+                    eta: &etas[k],
+                    temperature: &temps[k],
+                })
+                .collect(),
+        },
+    )?;
+    written.push(out);
+
+    // start-up: rows at rest (no roll yet) are gaps, not zeros
+    let time = read_vec(&f, "series/time")?;
+    if time.len() >= 2 {
+        let at_rest = |k: usize, eye_r: &[f64], omega: &[f64]| eye_r[k] == 0.0 && omega[k] == 0.0;
+        let omega_raw = read_vec(&f, "series/omega")?;
+        let eye_r_raw = read_vec(&f, "series/eye_r")?;
+        let eye_z_raw = read_vec(&f, "series/eye_z")?;
+        let gap = |v: &[f64]| -> Vec<f64> {
+            (0..v.len())
+                .map(|k| {
+                    if at_rest(k, &eye_r_raw, &omega_raw) {
+                        f64::NAN
+                    } else {
+                        v[k]
+                    }
+                })
+                .collect()
+        };
+        let (omega, eye_r, eye_z) = (gap(&omega_raw), gap(&eye_r_raw), gap(&eye_z_raw));
+        if omega.iter().any(|w| w.is_finite()) {
+            let contrasts: Vec<(String, Vec<f64>)> = CONTRAST_HEIGHTS
+                .iter()
+                .zip(["1", "3", "5"])
+                .map(|(zh, tag)| {
+                    read_vec(&f, &format!("series/eta_contrast_z{tag}"))
+                        .map(|v| (format!("η_wall − η_axis at z* = {zh}"), v))
+                })
+                .collect::<Result<_>>()?;
+            let formation = steady
+                .as_ref()
+                .and_then(|g| attr_f64(g, "formation_time"))
+                .filter(|&t| t >= 0.0)
+                .map(|t| t + state_start(&f));
+            let steady_omega = steady
+                .as_ref()
+                .filter(|_| converged)
+                .and_then(|g| attr_f64(g, "omega"));
+            let out = png(file, "startup");
+            plot::startup(
+                &out,
+                &Startup {
+                    title: format!("{name}: start-up of the roll"),
+                    time: &time,
+                    omega: &omega,
+                    eye_r: &eye_r,
+                    eye_z: &eye_z,
+                    radius,
+                    height,
+                    formation_time: formation,
+                    steady_omega,
+                    extra: contrasts
+                        .iter()
+                        .map(|(l, v)| (l.clone(), v.as_slice()))
+                        .collect(),
+                },
+            )?;
+            written.push(out);
+        }
+    }
+    Ok(written)
+}
+
+/// Time of the first snapshot (the run's initial state): formation times are counted from
+/// it.
+fn state_start(f: &hdf5::File) -> f64 {
+    f.dataset("snapshots/time")
+        .ok()
+        .and_then(|d| d.read_slice_1d::<f64, _>(0..1).ok())
+        .and_then(|a| a.first().copied())
+        .unwrap_or(0.0)
+}
+
+fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
+    let s = crate::sweep::read_summary(file)?;
+    let Some(first) = s.keys.first() else {
+        bail!("{}: a sweep summary without keys", file.display())
+    };
+    let x_all: Vec<f64> = s.values[0]
+        .iter()
+        .map(|v| v.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            anyhow!(
+                "{}: the first varied key {first} is not numeric; nothing to plot against",
+                file.display()
+            )
+        })?;
+    // one figure per combination of the other keys
+    let n = x_all.len();
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for k in 0..n {
+        let label: Vec<String> = (1..s.keys.len())
+            .map(|q| format!("{}={}", s.keys[q], s.values[q][k]))
+            .collect();
+        let label = label.join(" ");
+        match groups.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, v)) => v.push(k),
+            None => groups.push((label, vec![k])),
+        }
+    }
+    let kind: String = hdf5::File::open(file)
+        .ok()
+        .and_then(|f| f.attr("keys").ok())
+        .and_then(|a| a.read_scalar::<VarLenUnicode>().ok())
+        .map(|k| k.as_str().replace('\n', ", "))
+        .unwrap_or_default();
+    let mut written = Vec::new();
+    for (label, idx) in &groups {
+        let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+        let (x, omega, eye_r, eye_z) =
+            (pick(&x_all), pick(&s.omega), pick(&s.eye_r), pick(&s.eye_z));
+        let converged: Vec<bool> = idx.iter().map(|&k| s.converged[k]).collect();
+        let suffix = if label.is_empty() {
+            crate::sweep::slug(first)
+        } else {
+            crate::sweep::slug(&format!("{first}-{label}"))
+        };
+        let out = png(file, &suffix);
+        plot::sweep(
+            &out,
+            &SweepPlot {
+                title: if label.is_empty() {
+                    format!("sweep over {kind}")
+                } else {
+                    format!("sweep over {first}, {label}")
+                },
+                parameter: first.clone(),
+                x: &x,
+                omega: &omega,
+                eye_r: &eye_r,
+                eye_z: &eye_z,
+                converged: &converged,
+            },
+        )?;
+        written.push(out);
+    }
+    Ok(written)
+}
