@@ -69,21 +69,34 @@ fn mean<S: Real>(a: S, b: S) -> S {
     (a + b) * 0.5
 }
 
+/// The arithmetic mean `m` of two positive cell values, capped smoothly at twice the cell
+/// value `d`: `m` itself where m <= d, else d (1 + x / sqrt(1 + x^2)) with x = m / d - 1,
+/// which is the mean to O(x^3), joins it smoothly (C2) at x = 0 and stays below 2 d.
+#[inline]
+fn capped_mean<S: Real>(m: S, d: S) -> S {
+    if m.value() <= d.value() {
+        m
+    } else {
+        let x = m / d - 1.0;
+        d * (x / (x * x + 1.0).sqrt() + 1.0)
+    }
+}
+
 /// Face value of a positive cell field carried by a normal velocity `u` from the cell
-/// `lower` (smaller index) toward `upper` when u > 0: the arithmetic mean, capped at twice
-/// the donor cell (the one the flow leaves). Where neighbours differ by less than a factor
-/// 3 this is the (second-order) mean; at a free surface or in the dilute top the outflow of
-/// a nearly empty cell vanishes with it, so no cell is emptied below zero, while inflow
-/// into it is not held back.
+/// `lower` (smaller index) toward `upper` when u > 0: the arithmetic mean, capped smoothly
+/// at twice the donor cell (the one the flow leaves), see [`capped_mean`]. Where neighbours
+/// are close this is the (second-order) mean; at a free surface or in the dilute top the
+/// outflow of a nearly empty cell vanishes with it, so no cell is emptied below zero, while
+/// inflow into it is not held back.
+///
+/// The cap used to be min(mean, 2 donor): its kink, where neighbouring cells differ by a
+/// factor 3, sits inside the bed wherever the density scale height is about one cell
+/// (dz = 1.25 and T ~ 1: weak drives, strong dissipation), and the BDF's Newton iterations
+/// chattered across it (e = 0.7 with eb = 0.91 crawled at steps of a few time units).
 #[inline]
 fn donor_limited<S: Real>(lower: S, upper: S, u: S) -> S {
     let donor = if u.value() >= 0.0 { lower } else { upper };
-    let m = mean(lower, upper);
-    if m.value() > 2.0 * donor.value() {
-        donor * 2.0
-    } else {
-        m
-    }
+    capped_mean(mean(lower, upper), donor)
 }
 
 /// Fields unpacked from the state vector, with boundary faces filled in.

@@ -4,9 +4,9 @@
 //!
 //! Which cases converge is recorded below; a case that starts failing where it converged
 //! before fails the test. Every run gets a budget of 1500 steps: the cases that do not
-//! converge today (a dense bed, a weak drive, e = 0.7 with eb = 0.91, a narrow cell,
-//! Garzo-Dufty at N = 2100) either fail early (Newton failure or step-size collapse, named)
-//! or crawl with small steps until the budget stops them (named).
+//! converge today (a dense bed, a weak drive, a narrow cell, Garzo-Dufty at N = 2100)
+//! either fail early (Newton failure or step-size collapse, named) or crawl with small steps
+//! until the budget stops them (named).
 
 use std::path::Path;
 use std::process::Command;
@@ -37,7 +37,7 @@ const CASES: &[Hard] = &[
     Hard {
         name: "strong dissipation e = 0.7",
         sets: &["restitution.particle=0.7"],
-        converges: false,
+        converges: true,
     },
     Hard {
         name: "strong dissipation e = eb = 0.7",
