@@ -53,13 +53,16 @@ fn isothermal_column(t: f64, e: f64, height: f64, per_area: f64, z: &[f64]) -> (
         }
     }
     let p = profile(hi.exp());
+    // interpolate ln n, floored at the smallest positive double: in a cold column n
+    // underflows to 0 above the base, and ln 0 = -inf would make the interpolation 0 * inf
+    let ln_p: Vec<f64> = p.iter().map(|&n| n.max(f64::MIN_POSITIVE).ln()).collect();
     let values = z
         .iter()
         .map(|&zz| {
             let x = (zz / dz).clamp(0.0, steps as f64);
             let k = (x.floor() as usize).min(steps - 1);
             let w = x - k as f64;
-            (p[k].ln() * (1.0 - w) + p[k + 1].ln() * w).exp()
+            (ln_p[k] * (1.0 - w) + ln_p[k + 1] * w).exp()
         })
         .collect();
     (p[0], values)

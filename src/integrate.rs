@@ -388,6 +388,20 @@ pub fn integrate(
             settings.rtol * s
         })
         .collect();
+    // a start that is already unphysical (e.g. a bed that does not fit below the packing
+    // limit) fails here with its cause, not as Newton failures of the first step
+    if let Some(f) = check_state(model, &y0, t0) {
+        return Outcome {
+            y: y0,
+            time: t0,
+            residual: f64::NAN,
+            steps: 0,
+            wall_seconds: start.elapsed().as_secs_f64(),
+            work: Work::default(),
+            lu_factorizations: 0,
+            failure: Some(f),
+        };
+    }
     let eqn = Equations::new(model.clone(), y0.clone());
     let fail =
         |y: Vec<f64>, time: f64, residual: f64, steps: usize, f: Failure, w: Work, lu| Outcome {

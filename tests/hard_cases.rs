@@ -59,6 +59,10 @@ const CASES: &[Hard] = &[
         sets: &["bed.height=60"],
         converges: true,
     },
+    // N = 700 in R = 4 is 13.9 particles per unit base area: the steady elastic-wall column
+    // of the independent 1-D solver (tests/common/column1d.rs) packs to eta = 0.76 at
+    // z ~ 8, above the closures' limit, so there is no admissible steady state; the run
+    // stops with the packing fraction named
     Hard {
         name: "narrow cell R = 4",
         sets: &["bed.radius=4"],
