@@ -4,9 +4,9 @@
 //!
 //! Which cases converge is recorded below; a case that starts failing where it converged
 //! before fails the test. Every run gets a budget of 1500 steps: the cases that do not
-//! converge today (a dense bed, a weak drive, e = 0.7 with eb = 0.91, a narrow cell,
-//! Garzo-Dufty at N = 2100) either fail early (Newton failure or step-size collapse, named)
-//! or crawl with small steps until the budget stops them (named).
+//! converge today (a dense bed, a weak drive, a narrow cell, Garzo-Dufty at N = 2100)
+//! either fail early (Newton failure or step-size collapse, named) or crawl with small steps
+//! until the budget stops them (named).
 
 use std::path::Path;
 use std::process::Command;
@@ -37,7 +37,7 @@ const CASES: &[Hard] = &[
     Hard {
         name: "strong dissipation e = 0.7",
         sets: &["restitution.particle=0.7"],
-        converges: false,
+        converges: true,
     },
     Hard {
         name: "strong dissipation e = eb = 0.7",
@@ -59,6 +59,10 @@ const CASES: &[Hard] = &[
         sets: &["bed.height=60"],
         converges: true,
     },
+    // N = 700 in R = 4 is 13.9 particles per unit base area: the steady elastic-wall column
+    // of the independent 1-D solver (tests/common/column1d.rs) packs to eta = 0.76 at
+    // z ~ 8, above the closures' limit, so there is no admissible steady state; the run
+    // stops with the packing fraction named
     Hard {
         name: "narrow cell R = 4",
         sets: &["bed.radius=4"],
