@@ -7,8 +7,9 @@
 //! `<stem>-profiles.png` (eta and T against z* at chosen radii, Figs 4-7) of the final
 //! state (`/steady`, or the last snapshot of an unfinished run), and `<stem>-startup.png`
 //! (Omega*(t), the eye's path and eta_wall - eta_axis at z* = 1, 3, 5). For a sweep
-//! `summary.h5`: `summary-<key>.png` per combination of the other keys (Omega* and the eye
-//! against the first varied key, Figs 13 and 15).
+//! `summary.h5`, per combination of the other keys: `summary-<key>....png` (Omega* and the
+//! eye against the first varied key, Figs 13 and 15) and `summary-<key>...-axis-profiles.png`
+//! (eta and T on the axis of every converged point, Fig. 3).
 
 use crate::diagnostics::{AT_REST, CONTRAST_HEIGHTS};
 use crate::output::read_last_state;
@@ -303,6 +304,75 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
             },
         )?;
         written.push(out);
+        if let Some(out) = summary_profiles(file, &s, label, idx, first)? {
+            written.push(out);
+        }
     }
     Ok(written)
+}
+
+/// The axis profiles (eta and T against z* in the cell column at the axis) of every
+/// converged point of one group, overlaid, as the paper's Fig. 3 compares columns of
+/// different N; `None` when the points' files are gone or their grids differ.
+fn summary_profiles(
+    file: &Path,
+    s: &crate::sweep::StoredSummary,
+    label: &str,
+    idx: &[usize],
+    first: &str,
+) -> Result<Option<PathBuf>> {
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let mut z: Option<Vec<f64>> = None;
+    let mut curves: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    for &k in idx {
+        if !s.converged[k] {
+            continue;
+        }
+        // the point's file beside the summary (the sweep may have run from elsewhere)
+        let Some(name) = Path::new(&s.files[k]).file_name() else {
+            continue;
+        };
+        let point = dir.join(name);
+        let Ok(state) = read_last_state(&point) else {
+            return Ok(None);
+        };
+        let f = hdf5::File::open(&point)?;
+        let zz = read_vec(&f, "grid/z")?;
+        if z.as_ref().is_some_and(|z0| *z0 != zz) {
+            return Ok(None);
+        }
+        z = Some(zz);
+        curves.push((
+            format!("{first} = {}", s.values[0][k]),
+            state.fields.eta.column(0).to_vec(),
+            state.fields.temperature.column(0).to_vec(),
+        ));
+    }
+    let Some(z) = z else { return Ok(None) };
+    let suffix = if label.is_empty() {
+        format!("{}-axis-profiles", crate::sweep::slug(first))
+    } else {
+        crate::sweep::slug(&format!("{first}-{label}-axis-profiles"))
+    };
+    let out = png(file, &suffix);
+    plot::profiles(
+        &out,
+        &Profiles {
+            title: if label.is_empty() {
+                "profiles on the axis".to_string()
+            } else {
+                format!("profiles on the axis, {label}")
+            },
+            z: &z,
+            curves: curves
+                .iter()
+                .map(|(l, e, t)| Profile {
+                    label: l.clone(),
+                    eta: e,
+                    temperature: t,
+                })
+                .collect(),
+        },
+    )?;
+    Ok(Some(out))
 }

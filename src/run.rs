@@ -537,7 +537,14 @@ fn finish(
             .first_snapshot_time()
             .or(time.first().copied())
             .unwrap_or(0.0);
-        formation_time(&time, &omega, roll.omega).map(|t| t - start)
+        // not defined for a run that starts with the roll already there (a continuation)
+        let formed_before = omega
+            .iter()
+            .find(|w| w.is_finite())
+            .is_some_and(|w| w / roll.omega >= 0.5);
+        formation_time(&time, &omega, roll.omega)
+            .filter(|_| !formed_before)
+            .map(|t| t - start)
     } else {
         None
     };

@@ -83,8 +83,12 @@ pub struct PointResult {
     pub eye_r: f64,
     pub eye_z: f64,
     pub max_speed_ratio: f64,
-    /// Roll formation time, or None (no roll, or not converged).
+    /// Roll formation time, or None (no roll, not converged, or started with the roll).
     pub formation_time: Option<f64>,
+    /// With `run.error_estimate`: the extrapolated Omega* and the estimated error of
+    /// `omega`.
+    pub omega_extrapolated: Option<f64>,
+    pub omega_error: Option<f64>,
     pub wall_seconds: f64,
     pub steps: usize,
     /// The file the point started from (continuation), if any.
@@ -253,6 +257,8 @@ fn run_point(point: &Point, from: Option<&Path>, opts: &SweepOptions) -> PointRe
         eye_z: f64::NAN,
         max_speed_ratio: f64::NAN,
         formation_time: None,
+        omega_extrapolated: None,
+        omega_error: None,
         wall_seconds: start.elapsed().as_secs_f64(),
         steps: 0,
         started_from: from.map(Path::to_path_buf),
@@ -268,6 +274,8 @@ fn run_point(point: &Point, from: Option<&Path>, opts: &SweepOptions) -> PointRe
                 eye_z: report.roll.eye_z,
                 max_speed_ratio: report.roll.max_speed_ratio,
                 formation_time: report.formation_time,
+                omega_extrapolated: report.estimate.as_ref().ok().map(|e| e.omega),
+                omega_error: report.estimate.as_ref().ok().map(|e| e.omega_error),
                 wall_seconds: o.wall_seconds,
                 steps: o.steps,
                 reason: match &o.failure {
@@ -363,7 +371,7 @@ pub fn csv_text(keys: &[String], rows: &[PointResult]) -> String {
     };
     let _ = writeln!(
         s,
-        "{},converged,omega,eye_r,eye_z,max_speed_ratio,formation_time,wall_seconds,steps,started_from,file,reason",
+        "{},converged,omega,eye_r,eye_z,max_speed_ratio,formation_time,omega_extrapolated,omega_error,wall_seconds,steps,started_from,file,reason",
         keys.iter().map(|k| quote(k)).collect::<Vec<_>>().join(",")
     );
     let num = |x: f64| {
@@ -377,7 +385,7 @@ pub fn csv_text(keys: &[String], rows: &[PointResult]) -> String {
         let vals: Vec<String> = r.values.iter().map(|(_, v)| quote(v)).collect();
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{:.3},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{:.3},{},{},{},{}",
             vals.join(","),
             u8::from(r.converged),
             num(r.omega),
@@ -385,6 +393,8 @@ pub fn csv_text(keys: &[String], rows: &[PointResult]) -> String {
             num(r.eye_z),
             num(r.max_speed_ratio),
             r.formation_time.map(num).unwrap_or_default(),
+            r.omega_extrapolated.map(num).unwrap_or_default(),
+            r.omega_error.map(num).unwrap_or_default(),
             r.wall_seconds,
             r.steps,
             quote(
@@ -423,7 +433,8 @@ fn write_summary(
 /// (the varied keys, one per line) and `points`; under `/values/<key>` each point's value as
 /// a string and, when every value of the key is a number, `/numeric/<key>` (f64); then
 /// `converged` (u8), `omega`, `eye_r`, `eye_z`, `max_speed_ratio`, `formation_time` (-1:
-/// none), `wall_seconds` (f64), `steps` (u64), `file`, `started_from`, `reason` (strings).
+/// none), `omega_extrapolated` (NaN: no estimate), `omega_error` (-1: no estimate),
+/// `wall_seconds` (f64), `steps` (u64), `file`, `started_from`, `reason` (strings).
 /// Omega*, the eye and max |u|/sqrt(T) are NaN for a point that failed before it had a
 /// state.
 fn write_summary_h5(keys: &[String], rows: &[PointResult], path: &Path) -> anyhow::Result<()> {
@@ -477,6 +488,16 @@ fn write_summary_h5(keys: &[String], rows: &[PointResult], path: &Path) -> anyho
         rows.iter().map(|r| opt(r.formation_time)).collect(),
     )?;
     col(
+        "omega_extrapolated",
+        rows.iter()
+            .map(|r| r.omega_extrapolated.unwrap_or(f64::NAN))
+            .collect(),
+    )?;
+    col(
+        "omega_error",
+        rows.iter().map(|r| opt(r.omega_error)).collect(),
+    )?;
+    col(
         "wall_seconds",
         rows.iter().map(|r| r.wall_seconds).collect(),
     )?;
@@ -515,6 +536,8 @@ pub struct StoredSummary {
     pub omega: Vec<f64>,
     pub eye_r: Vec<f64>,
     pub eye_z: Vec<f64>,
+    /// Each point's output file, as written by the sweep.
+    pub files: Vec<String>,
 }
 
 /// Whether an HDF5 file is a sweep summary.
@@ -542,7 +565,9 @@ pub fn read_summary(path: &Path) -> anyhow::Result<StoredSummary> {
         values.push(v.iter().map(|s| s.as_str().to_string()).collect());
     }
     let conv: Vec<u8> = f.dataset("converged")?.read_raw()?;
+    let files: Vec<VarLenUnicode> = f.dataset("file")?.read_raw()?;
     Ok(StoredSummary {
+        files: files.iter().map(|s| s.as_str().to_string()).collect(),
         keys,
         values,
         converged: conv.iter().map(|&c| c == 1).collect(),
@@ -579,6 +604,8 @@ mod tests {
             eye_z: 2.0,
             max_speed_ratio: 0.5,
             formation_time: None,
+            omega_extrapolated: None,
+            omega_error: None,
             wall_seconds: 1.5,
             steps: 3,
             started_from: None,

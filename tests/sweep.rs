@@ -108,6 +108,21 @@ fn wall_sweep_with_continuation() {
         }
     }
 
+    // the formation time is reported for a point that starts quiescent (ew = 0.8 from
+    // ew = 1) and not for one that starts with a roll at least half as strong as its own
+    for r in &rows[1..] {
+        let file = Path::new(col(&h, r, "file"));
+        let first = read(file, "series/omega")[0];
+        let steady = attr(file, "steady", "omega");
+        let formation = col(&h, r, "formation_time");
+        if first / steady >= 0.5 {
+            assert_eq!(formation, "", "{r:?}");
+        } else {
+            assert!(formation.parse::<f64>().unwrap() > 0.0, "{r:?}");
+        }
+    }
+    assert_ne!(col(&h, &rows[1], "formation_time"), "");
+
     // the HDF5 summary holds the same table
     let sum = cont.join("summary.h5");
     assert_eq!(read(&sum, "numeric/restitution.wall"), [1.0, 0.8, 0.6]);
