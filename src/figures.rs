@@ -278,8 +278,19 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for (label, idx) in &groups {
         let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
-        let (x, omega, eye_r, eye_z) =
-            (pick(&x_all), pick(&s.omega), pick(&s.eye_r), pick(&s.eye_z));
+        // no roll, no eye: a gap rather than a point at the origin
+        let eye = |v: &[f64]| -> Vec<f64> {
+            idx.iter()
+                .map(|&k| {
+                    if s.max_speed_ratio[k] >= AT_REST {
+                        v[k]
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect()
+        };
+        let (x, omega, eye_r, eye_z) = (pick(&x_all), pick(&s.omega), eye(&s.eye_r), eye(&s.eye_z));
         let converged: Vec<bool> = idx.iter().map(|&k| s.converged[k]).collect();
         let suffix = if label.is_empty() {
             crate::sweep::slug(first)
@@ -287,6 +298,13 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
             crate::sweep::slug(&format!("{first}-{label}"))
         };
         let out = png(file, &suffix);
+        // a sweep without any roll (e.g. columns with an elastic wall) has only profiles
+        if eye_r.iter().all(|v| !v.is_finite()) {
+            if let Some(out) = summary_profiles(file, &s, label, idx, first)? {
+                written.push(out);
+            }
+            continue;
+        }
         plot::sweep(
             &out,
             &SweepPlot {

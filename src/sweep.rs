@@ -536,6 +536,7 @@ pub struct StoredSummary {
     pub omega: Vec<f64>,
     pub eye_r: Vec<f64>,
     pub eye_z: Vec<f64>,
+    pub max_speed_ratio: Vec<f64>,
     /// Each point's output file, as written by the sweep.
     pub files: Vec<String>,
 }
@@ -568,6 +569,7 @@ pub fn read_summary(path: &Path) -> anyhow::Result<StoredSummary> {
     let files: Vec<VarLenUnicode> = f.dataset("file")?.read_raw()?;
     Ok(StoredSummary {
         files: files.iter().map(|s| s.as_str().to_string()).collect(),
+        max_speed_ratio: f.dataset("max_speed_ratio")?.read_raw()?,
         keys,
         values,
         converged: conv.iter().map(|&c| c == 1).collect(),
