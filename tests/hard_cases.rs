@@ -196,6 +196,8 @@ fn fine_grid_96_x_192_reaches_steady_state() {
             "grid.nr=96",
             "--set",
             "grid.nz=192",
+            "--set",
+            "run.error_estimate=false",
             "-o",
         ])
         .arg(&file)
