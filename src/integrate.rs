@@ -15,6 +15,7 @@ use diffsol::{
     ParameterisedOp, UnitCallable, Vector, VectorCommon, matrix::sparsity::MatrixSparsity,
 };
 use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::time::Instant;
 
 type M = FaerSparseMat<f64>;
@@ -27,6 +28,9 @@ pub const MAX_PACKING: f64 = 0.65;
 /// right-hand side is the stiffest rate times the Newton error, so a loose Newton test
 /// leaves a residual floor above `run.steady_tol` in the dilute top of the bed.
 pub const NEWTON_TOLERANCE: f64 = 1e-3;
+
+/// Wall nanoseconds in Jacobian assembly (coloured dual-number probing) of this process.
+pub static JACOBIAN_NANOS: AtomicU64 = AtomicU64::new(0);
 
 /// Counters of the work done.
 #[derive(Clone, Copy, Debug, Default)]
@@ -151,7 +155,9 @@ impl NonLinearOpJacobian for Rhs<'_> {
     }
     fn jacobian_inplace(&self, x: &V, t: f64, y: &mut M) {
         self.eqn.jac_calls.set(self.eqn.jac_calls.get() + 1);
+        let start = Instant::now();
         self.eqn.coloring.jacobian_inplace(self, x, t, y);
+        JACOBIAN_NANOS.fetch_add(start.elapsed().as_nanos() as u64, Relaxed);
     }
     fn jacobian_sparsity(&self) -> Option<<M as Matrix>::Sparsity> {
         Some(self.eqn.sparsity.clone())
@@ -461,6 +467,8 @@ pub fn integrate(
     model.rhs(&y0, &mut dy);
     let mut residual = model.scaled_residual(&y0, &dy);
     let mut next_snapshot = t0;
+    let profile = std::env::var_os("VIBROBED_PROFILE").is_some();
+    let (mut step_nanos, mut observer_nanos) = (0u128, 0u128);
     let mut steps = 0;
     let lu = |s: &diffsol::Bdf<'_, Equations, SupernodalLu>| {
         s.get_statistics().number_of_linear_solver_setups
@@ -500,7 +508,21 @@ pub fn integrate(
             };
             break (y_now, t_now, residual, Some(f));
         }
-        if let Err(e) = solver.step() {
+        let step_start = Instant::now();
+        let stepped = solver.step();
+        step_nanos += step_start.elapsed().as_nanos();
+        if profile {
+            let st = solver.get_statistics();
+            eprintln!(
+                "profile: step {} t {:.4e} h {:.3e} LUs {} Newton iterations {}",
+                steps + 1,
+                solver.state().t,
+                solver.state().h,
+                st.number_of_linear_solver_setups,
+                st.number_of_nonlinear_solver_iterations
+            );
+        }
+        if let Err(e) = stepped {
             let f = Failure::Solver {
                 time: t_now,
                 message: format!("{e}; fastest-changing unknown: {}", fastest(model, &y_now)),
@@ -555,10 +577,28 @@ pub fn integrate(
             steps,
             wall_seconds: start.elapsed().as_secs_f64(),
         };
-        if let Err(e) = observer.step(&info, &y) {
+        let observer_start = Instant::now();
+        let observed = observer.step(&info, &y);
+        observer_nanos += observer_start.elapsed().as_nanos();
+        if let Err(e) = observed {
             break (y, time, residual, Some(Failure::Observer(e.to_string())));
         }
     };
+    if profile {
+        use crate::linear_solver::{FACTOR_NANOS, SOLVE_NANOS, SOLVES};
+        let secs = |c: &AtomicU64| c.load(Relaxed) as f64 * 1e-9;
+        eprintln!(
+            "profile: wall {:.2} s, BDF steps {:.2} s (Jacobians {:.2} s, LU factorizations {:.2} s, {} solves {:.2} s; process totals), observer {:.2} s, {} rhs evaluations",
+            start.elapsed().as_secs_f64(),
+            step_nanos as f64 * 1e-9,
+            secs(&JACOBIAN_NANOS),
+            secs(&FACTOR_NANOS),
+            SOLVES.load(Relaxed),
+            secs(&SOLVE_NANOS),
+            observer_nanos as f64 * 1e-9,
+            problem.eqn.work().rhs_evaluations
+        );
+    }
     Outcome {
         y: y_end,
         time: t_end,

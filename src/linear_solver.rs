@@ -19,6 +19,18 @@ use faer::sparse::linalg::lu::{
 };
 use faer::{Conj, Par};
 use std::cell::RefCell;
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::time::Instant;
+
+/// Wall nanoseconds in numeric factorizations (with the matrix assembly) and in triangular
+/// solves, and the number of solves, of this process: the `VIBROBED_PROFILE` breakdown.
+pub static FACTOR_NANOS: AtomicU64 = AtomicU64::new(0);
+pub static SOLVE_NANOS: AtomicU64 = AtomicU64::new(0);
+pub static SOLVES: AtomicU64 = AtomicU64::new(0);
+
+fn add_elapsed(counter: &AtomicU64, since: Instant) {
+    counter.fetch_add(since.elapsed().as_nanos() as u64, Relaxed);
+}
 
 struct Factors {
     a: FaerSparseMat<f64>,
@@ -76,6 +88,7 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
             .factors
             .as_mut()
             .expect("set_sparsity before set_linearisation");
+        let start = Instant::now();
         op.matrix_inplace(&mut f.a);
         f.symbolic
             .factorize_numeric_lu(
@@ -86,6 +99,7 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
                 Default::default(),
             )
             .expect("numeric LU");
+        add_elapsed(&FACTOR_NANOS, start);
     }
 
     fn solve_in_place(&self, x: &mut FaerVec<f64>) -> Result<(), LaError> {
@@ -103,6 +117,7 @@ impl SupernodalLu {
             .factors
             .as_ref()
             .ok_or(LinearSolverError::LuNotInitialized)?;
+        let start = Instant::now();
         let lu = LuRef::new_unchecked(&f.symbolic, &f.numeric);
         let mut scratch = f.solve_scratch.borrow_mut();
         let mut data = diffsol::Vector::inner_mut(x).rb_mut();
@@ -115,6 +130,8 @@ impl SupernodalLu {
                 lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
             }
         }
+        add_elapsed(&SOLVE_NANOS, start);
+        SOLVES.fetch_add(1, Relaxed);
         Ok(())
     }
 }
