@@ -6,10 +6,13 @@
 //! - `lu/NRxNZ`: one numeric sparse LU factorization (faer's supernodal LU, through
 //!   `vibrobed::linear_solver::SupernodalLu`, the solver the runs use) of the BDF iteration matrix `I - c J` with `c = h alpha = 10`, its
 //!   symbolic analysis (COLAMD ordering) done once beforehand, as the BDF does;
-//! - `run/12x24`: a whole `integrate` from the initial column state to steady state.
+//! - `run/10x36`: a whole `integrate` from the initial column state to steady state;
+//! - `job/10x36`: the whole job of `vibrobed run cases/paper-vb1.14.toml`: the column
+//!   start, the march, the HDF5 file, and the error estimate's second solve on 5 x 18 (the
+//!   answer within 1% in eye and Omega*).
 //!
-//! All on the steady-state-like initial column state of the case, at the default grid 12x24
-//! and at 24x48 and 48x96. Run with `cargo bench --bench solver`.
+//! All on the steady-state-like initial column state of the case, at its grid 10x36 and at
+//! 20x72 and 40x144. Run with `cargo bench --bench solver`.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
 use diffsol::jacobian::coloring::nonzeros2graph;
@@ -35,7 +38,7 @@ type V = FaerVec<f64>;
 const CASE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper-vb1.14.toml");
 
 /// The grids (nr, nz); the first is the case's own.
-const GRIDS: [(usize, usize); 3] = [(12, 24), (24, 48), (48, 96)];
+const GRIDS: [(usize, usize); 3] = [(10, 36), (20, 72), (40, 144)];
 
 /// The coefficient c = h alpha of the BDF iteration matrix I - c J that is factorized.
 const C_BDF: f64 = 10.0;
@@ -306,6 +309,34 @@ fn bench_run(c: &mut Criterion, s: &Setup) {
     group.finish();
 }
 
+fn bench_job(c: &mut Criterion, s: &Setup) {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let opts = vibrobed::run::RunOptions {
+        output: dir.path().join("job.h5"),
+        force: true,
+        quiet: true,
+        method: vibrobed::run::Method::Bdf,
+    };
+    let report = vibrobed::run::run(&s.case, &opts).expect("the job runs");
+    assert!(report.outcome.converged(), "{:?}", report.outcome.failure);
+    let e = report.estimate.as_ref().expect("the case asks for the error estimate");
+    eprintln!(
+        "[solver bench] job {}: Omega* {:.5} +- {:.1e}, extrapolated {:.5}, {:.2} s",
+        s.label, report.roll.omega, e.omega_error, e.omega, report.outcome.wall_seconds
+    );
+    let mut group = c.benchmark_group("job");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .measurement_time(Duration::from_secs_f64(
+            (10.0 * report.outcome.wall_seconds).clamp(1.0, 60.0),
+        ));
+    group.bench_function(BenchmarkId::from_parameter(&s.label), |b| {
+        b.iter(|| vibrobed::run::run(&s.case, &opts).expect("the job runs"))
+    });
+    group.finish();
+}
+
 fn solver(c: &mut Criterion) {
     let setups = setups();
     for s in &setups {
@@ -315,6 +346,7 @@ fn solver(c: &mut Criterion) {
     bench_jacobian(c, &setups);
     bench_lu(c, &setups);
     bench_run(c, &setups[0]);
+    bench_job(c, &setups[0]);
 }
 
 criterion_group!(benches, solver);
