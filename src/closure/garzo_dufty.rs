@@ -123,6 +123,36 @@ mod tests {
         assert!(c.gamma > 0.0 && c.mu_e > 0.0);
     }
 
+    /// The density-gradient heat flux -mu_e grad n (mu_e > 0 for e < 1) carries heat down
+    /// the density gradient, out of a dense layer into the dilute gas above it. At fixed
+    /// pressure grad n = -(n / T) grad T / (1 + phi dln p/dphi), so conduction and mu_e
+    /// together act as kappa_eff = kappa - mu_e n / (T (1 + phi dln p/dphi)). It stays
+    /// positive (0.90 kappa or more at e = 0.91, 0.64 kappa at e = 0.7, over 0 < eta < 0.64):
+    /// mu_e weakens conduction but never makes it anti-diffusive, so it cannot by itself
+    /// drive a runaway at a dense surface (the Garzo-Dufty N = 2100 hard case collapses
+    /// earlier, not later, with mu_e halved).
+    #[test]
+    fn mu_e_weakens_but_never_reverses_isobaric_conduction() {
+        let t = 1.3;
+        for (e, floor) in [(0.5, 0.38), (0.7, 0.64), (0.91, 0.90), (0.99, 0.98)] {
+            for k in 0..64 {
+                let eta = 1e-4 + 0.01 * k as f64;
+                let n = eta * 6.0 / PI;
+                let c = transport(n, t, e);
+                let p = |n: f64| super::super::pressure(n, t, e) / (n * t);
+                let h = 1e-6 * n;
+                let n_dlnp = n * (p(n + h).ln() - p(n - h).ln()) / (2.0 * h);
+                let kappa_eff = c.kappa - c.mu_e * n / (t * (1.0 + n_dlnp));
+                assert!(c.mu_e > 0.0, "e {e} eta {eta}: mu_e {}", c.mu_e);
+                assert!(
+                    kappa_eff > floor * c.kappa,
+                    "e {e} eta {eta}: kappa_eff / kappa = {}",
+                    kappa_eff / c.kappa
+                );
+            }
+        }
+    }
+
     #[test]
     fn pressure_matches_equation_of_state() {
         let c = transport(0.8, 1.1, 0.91);
