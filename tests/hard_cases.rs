@@ -24,6 +24,9 @@ const CASES: &[Hard] = &[
         sets: &["bed.particles=2800"],
         converges: false,
     },
+    // The weak drive crawls: the top above the roll holds ~1e-10 of the mean density, more
+    // than its resting profile, and drains only through viscous flow (kinematic viscosity
+    // ~ 1/n), over ~1e6 time units; the residual falls ~10x per 1300 steps
     Hard {
         name: "weak drive Vb = 0.6",
         sets: &["drive.vb=0.6"],
@@ -73,6 +76,11 @@ const CASES: &[Hard] = &[
         sets: &["grid.nr=4", "grid.nz=8"],
         converges: true,
     },
+    // Garzo-Dufty at N = 2100: the density drop across one cell at the top of the dense
+    // layer near the axis (z ~ 8.75) steepens until the steps collapse (t ~ 314 here, 652 on
+    // 24 x 48). Not the density-gradient heat flux: mu_e has the Garzo-Dufty sign and size
+    // (it only weakens isobaric conduction, see the closure's tests), and halving it makes
+    // the collapse come earlier (t ~ 203), not later
     Hard {
         name: "Garzo-Dufty N = 2100",
         sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
