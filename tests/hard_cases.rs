@@ -24,9 +24,10 @@ const CASES: &[Hard] = &[
         sets: &["bed.particles=2800"],
         converges: false,
     },
-    // The weak drive crawls: the top above the roll holds ~1e-10 of the mean density, more
-    // than its resting profile, and drains only through viscous flow (kinematic viscosity
-    // ~ 1/n), over ~1e6 time units; the residual falls ~10x per 1300 steps
+    // The weak drive crawls: 95% of the (mass-weighted) residual is the density rates of the
+    // dilute top (z > 14, 1e-12 to 1e-6 of the mean density), which drains only through
+    // viscous flow (kinematic viscosity ~ 1/n); the residual decays on a time scale of
+    // ~6000, 10x per ~1300 steps, while the steps stay at h ~ 5-10
     Hard {
         name: "weak drive Vb = 0.6",
         sets: &["drive.vb=0.6"],
