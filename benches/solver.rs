@@ -319,7 +319,10 @@ fn bench_job(c: &mut Criterion, s: &Setup) {
     };
     let report = vibrobed::run::run(&s.case, &opts).expect("the job runs");
     assert!(report.outcome.converged(), "{:?}", report.outcome.failure);
-    let e = report.estimate.as_ref().expect("the case asks for the error estimate");
+    let e = report
+        .estimate
+        .as_ref()
+        .expect("the case asks for the error estimate");
     eprintln!(
         "[solver bench] job {}: Omega* {:.5} +- {:.1e}, extrapolated {:.5}, {:.2} s",
         s.label, report.roll.omega, e.omega_error, e.omega, report.outcome.wall_seconds
