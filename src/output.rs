@@ -1260,6 +1260,31 @@ pub fn info(path: &Path) -> Result<String, OutputError> {
             let _ = writeln!(w, "  time:         {}", num(time));
             let _ = writeln!(w, "  steps:        {steps}");
             let _ = writeln!(w, "  wall_seconds: {}", num(wall));
+            let opt = |name: &str| -> Option<f64> {
+                has_attr(&steady, name)
+                    .then(|| read_num_attr::<f64>(&steady, path, name).ok())
+                    .flatten()
+            };
+            if let (Some(r), Some(z), Some(o)) = (opt("eye_r"), opt("eye_z"), opt("omega")) {
+                let _ = writeln!(
+                    w,
+                    "  roll:         eye ({}, {}), Omega* {}",
+                    num(r),
+                    num(z),
+                    num(o)
+                );
+            }
+            if let Some(t) = opt("formation_time").filter(|t| *t >= 0.0) {
+                let _ = writeln!(w, "  formation:    t* = {}", num(t));
+            }
+            if let (Some(e), Some(x)) = (opt("omega_error"), opt("omega_extrapolated")) {
+                let _ = writeln!(
+                    w,
+                    "  estimate:     Omega* +- {} (extrapolated {})",
+                    num(e),
+                    num(x)
+                );
+            }
         }
     } else {
         let _ = writeln!(w, "steady:      none");

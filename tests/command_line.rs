@@ -103,7 +103,11 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
 
     let info = vibrobed().arg("info").arg(&file).output().unwrap();
     assert!(info.status.success());
-    assert!(String::from_utf8_lossy(&info.stdout).contains("paper-vb1.14"));
+    let info = String::from_utf8_lossy(&info.stdout);
+    assert!(info.contains("paper-vb1.14"), "{info}");
+    for line in ["roll:", "formation:", "estimate:"] {
+        assert!(info.contains(line), "{line}: {info}");
+    }
 
     // an existing file is not overwritten without --force
     let before = std::fs::metadata(&file).unwrap().modified().unwrap();
