@@ -192,19 +192,21 @@ pub fn interpolate_corners(a: &Array2<f64>, fr: f64, fz: f64) -> f64 {
 }
 
 /// Where `sign * a` peaks near the corner (gz, f), in fractional corner indices: a search
-/// on the bicubic interpolant over the two cells around the corner, refined by successive
-/// zooms to ~1e-6 of a cell.
+/// on the bicubic interpolant over the two cells around the corner (17 x 17 samples), then
+/// successive zooms (9 x 9 samples, each window as wide as the last spacing) to ~1e-6 of a
+/// cell.
 fn peak_of_interpolant(a: &Array2<f64>, gz: usize, f: usize, sign: f64) -> (f64, f64) {
     let (nz1, nr1) = a.dim();
     let (r_max, z_max) = ((nr1 - 1) as f64, (nz1 - 1) as f64);
     let (mut cr, mut cz, mut half) = (f as f64, gz as f64, 1.0);
-    const SAMPLES: usize = 20;
-    for _ in 0..8 {
+    let mut samples = 16;
+    while half > 1e-6 {
         let mut best = (f64::NEG_INFINITY, cr, cz);
-        for p in 0..=SAMPLES {
-            let x = (cr - half + 2.0 * half * p as f64 / SAMPLES as f64).clamp(0.0, r_max);
-            for q in 0..=SAMPLES {
-                let y = (cz - half + 2.0 * half * q as f64 / SAMPLES as f64).clamp(0.0, z_max);
+        let step = 2.0 * half / samples as f64;
+        for p in 0..=samples {
+            let x = (cr - half + step * p as f64).clamp(0.0, r_max);
+            for q in 0..=samples {
+                let y = (cz - half + step * q as f64).clamp(0.0, z_max);
                 let v = sign * interpolate_corners(a, x, y);
                 if v > best.0 {
                     best = (v, x, y);
@@ -212,7 +214,8 @@ fn peak_of_interpolant(a: &Array2<f64>, gz: usize, f: usize, sign: f64) -> (f64,
             }
         }
         (cr, cz) = (best.1, best.2);
-        half /= 5.0;
+        half = step;
+        samples = 8;
     }
     (cr, cz)
 }

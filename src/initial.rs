@@ -9,6 +9,44 @@ use crate::grid::Grid;
 use crate::integrate::{Observer, Outcome, Settings, integrate};
 use std::f64::consts::PI;
 
+/// The root of `f` in [a, b], where f(a) and f(b) have opposite signs, by regula falsi
+/// with the Illinois modification: bracketing like bisection, but superlinear, so ~10
+/// evaluations instead of bisection's 40 for the same 1e-12 in x.
+fn bracketed_root(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let (mut fa, mut fb) = (f(a), f(b));
+    let mut side = 0;
+    for _ in 0..100 {
+        if (b - a).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs())) {
+            break;
+        }
+        let c = (a * fb - b * fa) / (fb - fa);
+        // fall back to bisection if the secant leaves the bracket (round-off)
+        let c = if c > a.min(b) && c < a.max(b) {
+            c
+        } else {
+            0.5 * (a + b)
+        };
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if (fc > 0.0) == (fb > 0.0) {
+            (b, fb) = (c, fc);
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            (a, fa) = (c, fc);
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    0.5 * (a + b)
+}
+
 /// The isothermal hydrostatic column at temperature `t`: n(z) on `z` (increasing), from
 /// d(n T Z(eta))/dz = -n with the equation of state (2.39), base density chosen so that
 /// the column holds `per_area` particles per unit base area (trapezoidal rule on a fine
@@ -39,20 +77,21 @@ fn isothermal_column(t: f64, e: f64, height: f64, per_area: f64, z: &[f64]) -> (
         out
     };
     let mass = |p: &[f64]| dz * (p.iter().sum::<f64>() - 0.5 * (p[0] + p[steps]));
-    // bisection on ln n0 between a dilute base and random close packing
-    let (mut lo, mut hi) = (
+    // ln n0 between a dilute base and random close packing; at either end of the bracket
+    // when the column holds too little or too much there
+    let (lo, hi) = (
         (per_area / height * 1e-3).ln(),
         (RANDOM_CLOSE_PACKING * 6.0 / PI).ln(),
     );
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if mass(&profile(mid.exp())) > per_area {
-            hi = mid
-        } else {
-            lo = mid
-        }
-    }
-    let p = profile(hi.exp());
+    let excess = |x: f64| mass(&profile(x.exp())) - per_area;
+    let ln_n0 = if excess(hi) <= 0.0 {
+        hi
+    } else if excess(lo) >= 0.0 {
+        lo
+    } else {
+        bracketed_root(excess, lo, hi)
+    };
+    let p = profile(ln_n0.exp());
     // interpolate ln n, floored at the smallest positive double: in a cold column n
     // underflows to 0 above the base, and ln 0 = -inf would make the interpolation 0 * inf
     let ln_p: Vec<f64> = p.iter().map(|&n| n.max(f64::MIN_POSITIVE).ln()).collect();
@@ -69,8 +108,8 @@ fn isothermal_column(t: f64, e: f64, height: f64, per_area: f64, z: &[f64]) -> (
 }
 
 /// The isothermal temperature at which the base's energy input balances the collisional
-/// cooling of the isothermal hydrostatic column (both from the case's closure), found by
-/// bisection in ln T; None when no balance exists (e = eb = 1: nothing dissipates).
+/// cooling of the isothermal hydrostatic column (both from the case's closure), found in
+/// ln T by a bracketing root finder; None when no balance exists (e = eb = 1: nothing dissipates).
 fn balanced_temperature(model: &Model, per_area: f64) -> Option<f64> {
     let p = &model.physics;
     let g = &model.grid;
@@ -86,19 +125,11 @@ fn balanced_temperature(model: &Model, per_area: f64) -> Option<f64> {
         input - cooling
     };
     let vb2 = p.vb * p.vb;
-    let (mut lo, mut hi) = ((1e-4 * vb2).ln(), (1e4 * vb2).ln());
+    let (lo, hi) = ((1e-4 * vb2).ln(), (1e4 * vb2).ln());
     if imbalance(lo.exp()) <= 0.0 || imbalance(hi.exp()) >= 0.0 {
         return None;
     }
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if imbalance(mid.exp()) > 0.0 {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    Some((0.5 * (lo + hi)).exp())
+    Some(bracketed_root(|x| imbalance(x.exp()), lo, hi).exp())
 }
 
 /// The start at rest: the isothermal hydrostatic column (dense equation of state) at the
@@ -193,4 +224,21 @@ pub fn solve_column(
     let col = column_model(model);
     let y0 = rest(&col, particles);
     integrate(&col, y0, 0.0, settings, observer)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bracketed_root_finds_roots_to_round_off() {
+        let r = bracketed_root(|x| x.powi(3) - 2.0, 0.0, 5.0);
+        assert!((r - 2f64.cbrt()).abs() < 1e-11, "{r}");
+        // a steep, badly scaled function
+        let r = bracketed_root(|x| (x - 0.3).exp() - 1.0, -20.0, 3.0);
+        assert!((r - 0.3).abs() < 1e-11, "{r}");
+        // a decreasing function
+        let r = bracketed_root(|x| 1.0 - x, 0.0, 4.0);
+        assert!((r - 1.0).abs() < 1e-11, "{r}");
+    }
 }
