@@ -20,12 +20,7 @@ pub fn field_set(model: &Model, y: &[f64]) -> FieldSet {
     });
     let u_r_faces = Array2::from_shape_vec((nz, nr + 1), fl.u_r_faces.clone()).expect("shape");
     let u_z_faces = Array2::from_shape_vec((nz + 1, nr), fl.u_z_faces.clone()).expect("shape");
-    let u_r = Array2::from_shape_fn((nz, nr), |(j, i)| {
-        0.5 * (u_r_faces[[j, i]] + u_r_faces[[j, i + 1]])
-    });
-    let u_z = Array2::from_shape_fn((nz, nr), |(j, i)| {
-        0.5 * (u_z_faces[[j, i]] + u_z_faces[[j + 1, i]])
-    });
+    let (u_r, u_z) = centre_velocities(&u_r_faces, &u_z_faces);
     let knudsen = knudsen(model, y);
     FieldSet {
         eta,
@@ -37,6 +32,21 @@ pub fn field_set(model: &Model, y: &[f64]) -> FieldSet {
         u_z_faces,
         knudsen,
     }
+}
+
+/// Cell-centred (u_r, u_z), [z, r], as the means of the two faces of each cell.
+fn centre_velocities(
+    u_r_faces: &Array2<f64>,
+    u_z_faces: &Array2<f64>,
+) -> (Array2<f64>, Array2<f64>) {
+    let (nz, nr) = (u_r_faces.nrows(), u_z_faces.ncols());
+    let u_r = Array2::from_shape_fn((nz, nr), |(j, i)| {
+        0.5 * (u_r_faces[[j, i]] + u_r_faces[[j, i + 1]])
+    });
+    let u_z = Array2::from_shape_fn((nz, nr), |(j, i)| {
+        0.5 * (u_z_faces[[j, i]] + u_z_faces[[j + 1, i]])
+    });
+    (u_r, u_z)
 }
 
 /// Heights z* at which the series record the radial density contrast
@@ -279,12 +289,16 @@ pub fn roll(model: &Model, y: &[f64]) -> Roll {
 /// Kinetic energy of the mean flow, 2 pi sum (1/2) n |u|^2 r dr dz (units m g d).
 pub fn mean_flow_energy(model: &Model, y: &[f64]) -> f64 {
     let g = &model.grid;
-    let f = field_set(model, y);
+    // only the velocities: field_set would also compute the Knudsen field, every step
+    let fl = model.fields(y);
+    let u_r_faces = Array2::from_shape_vec((g.nz, g.nr + 1), fl.u_r_faces).expect("shape");
+    let u_z_faces = Array2::from_shape_vec((g.nz + 1, g.nr), fl.u_z_faces).expect("shape");
+    let (u_r, u_z) = centre_velocities(&u_r_faces, &u_z_faces);
     let mut s = 0.0;
     for j in 0..g.nz {
         for i in 0..g.nr {
             let n = y[g.n_index(j, i)];
-            s += 0.5 * n * (f.u_r[[j, i]].powi(2) + f.u_z[[j, i]].powi(2)) * g.volume(i);
+            s += 0.5 * n * (u_r[[j, i]].powi(2) + u_z[[j, i]].powi(2)) * g.volume(i);
         }
     }
     s * 2.0 * std::f64::consts::PI

@@ -4,6 +4,14 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "common/h5.rs"]
+mod h5;
+
+/// A scalar attribute of /steady.
+fn attr(file: &Path, name: &str) -> f64 {
+    h5::attr(file, "steady", name)
+}
+
 fn run(dir: &Path, name: &str, sets: &[&str]) -> (std::path::PathBuf, String) {
     let file = dir.join(name);
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vibrobed"));
@@ -19,17 +27,6 @@ fn run(dir: &Path, name: &str, sets: &[&str]) -> (std::path::PathBuf, String) {
         String::from_utf8_lossy(&out.stderr)
     );
     (file, String::from_utf8_lossy(&out.stdout).to_string())
-}
-
-fn attr(file: &Path, name: &str) -> f64 {
-    hdf5::File::open(file)
-        .unwrap()
-        .group("steady")
-        .unwrap()
-        .attr(name)
-        .unwrap()
-        .read_scalar()
-        .unwrap()
 }
 
 #[test]

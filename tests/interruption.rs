@@ -7,6 +7,10 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+#[path = "common/h5.rs"]
+mod h5;
+use h5::{attr, read};
+
 const CASE: &str = "cases/paper-vb1.14.toml";
 const SETS: [&str; 4] = ["--set", "grid.nr=16", "--set", "grid.nz=32"];
 
@@ -23,21 +27,6 @@ fn start(file: &Path, extra: &[&str]) -> Child {
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
-        .unwrap()
-}
-
-fn read(file: &Path, name: &str) -> Vec<f64> {
-    let f = hdf5::File::open(file).unwrap();
-    f.dataset(name).unwrap().read_raw().unwrap()
-}
-
-fn attr_f64(file: &Path, group: &str, name: &str) -> f64 {
-    let f = hdf5::File::open(file).unwrap();
-    f.group(group)
-        .unwrap()
-        .attr(name)
-        .unwrap()
-        .read_scalar()
         .unwrap()
 }
 
@@ -140,7 +129,7 @@ fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
         Some(1),
         "an interrupted run is not converged"
     );
-    assert_eq!(attr_f64(&file, "steady", "converged") as i64, 0);
+    assert_eq!(attr(&file, "steady", "converged") as i64, 0);
     let rows = read(&file, "series/time").len();
 
     let out = vibrobed()
@@ -153,7 +142,7 @@ fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(attr_f64(&file, "steady", "converged") as i64, 1);
+    assert_eq!(attr(&file, "steady", "converged") as i64, 1);
     let time = read(&file, "series/time");
     assert!(time.len() > rows, "the series is appended to");
     assert!(
@@ -203,11 +192,11 @@ fn same_input_gives_the_same_file() {
             "{name}"
         );
     }
-    for attr in ["residual", "time", "steps"] {
+    for key in ["residual", "time", "steps"] {
         assert_eq!(
-            attr_f64(&a, "steady", attr).to_bits(),
-            attr_f64(&b, "steady", attr).to_bits(),
-            "{attr}"
+            attr(&a, "steady", key).to_bits(),
+            attr(&b, "steady", key).to_bits(),
+            "{key}"
         );
     }
 }

@@ -5,6 +5,10 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+#[path = "common/h5.rs"]
+mod h5;
+use h5::{attr, read};
+
 fn vibrobed(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vibrobed"))
         .args(args)
@@ -13,26 +17,6 @@ fn vibrobed(args: &[&str]) -> Output {
 }
 
 const SMALL: [&str; 4] = ["--set", "grid.nr=6", "--set", "grid.nz=12"];
-
-fn read(file: &Path, name: &str) -> Vec<f64> {
-    hdf5::File::open(file)
-        .unwrap()
-        .dataset(name)
-        .unwrap()
-        .read_raw()
-        .unwrap()
-}
-
-fn attr(file: &Path, group: &str, name: &str) -> f64 {
-    hdf5::File::open(file)
-        .unwrap()
-        .group(group)
-        .unwrap()
-        .attr(name)
-        .unwrap()
-        .read_scalar()
-        .unwrap()
-}
 
 /// The CSV as (header, rows of cells); quoted cells are not used by these tests' values.
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
