@@ -1,0 +1,115 @@
+//! The hard-case list of issue #5 (`tests/common/hard.rs`), timed: each case run once
+//! the way `vibrobed run` runs it (column start, march, HDF5 file), on its own thread so
+//! that the counting allocator's per-thread peak is that run's heap. Prints a Markdown
+//! table of outcome, steps, factorizations, wall time, peak heap and the roll, then the
+//! fine grid 96 x 192 that CI does not run.
+//!
+//! `cargo bench --bench hard_cases` (~3 min on 2 cores, the fine grid ~2.2 min of it);
+//! `cargo bench --bench hard_cases -- TEXT` runs only the rows whose name contains TEXT
+//! (e.g. `-- 96`).
+
+#[path = "../tests/common/hard.rs"]
+mod hard;
+
+use std::path::Path;
+use std::time::Instant;
+use vibrobed::case::Case;
+use vibrobed::run::{Method, RunOptions, run};
+
+#[global_allocator]
+static ALLOCATOR: vibrobed::memory::Tracking = vibrobed::memory::Tracking;
+
+/// One row of the table.
+fn row(name: &str, sets: &[&str], dir: &Path) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let case = Case::load(Path::new(hard::CASE), &sets).expect("hard case loads");
+    let grid = format!("{} x {}", case.grid.nr, case.grid.nz);
+    let opts = RunOptions {
+        output: dir.join(format!("{}.h5", name.replace([' ', '=', '.'], "_"))),
+        force: true,
+        quiet: true,
+        method: Method::Bdf,
+    };
+    // a fresh thread: the peak counts this run's allocations only
+    let (result, wall, peak) = std::thread::spawn(move || {
+        let live = vibrobed::memory::live();
+        vibrobed::memory::reset_peak();
+        let start = Instant::now();
+        let result = run(&case, &opts);
+        let wall = start.elapsed().as_secs_f64();
+        let peak = vibrobed::memory::peak_since_reset(live).unwrap_or(0);
+        (result, wall, peak as f64 / (1024.0 * 1024.0))
+    })
+    .join()
+    .expect("run thread");
+    let mib = format!("{peak:.1}");
+    match result {
+        Ok(r) => {
+            let o = &r.outcome;
+            let outcome = match &o.failure {
+                None => "steady state".to_string(),
+                Some(f) => format!("fails: {}", short(&f.to_string())),
+            };
+            let roll = if r.roll.omega.is_finite() {
+                format!(
+                    "({:.2}, {:.2}), {:.4}",
+                    r.roll.eye_r, r.roll.eye_z, r.roll.omega
+                )
+            } else {
+                "-".to_string()
+            };
+            format!(
+                "| {name} | {grid} | {} | {outcome} | {} | {} | {wall:.2} | {mib} | {roll} |",
+                r.model.grid.unknowns(),
+                o.steps,
+                o.lu_factorizations,
+            )
+        }
+        Err(e) => format!(
+            "| {name} | {grid} | | fails: {} | | | {wall:.2} | {mib} | |",
+            short(&e.to_string())
+        ),
+    }
+}
+
+/// A failure's message without its trailing detail: up to the diffsol message's own "at
+/// time", the fastest unknown or the step budget's advice.
+fn short(message: &str) -> String {
+    let m = message
+        .replace(
+            "the elastic-wall column (initial state) did not converge: ",
+            "column start: ",
+        )
+        .replace("ODE solver error: ", "");
+    let cut = [
+        " at time =",
+        "; fastest",
+        " (the steps stay small",
+        " in cell (",
+    ]
+    .iter()
+    .filter_map(|p| m.find(p))
+    .min()
+    .unwrap_or(m.len());
+    m[..cut].replace('|', "/")
+}
+
+fn main() {
+    // cargo bench passes `--bench`; any other argument filters the rows by name
+    ALLOCATOR.installed();
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let keep = |name: &str| filter.as_deref().is_none_or(|f| name.contains(f));
+    let dir = tempfile::tempdir().expect("temporary directory");
+    println!(
+        "| case | grid | unknowns | outcome | steps | LUs | wall s | peak heap MiB | eye (r*, z*), Omega* |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for case in hard::CASES.iter().filter(|c| keep(c.name)) {
+        let sets: Vec<&str> = hard::BASE.iter().chain(case.sets).copied().collect();
+        println!("{}", row(case.name, &sets, dir.path()));
+    }
+    let fine = "Fig. 9 on the fine grid 96 x 192";
+    if keep(fine) {
+        println!("{}", row(fine, hard::FINE, dir.path()));
+    }
+}

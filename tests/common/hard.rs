@@ -1,0 +1,107 @@
+//! The hard-case list of issue #5, shared by `tests/hard_cases.rs` (which checks each
+//! outcome) and `benches/hard_cases.rs` (which times each), both including it with
+//! `#[path = "..."] mod hard;`.
+
+// each including file uses what it needs
+#![allow(dead_code)]
+
+/// The case file every hard case starts from.
+pub const CASE: &str = "cases/paper-vb1.14.toml";
+
+/// Settings common to every hard case: the grid they were tuned on, without the
+/// grid-error companion solve, and a budget of 1500 steps that every converging case meets
+/// with room to spare (they take < 600).
+pub const BASE: &[&str] = &[
+    "run.max_steps=1500",
+    "grid.nr=12",
+    "grid.nz=24",
+    "run.error_estimate=false",
+];
+
+pub struct Hard {
+    pub name: &'static str,
+    /// `--set` overrides on top of [`BASE`].
+    pub sets: &'static [&'static str],
+    /// Reaches steady state today (a regression if it stops doing so).
+    pub converges: bool,
+}
+
+pub const CASES: &[Hard] = &[
+    // In the column pre-solve, the dilute top of the bed is colder than half a cell
+    // (T ~ 0.4 < dz / 2 = 0.63), where the discrete hydrostatic balance has no positive
+    // solution; on 12 x 48 the pre-solve passes and the roll is steady from t ~ 100
+    // (Omega* to 4 digits) but fronts of gas entering the near-vacuum above the bed make
+    // the steps collapse at t ~ 7000
+    Hard {
+        name: "dense bed N = 2800",
+        sets: &["bed.particles=2800"],
+        converges: false,
+    },
+    // The weak drive crawls: 95% of the (mass-weighted) residual is the density rates of the
+    // dilute top (z > 14, 1e-12 to 1e-6 of the mean density), a layer of gas that hangs
+    // from the lid by viscous tension (kinematic viscosity ~ 1/n) above a nearly empty
+    // cell and drains at a rate ~ n; the steps stay at h ~ 1-20
+    Hard {
+        name: "weak drive Vb = 0.6",
+        sets: &["drive.vb=0.6"],
+        converges: false,
+    },
+    Hard {
+        name: "strong drive Vb = 4",
+        sets: &["drive.vb=4"],
+        converges: true,
+    },
+    Hard {
+        name: "strong dissipation e = 0.7",
+        sets: &["restitution.particle=0.7"],
+        converges: true,
+    },
+    Hard {
+        name: "strong dissipation e = eb = 0.7",
+        sets: &["restitution.particle=0.7", "restitution.base=0.7"],
+        converges: true,
+    },
+    Hard {
+        name: "very lossy wall ew = 0.2",
+        sets: &["restitution.wall=0.2"],
+        converges: true,
+    },
+    Hard {
+        name: "elastic particles e = 1",
+        sets: &["restitution.particle=1"],
+        converges: true,
+    },
+    Hard {
+        name: "tall box L = 60",
+        sets: &["bed.height=60"],
+        converges: true,
+    },
+    // N = 700 in R = 4 is 13.9 particles per unit base area: the steady elastic-wall column
+    // of the independent 1-D solver (tests/common/column1d.rs) packs to eta = 0.76 at
+    // z ~ 8, above the closures' limit, so there is no admissible steady state; the run
+    // stops with the packing fraction named
+    Hard {
+        name: "narrow cell R = 4",
+        sets: &["bed.radius=4"],
+        converges: false,
+    },
+    Hard {
+        name: "coarse grid 4 x 8",
+        sets: &["grid.nr=4", "grid.nz=8"],
+        converges: true,
+    },
+    // Garzo-Dufty at N = 2100: the density drop across one cell at the top of the dense
+    // layer near the axis (z ~ 8.75) steepens until the steps collapse (t ~ 314 here, 652 on
+    // 24 x 48). Not the density-gradient heat flux: mu_e has the Garzo-Dufty sign and size
+    // (it only weakens isobaric conduction, see the closure's tests), and halving it makes
+    // the collapse come earlier (t ~ 203), not later
+    Hard {
+        name: "Garzo-Dufty N = 2100",
+        sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
+        converges: false,
+    },
+];
+
+/// The fine grid of the list: the Fig. 9 case itself on 96 x 192 (73k unknowns), too slow
+/// for CI (~2 min); `cargo test --release -- --ignored` checks it, the bench times it.
+pub const FINE: &[&str] = &["grid.nr=96", "grid.nz=192", "run.error_estimate=false"];
