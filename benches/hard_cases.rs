@@ -6,7 +6,7 @@
 //!
 //! `cargo bench --bench hard_cases` (~3 min on 2 cores, the fine grid ~2.2 min of it);
 //! `cargo bench --bench hard_cases -- TEXT` runs only the rows whose name contains TEXT
-//! (e.g. `-- 96`).
+//! (e.g. `-- 96`), `-- quick` all but the fine grid.
 
 #[path = "../tests/common/hard.rs"]
 mod hard;
@@ -97,8 +97,14 @@ fn short(message: &str) -> String {
 fn main() {
     // cargo bench passes `--bench`; any other argument filters the rows by name
     ALLOCATOR.installed();
-    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    let keep = |name: &str| filter.as_deref().is_none_or(|f| name.contains(f));
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    // `quick`: the hard cases without the fine grid
+    let quick = args.iter().any(|a| a == "quick");
+    let filters: Vec<&String> = args.iter().filter(|a| *a != "quick").collect();
+    let keep = |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()));
     let dir = tempfile::tempdir().expect("temporary directory");
     println!(
         "| case | grid | unknowns | outcome | steps | LUs | wall s | peak heap MiB | eye (r*, z*), Omega* |"
@@ -109,7 +115,7 @@ fn main() {
         println!("{}", row(case.name, &sets, dir.path()));
     }
     let fine = "Fig. 9 on the fine grid 96 x 192";
-    if keep(fine) {
+    if keep(fine) && !quick {
         println!("{}", row(fine, hard::FINE, dir.path()));
     }
 }
