@@ -345,9 +345,49 @@ pub fn formation_time(time: &[f64], omega: &[f64], steady: f64) -> Option<f64> {
     None
 }
 
+/// How still the roll has been at the end of a run: over the last half of the simulated
+/// time (rows with t >= (t_first + t_last) / 2), the largest relative deviation of Omega*
+/// from its last value, with the time the window starts. For a run that stops before its
+/// residual is met (the near-empty top still draining, say), a small drift says the roll
+/// itself is already steady. `None` without a roll or with fewer than two rows.
+pub fn roll_drift(time: &[f64], omega: &[f64]) -> Option<(f64, f64)> {
+    let rows: Vec<(f64, f64)> = time
+        .iter()
+        .zip(omega)
+        .filter(|(t, w)| t.is_finite() && w.is_finite())
+        .map(|(&t, &w)| (t, w))
+        .collect();
+    let (&(t_first, _), &(t_last, w_last)) = (rows.first()?, rows.last()?);
+    if rows.len() < 2 || w_last == 0.0 || t_last <= t_first {
+        return None;
+    }
+    let from = 0.5 * (t_first + t_last);
+    let drift = rows
+        .iter()
+        .filter(|(t, _)| *t >= from)
+        .map(|(_, w)| ((w - w_last) / w_last).abs())
+        .fold(0.0, f64::max);
+    Some((from, drift))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn roll_drift_over_the_last_half() {
+        // Omega = 1 - exp(-t): over t in [5, 10] it deviates from its last value by at most
+        // exp(-5) - exp(-10), relative to 1 - exp(-10)
+        let time: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
+        let omega: Vec<f64> = time.iter().map(|t| 1.0 - (-t).exp()).collect();
+        let (from, drift) = roll_drift(&time, &omega).unwrap();
+        assert!((from - 5.0).abs() < 1e-12, "{from}");
+        let exact = ((-5f64).exp() - (-10f64).exp()) / (1.0 - (-10f64).exp());
+        assert!((drift - exact).abs() < 1e-12, "{drift} vs {exact}");
+        // no roll, or a single row: none
+        assert!(roll_drift(&time, &vec![0.0; time.len()]).is_none());
+        assert!(roll_drift(&[1.0], &[0.5]).is_none());
+    }
     use crate::closure::Closure;
     use crate::equations::Physics;
     use crate::grid::Grid;

@@ -242,6 +242,12 @@ fn summary(report: &Report) -> ExitCode {
         Some(t) => format!("  formation Omega* reached 90% of its steady value at t* = {t:.4e}\n"),
         None => String::new(),
     };
+    let drift = match report.roll_drift {
+        Some((from, drift)) => format!(
+            "  drift     Omega* stayed within {drift:.1e} (relative) of its last value from t = {from:.4e} (the last half of the run)\n"
+        ),
+        None => String::new(),
+    };
     let estimate = match &report.estimate {
         Ok(e) => format!(
             "  accuracy  grid error estimate (vs {} x {}): eye r* +- {:.3}, z* +- {:.3}, Omega* +- {:.1e} ({:.1}%); extrapolated: eye ({:.2}, {:.2}), Omega* = {:.4}\n",
@@ -266,7 +272,10 @@ fn summary(report: &Report) -> ExitCode {
         ""
     };
     // a closed stdout (e.g. piped into head) is not an error of the run
-    let _ = write!(std::io::stdout(), "{text}{formation}{estimate}{note}");
+    let _ = write!(
+        std::io::stdout(),
+        "{text}{formation}{drift}{estimate}{note}"
+    );
     if o.converged() {
         ExitCode::SUCCESS
     } else {

@@ -1277,6 +1277,24 @@ pub fn info(path: &Path) -> Result<String, OutputError> {
             if let Some(t) = opt("formation_time").filter(|t| *t >= 0.0) {
                 let _ = writeln!(w, "  formation:    t* = {}", num(t));
             }
+            if converged == 0 {
+                let series = |name: &str| -> Option<Vec<f64>> {
+                    file.dataset(&format!("series/{name}"))
+                        .ok()?
+                        .read_raw()
+                        .ok()
+                };
+                if let (Some(time), Some(omega)) = (series("time"), series("omega"))
+                    && let Some((from, drift)) = crate::diagnostics::roll_drift(&time, &omega)
+                {
+                    let _ = writeln!(
+                        w,
+                        "  drift:        Omega* within {} (relative) of its last value from t = {}",
+                        num(drift),
+                        num(from)
+                    );
+                }
+            }
             if let (Some(e), Some(x)) = (opt("omega_error"), opt("omega_extrapolated")) {
                 let _ = writeln!(
                     w,

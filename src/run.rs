@@ -4,6 +4,7 @@
 use crate::case::{Case, Initial};
 use crate::diagnostics::{
     CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
+    roll_drift,
 };
 use crate::equations::Model;
 use crate::grid::Grid;
@@ -53,6 +54,9 @@ pub struct Report {
     /// How long after the initial state Omega* first reached 90% of its steady value
     /// (converged runs with a roll).
     pub formation_time: Option<f64>,
+    /// For a run that did not converge but has a roll: since when, and by how much at most
+    /// (relative), Omega* has differed from its last value ([`roll_drift`]).
+    pub roll_drift: Option<(f64, f64)>,
     pub model: Model,
 }
 
@@ -548,6 +552,13 @@ fn finish(
     } else {
         None
     };
+    let drift = if !outcome.converged() && has_roll {
+        let time = writer.read_series("time").map_err(|e| runtime(e.into()))?;
+        let omega = writer.read_series("omega").map_err(|e| runtime(e.into()))?;
+        roll_drift(&time, &omega)
+    } else {
+        None
+    };
     writer
         .write_steady(
             &field_set(&model, &outcome.y),
@@ -577,6 +588,7 @@ fn finish(
         outcome,
         roll,
         formation_time: formation,
+        roll_drift: drift,
         estimate,
         error_estimate_requested: case.run.error_estimate,
         model,

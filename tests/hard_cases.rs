@@ -78,6 +78,37 @@ fn invariants(file: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// The `drift` line of a failed run ("Omega* stayed within D (relative) of its last value
+/// from t = T") against the series: T is the middle of the series' time span and D the
+/// largest |Omega* / Omega*_last - 1| from there on.
+fn check_drift(file: &Path, line: &str) {
+    let f = hdf5::File::open(file).unwrap();
+    let time: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
+    let omega: Vec<f64> = f.dataset("series/omega").unwrap().read_raw().unwrap();
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let after = |w: &str| -> f64 {
+        let k = words.iter().position(|x| *x == w).unwrap();
+        words[k + 1].trim_end_matches(',').parse().unwrap()
+    };
+    let (drift, from) = (after("within"), after("="));
+    let middle = 0.5 * (time[0] + time[time.len() - 1]);
+    assert!(
+        (from - middle).abs() <= 1e-4 * middle.abs(),
+        "{line}: middle {middle}"
+    );
+    let last = omega[omega.len() - 1];
+    let max = time
+        .iter()
+        .zip(&omega)
+        .filter(|(t, _)| **t >= middle)
+        .map(|(_, w)| (w / last - 1.0).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (drift - max).abs() <= 0.051 * max + 1e-15,
+        "{line}: series say {max:e}"
+    );
+}
+
 #[test]
 fn hard_cases_converge_or_fail_cleanly() {
     let dir = tempfile::tempdir().unwrap();
@@ -106,6 +137,9 @@ fn hard_cases_converge_or_fail_cleanly() {
                     "{}: the failure names no cause: {text}",
                     case.name
                 );
+                if let Some(line) = text.lines().find(|l| l.trim_start().starts_with("drift")) {
+                    check_drift(&file, line);
+                }
             }
             other => panic!("{}: exit {other:?}: {text}", case.name),
         }
