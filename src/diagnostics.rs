@@ -304,11 +304,26 @@ pub fn mean_flow_energy(model: &Model, y: &[f64]) -> f64 {
     s * 2.0 * std::f64::consts::PI
 }
 
-/// Largest face speed relative to the local thermal speed sqrt(T).
+/// Cells below this fraction of the densest cell's density count as empty: the velocity
+/// of a cell that holds (almost) nothing carries no mass and is not a flow speed.
+pub const EMPTY_FRACTION: f64 = 1e-4;
+
+/// Largest face speed relative to the local thermal speed sqrt(T), over the faces whose
+/// two cells are not both empty ([`EMPTY_FRACTION`]).
 pub fn max_speed_ratio(model: &Model, y: &[f64]) -> f64 {
     let g = &model.grid;
     let s = model.scales(y);
+    let n = &y[..g.cells()];
+    let empty = EMPTY_FRACTION * n.iter().cloned().fold(0.0, f64::max);
+    let held = |a: usize, b: usize| n[a].max(n[b]) >= empty;
     (2 * g.cells()..g.unknowns())
+        .filter(|&k| {
+            let (field, a, b) = g.locate(k);
+            match field {
+                crate::grid::Field::RadialVelocity => held(g.cell(a, b - 1), g.cell(a, b)),
+                _ => held(g.cell(a - 1, b), g.cell(a, b)),
+            }
+        })
         .map(|k| y[k].abs() / s[k])
         .fold(0.0, f64::max)
 }
@@ -388,20 +403,11 @@ mod tests {
         assert!(roll_drift(&time, &vec![0.0; time.len()]).is_none());
         assert!(roll_drift(&[1.0], &[0.5]).is_none());
     }
-    use crate::closure::Closure;
     use crate::equations::Physics;
     use crate::grid::Grid;
 
     fn model(nr: usize, nz: usize) -> Model {
-        let physics = Physics {
-            closure: Closure::Jenkins,
-            restitution: 0.9,
-            restitution_base: 0.9,
-            restitution_wall: 0.7,
-            vb: 1.2,
-            flux_factor: 1.0,
-        };
-        Model::new(Grid::new(nr, nz, 5.0, 20.0), physics)
+        Model::new(Grid::new(nr, nz, 5.0, 20.0), Physics::for_tests())
     }
 
     /// An isothermal barometric column n = n0 exp(-z / T): ln n is linear in z, so the

@@ -62,6 +62,26 @@ pub struct Model {
     pub forcing: Option<Arc<dyn Forcing>>,
     /// Density scale eps of the vacuum regularization (0: none); see [`Model::effective_density`].
     pub vacuum_density: f64,
+    /// Density floor of the per-particle equations (0: none); see [`Model::inertial_density`].
+    pub inertia_floor: f64,
+    /// Density scale of the smooth positive part of the cell densities that the mass fluxes
+    /// carry (0: none): an integration error that takes a nearly empty cell a little below
+    /// zero cannot make it a source, or be amplified by the donor cap (which assumes
+    /// positive cells), and the flux out of an empty cell vanishes with it. Where n >> this
+    /// scale (1e-12 of the mean density) the positive part is n to relative order
+    /// (scale / n)^2. The fluxes stay face fluxes, so N is conserved exactly.
+    pub flux_floor: f64,
+}
+
+/// (n + sqrt(n^2 + 4 eps^2)) / 2: n where n >> eps, eps where |n| << eps, and ~eps^2 / |n|
+/// where n << -eps; n itself when eps = 0.
+#[inline]
+fn smooth_floor<S: Real>(n: S, eps: f64) -> S {
+    if eps > 0.0 {
+        (n + (n * n + 4.0 * eps * eps).sqrt()) * 0.5
+    } else {
+        n
+    }
 }
 
 #[inline]
@@ -114,7 +134,16 @@ impl Model {
             physics,
             forcing: None,
             vacuum_density: 0.0,
+            inertia_floor: 0.0,
+            flux_floor: 0.0,
         }
+    }
+
+    /// The same model with the inertia floor and the flux floor (see the fields).
+    pub fn with_floors(mut self, inertia: f64, flux: f64) -> Self {
+        self.inertia_floor = inertia;
+        self.flux_floor = flux;
+        self
     }
 
     /// The same model with the vacuum regularization at density scale `eps`.
@@ -129,6 +158,21 @@ impl Model {
     /// orders below the mean, where the integrator's absolute error can take n through zero;
     /// with eps a billionth of the mean density the regularization changes nothing a
     /// continuum description can resolve, and the mass fluxes stay conservative.
+    /// The density that the momentum and energy equations (per particle) divide by:
+    /// (n + sqrt(n^2 + 4 eps^2)) / 2 with eps the inertia floor, or n without one.
+    ///
+    /// A cell that holds less than eps (a millionth of the bed's mean density) responds to
+    /// forces and heating as if it held eps: its velocity and temperature rates stay
+    /// bounded, where with 1/n they grow without bound as the cell empties (and change sign
+    /// if the integrator's error takes n below zero), the stiffness that made the near-empty
+    /// top of dense beds and weak drives stall the steps. Where n >> eps the accelerations
+    /// and heating rates change by the relative amount (eps / n)^2: 1e-10 in Omega* of the
+    /// Fig. 9 case. The conservative continuity equation does not see it: N is exact.
+    #[inline]
+    pub fn inertial_density<S: Real>(&self, n: S) -> S {
+        smooth_floor(n, self.inertia_floor)
+    }
+
     #[inline]
     pub fn effective_density<S: Real>(&self, n: S) -> S {
         if self.vacuum_density > 0.0 {
@@ -289,7 +333,13 @@ impl Model {
         }
 
         // ---- continuity (2.3), conservative ----
-        let (mass_r, mass_z) = self.advective_fluxes(&fl.n, &fl);
+        // the densities the mass fluxes carry and the boundary fluxes see: their smooth
+        // positive part (see `flux_floor`)
+        let carried: Vec<S> =
+            fl.n.iter()
+                .map(|&n| smooth_floor(n, self.flux_floor))
+                .collect();
+        let (mass_r, mass_z) = self.advective_fluxes(&carried, &fl);
         for j in 0..nz {
             for i in 0..nr {
                 dy[g.n_index(j, i)] = -self.divergence(&mass_r, &mass_z, j, i);
@@ -305,7 +355,10 @@ impl Model {
                 let force = (s_rr[ci] * g.r_centre(f) - s_rr[cm] * g.r_centre(f - 1)) / (rf * dr)
                     - mean(s_tt[ci], s_tt[cm]) / rf
                     + (s_rz[(j + 1) * (nr + 1) + f] - s_rz[j * (nr + 1) + f]) / dz;
-                let n_face = mean(fl.n[ci], fl.n[cm]);
+                let n_face = mean(
+                    self.inertial_density(fl.n[ci]),
+                    self.inertial_density(fl.n[cm]),
+                );
                 let u = ur_at(j, f);
                 let w =
                     (uz_at(j, f - 1) + uz_at(j, f) + uz_at(j + 1, f - 1) + uz_at(j + 1, f)) * 0.25;
@@ -326,7 +379,10 @@ impl Model {
                     - s_rz[gz * (nr + 1) + i] * g.r_face(i))
                     / (g.r_centre(i) * dr)
                     + (s_zz[cu] - s_zz[cd]) / dz;
-                let n_face = mean(fl.n[cu], fl.n[cd]);
+                let n_face = mean(
+                    self.inertial_density(fl.n[cu]),
+                    self.inertial_density(fl.n[cd]),
+                );
                 let w = uz_at(gz, i);
                 let u = (ur_at(gz - 1, i) + ur_at(gz - 1, i + 1) + ur_at(gz, i) + ur_at(gz, i + 1))
                     * 0.25;
@@ -353,7 +409,7 @@ impl Model {
             }
             // sidewall: the loss (2.43) leaves through the outer face
             let (c0, c1) = (g.cell(j, nr - 1), (nr > 1).then(|| g.cell(j, nr - 2)));
-            let n_w = extrapolate_to_face(fl.n[c0], c1.map(|c| fl.n[c]));
+            let n_w = extrapolate_to_face(carried[c0], c1.map(|c| carried[c]));
             let t_w = extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c]));
             let extra = self
                 .forcing
@@ -366,7 +422,7 @@ impl Model {
         for i in 0..nr {
             // base: the energy input (2.40) enters through the bottom face
             let (c0, c1) = (g.cell(0, i), (nz > 1).then(|| g.cell(1, i)));
-            let n_b = extrapolate_to_face(fl.n[c0], c1.map(|c| fl.n[c]));
+            let n_b = extrapolate_to_face(carried[c0], c1.map(|c| carried[c]));
             let t_b = extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c]));
             let (base_extra, top_extra) = self.forcing.as_ref().map_or((0.0, 0.0), |f| {
                 (f.base_heat_in(g.r_centre(i)), f.top_heat_in(g.r_centre(i)))
@@ -397,7 +453,8 @@ impl Model {
                 let heat = -self.divergence(&heat_r, &heat_z, j, i);
                 // u . grad T = div(u T) - T div u
                 let advection = self.divergence(&conv_r, &conv_z, j, i) - fl.t[c] * div[c];
-                dy[g.t_index(j, i)] = (heat + work - cooling) / (fl.n[c] * 1.5) - advection;
+                dy[g.t_index(j, i)] =
+                    (heat + work - cooling) / (self.inertial_density(fl.n[c]) * 1.5) - advection;
             }
         }
         self.add_forcing(dy);
@@ -484,5 +541,82 @@ impl Model {
             .map(|((d, s), m)| m * (d / s).powi(2))
             .sum();
         (sum / total).sqrt()
+    }
+}
+
+/// A lossy-wall Jenkins bed for unit tests.
+#[cfg(test)]
+impl Physics {
+    pub(crate) fn for_tests() -> Self {
+        Physics {
+            closure: crate::closure::Closure::Jenkins,
+            restitution: 0.9,
+            restitution_base: 0.9,
+            restitution_wall: 0.7,
+            vb: 1.2,
+            flux_factor: 1.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::jacobian::probe_state;
+
+    fn model() -> Model {
+        Model::new(Grid::new(4, 6, 3.0, 6.0), Physics::for_tests())
+    }
+
+    #[test]
+    fn smooth_floor_is_n_far_above_the_floor_and_positive_below() {
+        for &n in &[1e-3, 1e-2, 0.3] {
+            let f: f64 = smooth_floor(n, 1e-6);
+            // (n + sqrt(n^2 + 4 e^2)) / 2 = n (1 + (e / n)^2 + ...)
+            let x2 = (1e-6 / n).powi(2);
+            assert!((f / n - 1.0 - x2).abs() < 2.0 * x2 * x2 + 1e-15, "{n}: {f}");
+        }
+        for &n in &[0.0, -1e-9, -1.0, 1e-12] {
+            let f: f64 = smooth_floor(n, 1e-6);
+            assert!(f > 0.0 && f <= 1e-6 + n.max(0.0), "{n}: {f}");
+        }
+        assert_eq!(smooth_floor(-0.5, 0.0), -0.5);
+    }
+
+    /// The floors change the rates of a state with every cell well above them by their
+    /// relative size squared only, and keep the rates of a cell emptied to (or just below)
+    /// zero finite, where 1/n makes them infinite.
+    #[test]
+    fn floors_keep_an_emptied_cell_finite_and_leave_a_full_state_alone() {
+        let bare = model();
+        let floored = model().with_floors(1e-6 * 0.05, 1e-12 * 0.05);
+        let y = probe_state(&bare);
+        let (mut a, mut b) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+        bare.rhs(&y, &mut a);
+        floored.rhs(&y, &mut b);
+        for (k, (x, z)) in a.iter().zip(&b).enumerate() {
+            assert!(
+                (x - z).abs() <= 1e-9 * (1.0 + x.abs()),
+                "unknown {k}: {x} vs {z}"
+            );
+        }
+        let g = &bare.grid;
+        let mut empty = y.clone();
+        empty[g.n_index(5, 1)] = 0.0;
+        empty[g.n_index(5, 2)] = -1e-20;
+        bare.rhs(&empty, &mut a);
+        assert!(
+            !a[g.t_index(5, 1)].is_finite(),
+            "1/n at n = 0: {}",
+            a[g.t_index(5, 1)]
+        );
+        floored.rhs(&empty, &mut b);
+        let bad: Vec<_> = b
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| !v.is_finite())
+            .map(|(k, v)| (g.locate(k), *v))
+            .collect();
+        assert!(bad.is_empty(), "finite with the floors: {bad:?}");
     }
 }

@@ -11,7 +11,7 @@
 //! eye against the first varied key, Figs 13 and 15) and `summary-<key>...-axis-profiles.png`
 //! (eta and T on the axis of every converged point, Fig. 3).
 
-use crate::diagnostics::{AT_REST, CONTRAST_HEIGHTS};
+use crate::diagnostics::{AT_REST, CONTRAST_HEIGHTS, EMPTY_FRACTION};
 use crate::output::read_last_state;
 use crate::plot::{self, FieldMap, Profile, Profiles, Startup, SweepPlot};
 use anyhow::{Context, Result, anyhow, bail};
@@ -89,6 +89,19 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
     let fields = &state.fields;
     let mut written = Vec::new();
 
+    // no arrows in the near-empty top: the velocity of a cell that holds (almost) nothing
+    // is not a flow (it carries no mass), and would set the arrows' scale
+    let densest = fields.eta.iter().cloned().fold(0.0, f64::max);
+    let flowing = |u: &ndarray::Array2<f64>| {
+        let mut u = u.clone();
+        u.zip_mut_with(&fields.eta, |u, &e| {
+            if e < EMPTY_FRACTION * densest {
+                *u = 0.0;
+            }
+        });
+        u
+    };
+    let (u_r, u_z) = (flowing(&fields.u_r), flowing(&fields.u_z));
     let out = png(file, "field");
     plot::field_map(
         &out,
@@ -102,7 +115,7 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
             colour_label: "packing fraction η".into(),
             log_colour: false,
             // a resting bed's residual velocities are noise, not flow
-            velocity: roll.map(|_| (&fields.u_r, &fields.u_z)),
+            velocity: roll.map(|_| (&u_r, &u_z)),
             eye,
         },
     )?;

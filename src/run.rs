@@ -83,11 +83,21 @@ pub fn default_output(case: &Case) -> PathBuf {
 /// Vacuum regularization density, relative to the bed's mean density.
 pub const VACUUM_FRACTION: f64 = 1e-9;
 
-/// The model of a case, with its vacuum regularization.
+/// The inertia floor of the momentum and energy equations, relative to the bed's mean
+/// density: see [`Model::inertial_density`].
+pub const INERTIA_FRACTION: f64 = 1e-6;
+
+/// The density scale of the positive part taken in the mass fluxes, relative to the bed's
+/// mean density: see [`Model::flux_floor`].
+pub const FLUX_FRACTION: f64 = 1e-12;
+
+/// The model of a case, with its near-vacuum regularizations.
 pub fn model_of(case: &Case) -> Model {
     let mean =
         case.bed.particles / (std::f64::consts::PI * case.bed.radius.powi(2) * case.bed.height);
-    Model::new(case.grid(), case.physics()).with_vacuum_density(VACUUM_FRACTION * mean)
+    Model::new(case.grid(), case.physics())
+        .with_vacuum_density(VACUUM_FRACTION * mean)
+        .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
 }
 
 /// Solver settings of a case.

@@ -1,6 +1,6 @@
 //! Jenkins closure, paper (2.10)-(2.16). Here G = eta g0 and P is the pressure (2.39).
 
-use super::{Transport, contact_value, packing, pressure};
+use super::{Transport, compressibility, contact_value, packing, pressure};
 use crate::scalar::Real;
 use std::f64::consts::PI;
 
@@ -12,17 +12,21 @@ pub fn transport<S: Real>(n: S, temperature: S, e: f64) -> Transport<S> {
     let sqrt_t = temperature.sqrt();
     let sqrt_pi = PI.sqrt();
     let one_4g = g * 4.0 + 1.0;
-    // (2.10): M = 1 + (9 pi / 32) (1 + 5 / (12 G))^2
-    let m = (g.recip() * (5.0 / 12.0) + 1.0).powi(2) * (9.0 * PI / 32.0) + 1.0;
-    let kappa = m * g * p * 4.0 / (one_4g * sqrt_t * sqrt_pi);
+    // n / G = 6 / (pi g0) stays finite as n -> 0; the 1/G terms are written with it, so
+    // that an empty cell (n = 0) gives the dilute limits instead of 0 / 0
+    let n_over_g = contact_value(eta).recip() * (6.0 / PI);
+    // (2.10): M = 1 + (9 pi / 32) (1 + 5 / (12 G))^2, and M G P = G P + (9 pi / 32)
+    // (G + 5/12)^2 P / G with P / G = T Z n / G
+    let p_over_g = n_over_g * temperature * compressibility(eta, e);
+    let mgp = g * p + (g + 5.0 / 12.0).powi(2) * p_over_g * (9.0 * PI / 32.0);
+    let kappa = mgp * 4.0 / (one_4g * sqrt_t * sqrt_pi);
     // (2.11)
     let gamma = g * p * sqrt_t * (24.0 * (1.0 - e)) / (one_4g * sqrt_pi);
     // (2.12)
     let lambda = n * g * sqrt_t * (8.0 / (3.0 * sqrt_pi));
-    // (2.14)
-    let mu = n
-        * sqrt_t
-        * (g.recip() * (5.0 / 16.0) + g * (0.8 * (1.0 + 12.0 / PI)) + 1.0)
+    // (2.14): (sqrt(pi)/6) n sqrt(T) [5 / (16 G) + 1 + (4/5)(1 + 12/pi) G]
+    let mu = sqrt_t
+        * (n_over_g * (5.0 / 16.0) + n * g * (0.8 * (1.0 + 12.0 / PI)) + n)
         * (sqrt_pi / 6.0);
     Transport {
         pressure: p,

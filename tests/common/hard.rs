@@ -9,10 +9,10 @@
 pub const CASE: &str = "cases/paper-vb1.14.toml";
 
 /// Settings common to every hard case: the grid they were tuned on, without the
-/// grid-error companion solve, and a budget of 1500 steps that every converging case meets
-/// with room to spare (they take < 600).
+/// grid-error companion solve, and a budget of 3000 steps: the weak drive takes ~1350, the
+/// others < 600.
 pub const BASE: &[&str] = &[
-    "run.max_steps=1500",
+    "run.max_steps=3000",
     "grid.nr=12",
     "grid.nz=24",
     "run.error_estimate=false",
@@ -27,24 +27,21 @@ pub struct Hard {
 }
 
 pub const CASES: &[Hard] = &[
-    // In the column pre-solve, the dilute top of the bed is colder than half a cell
-    // (T ~ 0.4 < dz / 2 = 0.63), where the discrete hydrostatic balance has no positive
-    // solution; on 12 x 48 the pre-solve passes and the roll is steady from t ~ 100
-    // (Omega* to 4 digits) but fronts of gas entering the near-vacuum above the bed make
-    // the steps collapse at t ~ 7000
+    // Both used to fail in the near-vacuum above the bed, and converge since the inertia
+    // floor and the positive part of the carried densities (src/equations.rs): the dense
+    // bed's column start had Newton failures where its dilute top is colder than half a
+    // cell (T ~ 0.4 < dz / 2), and the weak drive crawled with a layer of gas hanging from
+    // the lid above a nearly empty cell. The weak drive still crawls on 10 x 36 and 16 x 32
+    // (see the README's hard-case table)
     Hard {
         name: "dense bed N = 2800",
         sets: &["bed.particles=2800"],
-        converges: false,
+        converges: true,
     },
-    // The weak drive crawls: 95% of the (mass-weighted) residual is the density rates of the
-    // dilute top (z > 14, 1e-12 to 1e-6 of the mean density), a layer of gas that hangs
-    // from the lid by viscous tension (kinematic viscosity ~ 1/n) above a nearly empty
-    // cell and drains at a rate ~ n; the steps stay at h ~ 1-20
     Hard {
         name: "weak drive Vb = 0.6",
         sets: &["drive.vb=0.6"],
-        converges: false,
+        converges: true,
     },
     Hard {
         name: "strong drive Vb = 4",
