@@ -6,7 +6,8 @@
 //!
 //! `cargo bench --bench hard_cases` (~3 min on 2 cores, the fine grid ~2.2 min of it);
 //! `cargo bench --bench hard_cases -- TEXT` runs only the rows whose name contains TEXT
-//! (e.g. `-- 96`), `-- quick` all but the fine grid.
+//! (e.g. `-- 96`), `-- quick` all but the fine grid, `-- grids` adds the physics cases on
+//! 10 x 36 and 16 x 32 (the README's count of converging runs).
 
 #[path = "../tests/common/hard.rs"]
 mod hard;
@@ -103,7 +104,10 @@ fn main() {
         .collect();
     // `quick`: the hard cases without the fine grid
     let quick = args.iter().any(|a| a == "quick");
-    let filters: Vec<&String> = args.iter().filter(|a| *a != "quick").collect();
+    let filters: Vec<&String> = args
+        .iter()
+        .filter(|a| *a != "quick" && *a != "grids")
+        .collect();
     let keep = |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()));
     let dir = tempfile::tempdir().expect("temporary directory");
     println!(
@@ -113,6 +117,26 @@ fn main() {
     for case in hard::CASES.iter().filter(|c| keep(c.name)) {
         let sets: Vec<&str> = hard::BASE.iter().chain(case.sets).copied().collect();
         println!("{}", row(case.name, &sets, dir.path()));
+    }
+    // `grids`: the physics cases again on two other grids, to see how much converging is
+    // a property of the grid
+    if args.iter().any(|a| a == "grids") {
+        for (nr, nz) in [(10, 36), (16, 32)] {
+            let grid = [format!("grid.nr={nr}"), format!("grid.nz={nz}")];
+            for case in hard::CASES
+                .iter()
+                .filter(|c| !c.sets.iter().any(|s| s.starts_with("grid.")))
+            {
+                let sets: Vec<&str> = hard::BASE
+                    .iter()
+                    .copied()
+                    .chain(grid.iter().map(String::as_str))
+                    .chain(case.sets.iter().copied())
+                    .collect();
+                let name = format!("{} ({nr} x {nz})", case.name);
+                println!("{}", row(&name, &sets, dir.path()));
+            }
+        }
     }
     let fine = "Fig. 9 on the fine grid 96 x 192";
     if keep(fine) && !quick {
