@@ -87,11 +87,13 @@ pub const CASES: &[Hard] = &[
         sets: &["grid.nr=4", "grid.nz=8"],
         converges: true,
     },
-    // Garzo-Dufty at N = 2100: the density drop across one cell at the top of the dense
-    // layer near the axis (z ~ 8.75) steepens until the steps collapse (t ~ 314 here, 652 on
-    // 24 x 48). Not the density-gradient heat flux: mu_e has the Garzo-Dufty sign and size
-    // (it only weakens isobaric conduction, see the closure's tests), and halving it makes
-    // the collapse come earlier (t ~ 203), not later
+    // Garzo-Dufty at N = 2100: the axis cell at the top of the dense layer (z ~ 8.75) cools
+    // towards T = 0 while the dilute gas above it heats to T ~ 5, and the steps collapse
+    // (t ~ 314 here, 448 on 10 x 36, 491 on 16 x 32); the residual never fell below 1e-5.
+    // mu_e has the Garzo-Dufty sign and size (see the closure's tests); halving it makes
+    // the collapse come earlier (t ~ 203), and writing mu_e grad n as (mu_e n) grad ln n
+    // at the faces (bounded at a sharp surface, where the face mean of mu_e ~ 1/n is not)
+    // delays it to t ~ 1290 without curing it
     Hard {
         name: "Garzo-Dufty N = 2100",
         sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
