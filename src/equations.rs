@@ -152,12 +152,6 @@ impl Model {
         self
     }
 
-    /// The density the closures, fluxes and per-particle equations see:
-    /// n_eff = (n + sqrt(n^2 + 4 eps^2)) / 2, smooth and positive, equal to n to relative
-    /// order (eps/n)^2. The nearly empty top of a weakly driven bed holds densities many
-    /// orders below the mean, where the integrator's absolute error can take n through zero;
-    /// with eps a billionth of the mean density the regularization changes nothing a
-    /// continuum description can resolve, and the mass fluxes stay conservative.
     /// The density that the momentum and energy equations (per particle) divide by:
     /// (n + sqrt(n^2 + 4 eps^2)) / 2 with eps the inertia floor, or n without one.
     ///
@@ -173,6 +167,13 @@ impl Model {
         smooth_floor(n, self.inertia_floor)
     }
 
+    /// The density that the steady-state measure (scales and masses), the integrator's
+    /// tolerances, the packing check and the output diagnostics use:
+    /// n_eff = (n + sqrt(n^2 + 4 eps^2)) / 2, smooth and positive, equal to n to relative
+    /// order (eps/n)^2, with eps the vacuum density (a billionth of the mean). The nearly
+    /// empty top of a bed holds densities many orders below the mean, where the
+    /// integrator's absolute error can take n through zero; the equations themselves use
+    /// [`Model::inertial_density`] and the flux floor instead.
     #[inline]
     pub fn effective_density<S: Real>(&self, n: S) -> S {
         if self.vacuum_density > 0.0 {
