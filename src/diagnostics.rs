@@ -389,6 +389,13 @@ pub fn roll_drift(time: &[f64], omega: &[f64]) -> Option<(f64, f64)> {
 mod tests {
     use super::*;
 
+    use crate::equations::Physics;
+    use crate::grid::Grid;
+
+    fn model(nr: usize, nz: usize) -> Model {
+        Model::new(Grid::new(nr, nz, 5.0, 20.0), Physics::for_tests())
+    }
+
     #[test]
     fn roll_drift_over_the_last_half() {
         // Omega = 1 - exp(-t): over t in [5, 10] it deviates from its last value by at most
@@ -403,11 +410,29 @@ mod tests {
         assert!(roll_drift(&time, &vec![0.0; time.len()]).is_none());
         assert!(roll_drift(&[1.0], &[0.5]).is_none());
     }
-    use crate::equations::Physics;
-    use crate::grid::Grid;
 
-    fn model(nr: usize, nz: usize) -> Model {
-        Model::new(Grid::new(nr, nz, 5.0, 20.0), Physics::for_tests())
+    /// The speed of a face between two empty cells is not a flow speed; one full cell
+    /// beside the face makes it one.
+    #[test]
+    fn max_speed_ratio_skips_faces_between_empty_cells() {
+        let m = model(3, 4);
+        let g = &m.grid;
+        let mut y = vec![0.0; g.unknowns()];
+        for c in 0..g.cells() {
+            y[c] = 0.1;
+            y[g.cells() + c] = 1.0;
+        }
+        // empty the top two rows, and blow on the face between them
+        for i in 0..g.nr {
+            y[g.n_index(2, i)] = 1e-9;
+            y[g.n_index(3, i)] = 1e-9;
+        }
+        y[g.u_z_face_index(3, 1)] = 5.0;
+        y[g.u_z_face_index(1, 1)] = 0.02;
+        assert!((max_speed_ratio(&m, &y) - 0.02).abs() < 1e-12);
+        // the face below the emptied rows touches a full cell: counted
+        y[g.u_z_face_index(2, 1)] = 0.3;
+        assert!((max_speed_ratio(&m, &y) - 0.3).abs() < 1e-12);
     }
 
     /// An isothermal barometric column n = n0 exp(-z / T): ln n is linear in z, so the
