@@ -43,6 +43,13 @@ pub const CASES: &[Hard] = &[
         sets: &["drive.vb=0.6"],
         converges: true,
     },
+    // the same two on the paper cases' grid, where the dense bed converges too (the weak
+    // drive does not: see the README's hard-case table)
+    Hard {
+        name: "dense bed N = 2800 on 10 x 36",
+        sets: &["bed.particles=2800", "grid.nr=10", "grid.nz=36"],
+        converges: true,
+    },
     Hard {
         name: "strong drive Vb = 4",
         sets: &["drive.vb=4"],
@@ -56,6 +63,16 @@ pub const CASES: &[Hard] = &[
     Hard {
         name: "strong dissipation e = eb = 0.7",
         sets: &["restitution.particle=0.7", "restitution.base=0.7"],
+        converges: true,
+    },
+    Hard {
+        name: "strong dissipation e = eb = 0.7 on 10 x 36",
+        sets: &[
+            "restitution.particle=0.7",
+            "restitution.base=0.7",
+            "grid.nr=10",
+            "grid.nz=36",
+        ],
         converges: true,
     },
     Hard {
