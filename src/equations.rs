@@ -341,6 +341,8 @@ impl Model {
                 .map(|&n| smooth_floor(n, self.flux_floor))
                 .collect();
         let (mass_r, mass_z) = self.advective_fluxes(&carried, &fl);
+        // the densities the per-particle equations divide by (see `inertial_density`)
+        let inertial: Vec<S> = fl.n.iter().map(|&n| self.inertial_density(n)).collect();
         for j in 0..nz {
             for i in 0..nr {
                 dy[g.n_index(j, i)] = -self.divergence(&mass_r, &mass_z, j, i);
@@ -356,10 +358,7 @@ impl Model {
                 let force = (s_rr[ci] * g.r_centre(f) - s_rr[cm] * g.r_centre(f - 1)) / (rf * dr)
                     - mean(s_tt[ci], s_tt[cm]) / rf
                     + (s_rz[(j + 1) * (nr + 1) + f] - s_rz[j * (nr + 1) + f]) / dz;
-                let n_face = mean(
-                    self.inertial_density(fl.n[ci]),
-                    self.inertial_density(fl.n[cm]),
-                );
+                let n_face = mean(inertial[ci], inertial[cm]);
                 let u = ur_at(j, f);
                 let w =
                     (uz_at(j, f - 1) + uz_at(j, f) + uz_at(j + 1, f - 1) + uz_at(j + 1, f)) * 0.25;
@@ -380,10 +379,7 @@ impl Model {
                     - s_rz[gz * (nr + 1) + i] * g.r_face(i))
                     / (g.r_centre(i) * dr)
                     + (s_zz[cu] - s_zz[cd]) / dz;
-                let n_face = mean(
-                    self.inertial_density(fl.n[cu]),
-                    self.inertial_density(fl.n[cd]),
-                );
+                let n_face = mean(inertial[cu], inertial[cd]);
                 let w = uz_at(gz, i);
                 let u = (ur_at(gz - 1, i) + ur_at(gz - 1, i + 1) + ur_at(gz, i) + ur_at(gz, i + 1))
                     * 0.25;
@@ -454,8 +450,7 @@ impl Model {
                 let heat = -self.divergence(&heat_r, &heat_z, j, i);
                 // u . grad T = div(u T) - T div u
                 let advection = self.divergence(&conv_r, &conv_z, j, i) - fl.t[c] * div[c];
-                dy[g.t_index(j, i)] =
-                    (heat + work - cooling) / (self.inertial_density(fl.n[c]) * 1.5) - advection;
+                dy[g.t_index(j, i)] = (heat + work - cooling) / (inertial[c] * 1.5) - advection;
             }
         }
         self.add_forcing(dy);
@@ -611,7 +606,12 @@ mod tests {
             "1/n at n = 0: {}",
             a[g.t_index(5, 1)]
         );
+        // the radial face between the two emptied cells: its n_face is ~0 without the
+        // floor, eps with it, against gravity-sized accelerations elsewhere
+        let face = g.u_r_face_index(5, 2);
+        assert!(a[face].abs() > 1e12, "unfloored acceleration {}", a[face]);
         floored.rhs(&empty, &mut b);
+        assert!(b[face].abs() < 1e8, "floored acceleration {}", b[face]);
         let bad: Vec<_> = b
             .iter()
             .enumerate()

@@ -7,6 +7,8 @@
 //! name the cause: the narrow cell (no admissible steady state: packing fraction) and
 //! Garzo-Dufty at N = 2100 (step-size collapse).
 
+#[path = "common/h5.rs"]
+mod h5;
 #[path = "common/hard.rs"]
 mod hard;
 
@@ -56,24 +58,18 @@ fn run(sets: &[&str], file: &Path) -> std::process::Output {
 /// bed has emptied, where the integrator's absolute error may leave it a few 1e-11 below
 /// zero (the dense bed: -2e-11); a packing fraction below -1e-9 is a failure.
 fn invariants(file: &Path) -> Result<(), String> {
-    let f = hdf5::File::open(file).map_err(|e| e.to_string())?;
-    let read = |name: &str| -> Result<Vec<f64>, String> {
-        f.dataset(name)
-            .and_then(|d| d.read_raw())
-            .map_err(|e| format!("{name}: {e}"))
-    };
-    let mass = read("series/mass")?;
+    let mass = h5::read(file, "series/mass");
     let m0 = mass[0];
     if let Some(m) = mass.iter().find(|m| (*m / m0 - 1.0).abs() >= 1e-10) {
         return Err(format!("mass drift: {m} against {m0}"));
     }
-    if let Some(e) = read("steady/eta")?
+    if let Some(e) = h5::read(file, "steady/eta")
         .iter()
         .find(|&&e| !(e > -1e-9 && e < 0.65))
     {
         return Err(format!("eta = {e} out of (-1e-9, 0.65)"));
     }
-    if let Some(t) = read("steady/T")?.iter().find(|&&t| t <= 0.0) {
+    if let Some(t) = h5::read(file, "steady/T").iter().find(|&&t| t <= 0.0) {
         return Err(format!("T = {t} <= 0"));
     }
     Ok(())
@@ -83,9 +79,10 @@ fn invariants(file: &Path) -> Result<(), String> {
 /// from t = T") against the series: T is the middle of the series' time span and D the
 /// largest |Omega* / Omega*_last - 1| from there on.
 fn check_drift(file: &Path, line: &str) {
-    let f = hdf5::File::open(file).unwrap();
-    let time: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
-    let omega: Vec<f64> = f.dataset("series/omega").unwrap().read_raw().unwrap();
+    let (time, omega) = (
+        h5::read(file, "series/time"),
+        h5::read(file, "series/omega"),
+    );
     let words: Vec<&str> = line.split_whitespace().collect();
     let after = |w: &str| -> f64 {
         let k = words.iter().position(|x| *x == w).unwrap();

@@ -44,21 +44,19 @@ mod tests {
     use super::super::test_support::rel;
     use super::*;
 
+    /// The dilute limits of mu and kappa, approached as n -> 0 and taken at n = 0 exactly
+    /// (an empty cell: the 1/G terms are written with n / G, so no 0 / 0).
     #[test]
     fn dilute_limits() {
         let t = 2.3;
-        let c = transport(1e-8, t, 0.91);
-        assert!(
-            rel(c.mu, 5.0 / 16.0 * (t / PI).sqrt()) < 1e-6,
-            "mu {}",
-            c.mu
-        );
-        assert!(
-            rel(c.kappa, 75.0 / 64.0 * (t / PI).sqrt()) < 1e-6,
-            "kappa {}",
-            c.kappa
-        );
-        assert!(c.lambda < 1e-7);
+        for (n, tol) in [(1e-8, 1e-6), (0.0, 1e-12)] {
+            let c = transport(n, t, 0.91);
+            let mu = 5.0 / 16.0 * (t / PI).sqrt();
+            assert!(rel(c.mu, mu) < tol, "n = {n}: mu {}", c.mu);
+            let kappa = 75.0 / 64.0 * (t / PI).sqrt();
+            assert!(rel(c.kappa, kappa) < tol, "n = {n}: kappa {}", c.kappa);
+            assert!(c.lambda < 1e-7 && c.gamma < 1e-7 && c.pressure < 1e-7);
+        }
     }
 
     #[test]
