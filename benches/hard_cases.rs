@@ -14,7 +14,7 @@ mod hard;
 
 use std::path::Path;
 use std::time::Instant;
-use vibrobed::case::Case;
+use vibrobed::model::case::Case;
 use vibrobed::run::{Method, RunOptions, run};
 
 #[global_allocator]

@@ -4,7 +4,7 @@
 //! - `jacobian/NRxNZ`: one assembly of the sparse Jacobian by the rhs op's
 //!   `jacobian_inplace` (diffsol's colouring, one dual-number JVP per colour);
 //! - `lu/NRxNZ`: one numeric sparse LU factorization (faer's supernodal LU, through
-//!   `vibrobed::linear_solver::SupernodalLu`, the solver the runs use) of the BDF iteration matrix `I - c J` with `c = h alpha = 10`, its
+//!   `vibrobed::solver::linear_solver::SupernodalLu`, the solver the runs use) of the BDF iteration matrix `I - c J` with `c = h alpha = 10`, its
 //!   symbolic analysis (COLAMD ordering) done once beforehand, as the BDF does;
 //! - `run/10x36`: a whole `integrate` from the initial column state to steady state;
 //! - `job/10x36`: the whole job of `vibrobed run cases/paper-vb1.14.toml`: the column
@@ -26,11 +26,11 @@ use std::cell::Cell;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
-use vibrobed::case::Case;
-use vibrobed::equations::Model;
-use vibrobed::integrate::{Equations, Silent, integrate};
-use vibrobed::jacobian::sparsity_pattern;
+use vibrobed::discretization::balances::Model;
+use vibrobed::discretization::jacobian::sparsity_pattern;
+use vibrobed::model::case::Case;
 use vibrobed::run::{initial_state, model_of, settings};
+use vibrobed::solver::march::{Equations, Silent, integrate};
 
 type M = FaerSparseMat<f64>;
 type V = FaerVec<f64>;
@@ -260,7 +260,7 @@ fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
         let n = op.nstates();
         let x = V::from_slice(&s.y0, ctx);
         // symbolic analysis (ordering, elimination tree) once, as diffsol's BDF does
-        let mut lu = vibrobed::linear_solver::SupernodalLu::default();
+        let mut lu = vibrobed::solver::linear_solver::SupernodalLu::default();
         lu.set_problem(&op);
         lu.set_linearisation(&op, &x, 0.0);
         // check the factorization: (I - c J) (I - c J)^-1 b = b, the product by dual JVP

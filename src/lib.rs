@@ -4,24 +4,28 @@
 //! The model is Navier-Stokes order granular hydrodynamics (mass, momentum and energy
 //! balances (2.3)-(2.5) of Viswanathan, Sheikh, Wildman & Huntley, J. Fluid Mech.) with the
 //! closures of Jenkins or of Garzo & Dufty, Richman's vibrating-base energy flux and a
-//! dissipative sidewall, in dimensionless form (m = d = g = 1).
+//! dissipative sidewall, in dimensionless form (m = d = g = 1); `docs/model.md` states it.
+//!
+//! The folders are the architecture, each depending only on those above it:
+//!
+//! - [`model`]: what is solved: the case file, the physics parameters, the closures and
+//!   the boundary energy fluxes;
+//! - [`discretization`]: how it becomes dy/dt = f(y): the staggered grid, its operators,
+//!   the balances and their exact sparse Jacobian;
+//! - [`solver`]: how f(y) = 0 is reached: the BDF march (diffsol), Newton, the sparse LU,
+//!   the steady-state measure and the run's profile;
+//! - [`diagnostics`]: what a state means: the roll, its eye and Omega*, the Knudsen number;
+//! - [`output`]: the HDF5 file and its XDMF index, written and read back;
+//! - [`run`]: one case end to end (start, march, output, progress);
+//! - [`studies`]: many runs: sweeps, grid convergence, the error estimate;
+//! - [`plot`]: PNG figures of the files.
 
-pub mod boundary;
-pub mod case;
-pub mod closure;
-pub mod convergence;
 pub mod diagnostics;
-pub mod equations;
-pub mod figures;
-pub mod grid;
-pub mod initial;
-pub mod integrate;
-pub mod jacobian;
-pub mod linear_solver;
+pub mod discretization;
 pub mod memory;
-pub mod newton;
+pub mod model;
 pub mod output;
 pub mod plot;
 pub mod run;
-pub mod scalar;
-pub mod sweep;
+pub mod solver;
+pub mod studies;

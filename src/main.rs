@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use vibrobed::case::Case;
+use vibrobed::model::case::Case;
 use vibrobed::run::{Report, RunError, RunOptions, default_output, run};
 
 #[derive(Parser)]
@@ -53,7 +53,7 @@ enum Command {
         /// A key and its values, e.g. --vary restitution.wall=1.0,0.9,0.8 (repeatable: the
         /// product of all is run; the first key varies fastest).
         #[arg(long, value_name = "KEY=V1,V2,...", required = true)]
-        vary: Vec<vibrobed::sweep::Vary>,
+        vary: Vec<vibrobed::studies::sweep::Vary>,
         /// Points run at once (each run is single-threaded).
         #[arg(long, default_value_t = 1)]
         jobs: usize,
@@ -177,7 +177,7 @@ fn main() -> ExitCode {
             quiet,
             force,
         } => sweep(&case, &vary, jobs, continuation, output, sets, quiet, force),
-        Command::Plot { file, radii } => match vibrobed::figures::plot_file(&file, &radii) {
+        Command::Plot { file, radii } => match vibrobed::plot::figures::plot_file(&file, &radii) {
             Ok(written) => {
                 for w in written {
                     let _ = writeln!(std::io::stdout(), "written: {}", w.display());
@@ -326,7 +326,7 @@ fn convergence(
             }
         }
     }
-    let study = match vibrobed::convergence::study(&case, &parsed, rtols, jobs) {
+    let study = match vibrobed::studies::convergence::study(&case, &parsed, rtols, jobs) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -366,7 +366,7 @@ fn convergence(
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     case_path: &std::path::Path,
-    vary: &[vibrobed::sweep::Vary],
+    vary: &[vibrobed::studies::sweep::Vary],
     jobs: usize,
     continuation: bool,
     output: Option<PathBuf>,
@@ -384,17 +384,17 @@ fn sweep(
             return ExitCode::from(2);
         }
     };
-    let opts = vibrobed::sweep::SweepOptions {
-        dir: output.unwrap_or_else(|| vibrobed::sweep::default_dir(&case)),
+    let opts = vibrobed::studies::sweep::SweepOptions {
+        dir: output.unwrap_or_else(|| vibrobed::studies::sweep::default_dir(&case)),
         jobs,
         continuation,
         force,
         sets,
         quiet,
     };
-    match vibrobed::sweep::sweep(case_path, vary, &opts) {
+    match vibrobed::studies::sweep::sweep(case_path, vary, &opts) {
         Ok(summary) => {
-            let text = vibrobed::sweep::csv_text(&summary.keys, &summary.results);
+            let text = vibrobed::studies::sweep::csv_text(&summary.keys, &summary.results);
             let converged = summary.results.iter().filter(|r| r.converged).count();
             let _ = write!(
                 std::io::stdout(),

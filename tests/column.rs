@@ -6,11 +6,12 @@
 mod column1d;
 
 use column1d::{ColumnParams, RefClosure, solve_column};
-use vibrobed::closure::Closure;
-use vibrobed::equations::{Model, Physics};
-use vibrobed::grid::Grid;
-use vibrobed::initial;
-use vibrobed::integrate::{Settings, Silent, integrate};
+use vibrobed::discretization::balances::Model;
+use vibrobed::discretization::grid::Grid;
+use vibrobed::model::Physics;
+use vibrobed::model::closure::Closure;
+use vibrobed::run::initial;
+use vibrobed::solver::march::{Settings, Silent, integrate};
 
 const PARTICLES: f64 = 700.0;
 
@@ -121,7 +122,7 @@ fn elastic_wall_column_stays_uniform_and_at_rest() {
 /// solved on one radial column, and gives the full grid's profiles.
 #[test]
 fn elastic_wall_run_on_one_column_matches_the_full_grid() {
-    use vibrobed::case::Case;
+    use vibrobed::model::case::Case;
     use vibrobed::run::{RunOptions, run};
     let dir = tempfile::tempdir().unwrap();
     let solve = |reduce: bool| {

@@ -2,10 +2,11 @@
 //! sense (up at the axis, down at the sidewall).
 
 use std::path::Path;
-use vibrobed::case::Case;
-use vibrobed::equations::Model;
-use vibrobed::integrate::{Observer, StepInfo, integrate};
-use vibrobed::{diagnostics, initial, run};
+use vibrobed::diagnostics;
+use vibrobed::discretization::balances::Model;
+use vibrobed::model::case::Case;
+use vibrobed::run::{self, initial};
+use vibrobed::solver::march::{Observer, StepInfo, integrate};
 
 /// Tracks the particle number after every step.
 struct MassTracker<'a> {
@@ -110,7 +111,7 @@ fn larger_amplitude_weakens_the_roll_and_lifts_the_eye() {
             y0,
             t0,
             &run::settings(&case),
-            &mut vibrobed::integrate::Silent,
+            &mut vibrobed::solver::march::Silent,
         );
         assert!(out.converged(), "Vb = {vb}: {:?}", out.failure);
         diagnostics::roll(&model, &out.y)

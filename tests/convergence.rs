@@ -2,8 +2,8 @@
 //! with refinement at about the discretization's order.
 
 use std::path::Path;
-use vibrobed::case::Case;
-use vibrobed::convergence::study;
+use vibrobed::model::case::Case;
+use vibrobed::studies::convergence::study;
 
 #[test]
 fn errors_fall_with_refinement() {

@@ -19,12 +19,13 @@ use std::f64::consts::PI;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 use std::sync::Arc;
 use std::time::Instant;
-use vibrobed::boundary::{base_flux_in, wall_flux_in};
-use vibrobed::closure::{Closure, Transport};
-use vibrobed::equations::{Forcing, Model, Physics};
-use vibrobed::grid::{Field, Grid};
-use vibrobed::integrate::{Settings, Silent, integrate};
-use vibrobed::scalar::Real;
+use vibrobed::discretization::balances::{Forcing, Model};
+use vibrobed::discretization::grid::{Field, Grid};
+use vibrobed::discretization::scalar::Real;
+use vibrobed::model::Physics;
+use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
+use vibrobed::model::closure::{Closure, Transport};
+use vibrobed::solver::march::{Settings, Silent, integrate};
 
 // ---------------------------------------------------------------------------------------
 // Nested forward-mode dual numbers: D<f64> carries one derivative, D<D<f64>> two.

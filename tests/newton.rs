@@ -4,13 +4,13 @@
 
 use std::path::Path;
 use std::sync::OnceLock;
-use vibrobed::case::Case;
-use vibrobed::equations::Model;
-use vibrobed::grid::Field;
-use vibrobed::initial;
-use vibrobed::integrate::{Outcome, Silent, integrate};
-use vibrobed::newton::{NewtonOptions, NewtonOutcome, solve_steady};
+use vibrobed::discretization::balances::Model;
+use vibrobed::discretization::grid::Field;
+use vibrobed::model::case::Case;
+use vibrobed::run::initial;
 use vibrobed::run::{self, initial_state, model_of};
+use vibrobed::solver::march::{Outcome, Silent, integrate};
+use vibrobed::solver::newton::{NewtonOptions, NewtonOutcome, solve_steady};
 
 /// The time march's steady tolerance and relative tolerance: at the default rtol = 1e-5 the
 /// march does not hold a 1e-11 residual (it drifts back up to ~1e-9 by t_end).

@@ -14,6 +14,8 @@
 //! Conventions: lengths are in particle diameters (r* = r / d, z* = z / d), time in
 //! sqrt(d / g), temperature in g d, as in the rest of the crate.
 
+pub mod figures;
+
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -149,7 +151,7 @@ pub struct WorkSeries<'a> {
 // ---------------------------------------------------------------------------------------------
 
 const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 const TITLE_SIZE: f64 = 28.0;
 const DESC_SIZE: f64 = 22.0;

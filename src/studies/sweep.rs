@@ -7,7 +7,7 @@
 //! parameter continuation), the first from the case's own initial state. A point whose
 //! predecessor did not converge starts from the case's own initial state.
 
-use crate::case::Case;
+use crate::model::case::Case;
 use crate::run::{Method, RunError, RunOptions, run};
 use anyhow::anyhow;
 use hdf5::types::VarLenUnicode;

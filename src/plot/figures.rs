@@ -1,5 +1,5 @@
 //! `vibrobed plot FILE`: the figures of a run file or of a sweep summary, as PNGs next to
-//! the file. Reads the HDF5 layout of [`crate::output`] and [`crate::sweep`] and hands
+//! the file. Reads the HDF5 layout of [`crate::output`] and [`crate::studies::sweep`] and hands
 //! plain data to [`crate::plot`].
 //!
 //! For a run `<stem>.h5`: `<stem>-field.png` (eta with the mean velocity and the eye, as
@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 /// Write the figures of `file`; returns the PNGs written. `radii`: r* of the vertical
 /// profiles (default: the axis cell, mid-radius and the cell at the wall).
 pub fn plot_file(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
-    if crate::sweep::is_summary(file) {
+    if crate::studies::sweep::is_summary(file) {
         return plot_summary(file);
     }
     plot_run(file, radii)
@@ -255,7 +255,7 @@ fn state_start(f: &hdf5::File) -> f64 {
 }
 
 fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
-    let s = crate::sweep::read_summary(file)?;
+    let s = crate::studies::sweep::read_summary(file)?;
     let Some(first) = s.keys.first() else {
         bail!("{}: a sweep summary without keys", file.display())
     };
@@ -306,9 +306,9 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
         let (x, omega, eye_r, eye_z) = (pick(&x_all), pick(&s.omega), eye(&s.eye_r), eye(&s.eye_z));
         let converged: Vec<bool> = idx.iter().map(|&k| s.converged[k]).collect();
         let suffix = if label.is_empty() {
-            crate::sweep::slug(first)
+            crate::studies::sweep::slug(first)
         } else {
-            crate::sweep::slug(&format!("{first}-{label}"))
+            crate::studies::sweep::slug(&format!("{first}-{label}"))
         };
         let out = png(file, &suffix);
         // a sweep without any roll (e.g. columns with an elastic wall) has only profiles
@@ -347,7 +347,7 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
 /// different N; `None` when the points' files are gone or their grids differ.
 fn summary_profiles(
     file: &Path,
-    s: &crate::sweep::StoredSummary,
+    s: &crate::studies::sweep::StoredSummary,
     label: &str,
     idx: &[usize],
     first: &str,
@@ -381,9 +381,9 @@ fn summary_profiles(
     }
     let Some(z) = z else { return Ok(None) };
     let suffix = if label.is_empty() {
-        format!("{}-axis-profiles", crate::sweep::slug(first))
+        format!("{}-axis-profiles", crate::studies::sweep::slug(first))
     } else {
-        crate::sweep::slug(&format!("{first}-{label}-axis-profiles"))
+        crate::studies::sweep::slug(&format!("{first}-{label}-axis-profiles"))
     };
     let out = png(file, &suffix);
     plot::profiles(

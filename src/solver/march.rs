@@ -5,10 +5,10 @@
 //! and the initial state). [`integrate`] owns the solver: it steps, checks the invariants
 //! after every step, and reports each step and each snapshot time to an [`Observer`].
 
-use crate::closure::packing;
-use crate::equations::Model;
-use crate::jacobian::{jvp, sparsity_pattern};
-use crate::linear_solver::SupernodalLu;
+use crate::discretization::balances::Model;
+use crate::discretization::jacobian::{jvp, sparsity_pattern};
+use crate::model::closure::packing;
+use crate::solver::linear_solver::SupernodalLu;
 use diffsol::{
     ConstantOp, FaerContext, FaerSparseMat, FaerVec, JacobianColoring, Matrix, NonLinearOp,
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod, Op,
@@ -308,10 +308,10 @@ pub fn fastest(model: &Model, y: &[f64]) -> String {
         .unwrap_or(0);
     let (field, a, b) = g.locate(k);
     let (name, z, r) = match field {
-        crate::grid::Field::Density => ("n", g.z_centre(a), g.r_centre(b)),
-        crate::grid::Field::Temperature => ("T", g.z_centre(a), g.r_centre(b)),
-        crate::grid::Field::RadialVelocity => ("u_r", g.z_centre(a), g.r_face(b)),
-        crate::grid::Field::AxialVelocity => ("u_z", g.z_face(a), g.r_centre(b)),
+        crate::discretization::grid::Field::Density => ("n", g.z_centre(a), g.r_centre(b)),
+        crate::discretization::grid::Field::Temperature => ("T", g.z_centre(a), g.r_centre(b)),
+        crate::discretization::grid::Field::RadialVelocity => ("u_r", g.z_centre(a), g.r_face(b)),
+        crate::discretization::grid::Field::AxialVelocity => ("u_z", g.z_face(a), g.r_centre(b)),
     };
     format!("{name} at (z = {z:.2}, r = {r:.2})")
 }
@@ -387,8 +387,8 @@ pub fn integrate(
         .enumerate()
         .map(|(k, &s)| {
             let s = match g.locate(k).0 {
-                crate::grid::Field::Density => s.max(nmin),
-                crate::grid::Field::Temperature => s.max(1e-3 * floor_t),
+                crate::discretization::grid::Field::Density => s.max(nmin),
+                crate::discretization::grid::Field::Temperature => s.max(1e-3 * floor_t),
                 _ => s.max(floor_t.sqrt()),
             };
             settings.rtol * s
@@ -585,7 +585,7 @@ pub fn integrate(
         }
     };
     if profile {
-        use crate::linear_solver::{FACTOR_NANOS, SOLVE_NANOS, SOLVES};
+        use crate::solver::linear_solver::{FACTOR_NANOS, SOLVE_NANOS, SOLVES};
         let secs = |c: &AtomicU64| c.load(Relaxed) as f64 * 1e-9;
         eprintln!(
             "profile: wall {:.2} s, BDF steps {:.2} s (Jacobians {:.2} s, LU factorizations {:.2} s, {} solves {:.2} s; process totals), observer {:.2} s, {} rhs evaluations",

@@ -7,9 +7,9 @@
 //! that responds has exactly one candidate column. This costs 4 K^2 evaluations whatever
 //! the grid size, where probing column by column costs one vector per unknown.
 
-use crate::equations::Model;
-use crate::grid::Field;
-use crate::scalar::{Dual, Real};
+use crate::discretization::balances::Model;
+use crate::discretization::grid::Field;
+use crate::discretization::scalar::{Dual, Real};
 
 /// How far (in cells/faces) an unknown influences the right-hand side.
 pub const REACH: usize = 3;
@@ -103,9 +103,9 @@ pub fn sparsity_pattern(model: &Model) -> Vec<(usize, usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closure::Closure;
-    use crate::equations::Physics;
-    use crate::grid::Grid;
+    use crate::discretization::grid::Grid;
+    use crate::model::Physics;
+    use crate::model::closure::Closure;
 
     /// Every entry that a column-by-column probe finds is in the box-coloured pattern, and
     /// nothing else is: checked on small grids, both closures, with a lossy wall.

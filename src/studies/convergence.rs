@@ -8,11 +8,11 @@
 //! with the finest two grids restricted to it (cell averages of the nested finer cells),
 //! extrapolated with order 2.
 
-use crate::case::Case;
 use crate::diagnostics::{max_speed_ratio, roll};
-use crate::equations::Model;
-use crate::integrate::{Silent, integrate};
+use crate::discretization::balances::Model;
+use crate::model::case::Case;
 use crate::run::{initial_state, model_of, settings};
+use crate::solver::march::{Silent, integrate};
 use anyhow::{Result, bail};
 use rayon::prelude::*;
 use std::fmt::Write;
@@ -50,7 +50,7 @@ fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
         "run.error_estimate=false".to_string(),
     ];
     let mut table: toml::Table = toml::from_str(&case.to_toml())?;
-    crate::case::apply_overrides(&mut table, &sets)?;
+    crate::model::case::apply_overrides(&mut table, &sets)?;
     let text = toml::to_string(&table)?;
     let case = Case::from_toml(&text, "convergence", &case.name, &[])?;
     let start = Instant::now();
@@ -65,7 +65,7 @@ fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
     let r = roll(&model, &out.y);
     let g = &model.grid;
     let eta = (0..g.cells())
-        .map(|c| crate::closure::packing(model.effective_density(out.y[c])))
+        .map(|c| crate::model::closure::packing(model.effective_density(out.y[c])))
         .collect();
     let temperature = out.y[g.cells()..2 * g.cells()].to_vec();
     Ok(Point {

@@ -1,16 +1,17 @@
 //! One run of a case, end to end: the initial state, the time loop with its output writer
 //! and progress bar hung on it as an observer, and the steady state written at the end.
 
-use crate::case::{Case, Initial};
+pub mod initial;
+
 use crate::diagnostics::{
     CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
     roll_drift,
 };
-use crate::equations::Model;
-use crate::grid::Grid;
-use crate::initial;
-use crate::integrate::{Observer, Outcome, Settings, Silent, StepInfo, integrate};
+use crate::discretization::balances::Model;
+use crate::discretization::grid::Grid;
+use crate::model::case::{Case, Initial};
 use crate::output::{Estimate, Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
+use crate::solver::march::{Observer, Outcome, Settings, Silent, StepInfo, integrate};
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -95,7 +96,7 @@ pub const FLUX_FRACTION: f64 = 1e-12;
 pub fn model_of(case: &Case) -> Model {
     let mean =
         case.bed.particles / (std::f64::consts::PI * case.bed.radius.powi(2) * case.bed.height);
-    Model::new(case.grid(), case.physics())
+    Model::new(Grid::for_case(case), case.physics())
         .with_vacuum_density(VACUUM_FRACTION * mean)
         .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
 }
@@ -148,7 +149,7 @@ pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
 }
 
 /// Inverse of [`field_set`]: the state vector from stored fields.
-pub fn state_from_fields(g: &Grid, f: &crate::output::FieldSet) -> Vec<f64> {
+pub fn state_from_fields(g: &Grid, f: &crate::diagnostics::FieldSet) -> Vec<f64> {
     let mut y = vec![0.0; g.unknowns()];
     for j in 0..g.nz {
         for i in 0..g.nr {
@@ -339,10 +340,10 @@ fn newton(
     writer
         .write_snapshot(t0, &field_set(&model, &y0))
         .map_err(|e| runtime(e.into()))?;
-    let mut opts = crate::newton::NewtonOptions::new(case.bed.particles);
+    let mut opts = crate::solver::newton::NewtonOptions::new(case.bed.particles);
     opts.tol = case.run.steady_tol;
-    let n = crate::newton::solve_steady(&model, &y0, &opts);
-    let failure = n.failure.clone().map(crate::integrate::Failure::Newton);
+    let n = crate::solver::newton::solve_steady(&model, &y0, &opts);
+    let failure = n.failure.clone().map(crate::solver::march::Failure::Newton);
     let y = if failure.is_none() {
         n.y.clone()
     } else {
@@ -354,7 +355,7 @@ fn newton(
         residual: n.residual,
         steps: n.iterations,
         wall_seconds: start.elapsed().as_secs_f64(),
-        work: crate::integrate::Work {
+        work: crate::solver::march::Work {
             rhs_evaluations: 0,
             jacobian_evaluations: n.jacobians,
         },
@@ -422,7 +423,7 @@ pub fn resume(path: &Path, quiet: bool) -> Result<Report, RunError> {
         }
     }
     let y0 = state_from_fields(g, &fields);
-    if let Some(f) = crate::integrate::check_state(&model, &y0, stored.time) {
+    if let Some(f) = crate::solver::march::check_state(&model, &y0, stored.time) {
         return Err(input(anyhow!(
             "--resume {}: its last state is unusable: {f}",
             path.display()

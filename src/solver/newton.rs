@@ -22,9 +22,9 @@
 //! [`MAX_HALVINGS`] times, rejecting steps that leave the physical states
 //! ([`check_state`]).
 
-use crate::equations::Model;
-use crate::integrate::check_state;
-use crate::jacobian::{jvp, sparsity_pattern};
+use crate::discretization::balances::Model;
+use crate::discretization::jacobian::{jvp, sparsity_pattern};
+use crate::solver::march::check_state;
 use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -379,10 +379,10 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closure::Closure;
-    use crate::equations::Physics;
-    use crate::grid::Grid;
-    use crate::jacobian::probe_state;
+    use crate::discretization::grid::Grid;
+    use crate::discretization::jacobian::probe_state;
+    use crate::model::Physics;
+    use crate::model::closure::Closure;
 
     fn model() -> Model {
         let physics = Physics {

@@ -38,6 +38,16 @@ impl Grid {
         }
     }
 
+    /// The grid of a case: `grid.nr` x `grid.nz` cells on the bed's radius and height.
+    pub fn for_case(case: &crate::model::case::Case) -> Self {
+        Self::new(
+            case.grid.nr as usize,
+            case.grid.nz as usize,
+            case.bed.radius,
+            case.bed.height,
+        )
+    }
+
     pub fn cells(&self) -> usize {
         self.nr * self.nz
     }

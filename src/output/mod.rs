@@ -72,6 +72,8 @@ use hdf5::types::{VarLenAscii, VarLenUnicode};
 use hdf5::{Dataset, File, Group, H5Type, Location};
 use ndarray::Array2;
 
+use crate::diagnostics::FieldSet;
+
 /// Version of the file layout described in the module documentation.
 pub const FORMAT_VERSION: &str = "2";
 
@@ -188,27 +190,6 @@ pub struct Meta {
     pub r_faces: Vec<f64>,
     /// Vertical faces (nz+1).
     pub z_faces: Vec<f64>,
-}
-
-/// Cell-centred fields (nz, nr) plus face velocities.
-#[derive(Clone, Debug)]
-pub struct FieldSet {
-    /// Solid volume fraction (nz, nr).
-    pub eta: Array2<f64>,
-    /// Granular temperature (nz, nr).
-    pub temperature: Array2<f64>,
-    /// Pressure (nz, nr).
-    pub pressure: Array2<f64>,
-    /// Cell-centred radial velocity (nz, nr).
-    pub u_r: Array2<f64>,
-    /// Cell-centred vertical velocity (nz, nr).
-    pub u_z: Array2<f64>,
-    /// Radial velocity on radial faces (nz, nr+1).
-    pub u_r_faces: Array2<f64>,
-    /// Vertical velocity on vertical faces (nz+1, nr).
-    pub u_z_faces: Array2<f64>,
-    /// Local Knudsen number (nz, nr), see [`crate::diagnostics::knudsen`].
-    pub knudsen: Array2<f64>,
 }
 
 /// One row of the `/series` datasets.

@@ -2,9 +2,8 @@
 //! and the run. Every key has a documented default except the bed and the drive; an unknown
 //! key is an error that names it. `--set section.key=value` overrides any key.
 
-use crate::closure::Closure;
-use crate::equations::Physics;
-use crate::grid::Grid;
+use crate::model::Physics;
+use crate::model::closure::Closure;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -506,15 +505,6 @@ impl Case {
             vb: self.vb().expect("validated"),
             flux_factor: self.model.boundary_flux_factor,
         }
-    }
-
-    pub fn grid(&self) -> Grid {
-        Grid::new(
-            self.grid.nr as usize,
-            self.grid.nz as usize,
-            self.bed.radius,
-            self.bed.height,
-        )
     }
 }
 

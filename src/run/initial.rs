@@ -1,12 +1,12 @@
 //! Initial states: the isothermal barometric state at rest, and the quiescent elastic-wall
 //! column (the ew = 1 steady state of the same case, solved on a single radial cell).
 
-use crate::boundary::base_flux_in;
-use crate::case::RANDOM_CLOSE_PACKING;
-use crate::closure::{compressibility, packing};
-use crate::equations::Model;
-use crate::grid::Grid;
-use crate::integrate::{Observer, Outcome, Settings, integrate};
+use crate::discretization::balances::Model;
+use crate::discretization::grid::Grid;
+use crate::model::boundary::base_flux_in;
+use crate::model::case::RANDOM_CLOSE_PACKING;
+use crate::model::closure::{compressibility, packing};
+use crate::solver::march::{Observer, Outcome, Settings, integrate};
 use std::f64::consts::PI;
 
 /// The root of `f` in [a, b], where f(a) and f(b) have opposite signs, by regula falsi

@@ -1,10 +1,30 @@
 //! Diagnostics of a state, defined once: cell-centred fields, the Stokes stream function of
 //! the mass flux, the roll's eye and sense, the mean-flow energy and max |u| / sqrt(T).
 
-use crate::closure::{contact_value, packing, pressure};
-use crate::equations::Model;
-use crate::output::FieldSet;
+use crate::discretization::balances::Model;
+use crate::model::closure::{contact_value, packing, pressure};
 use ndarray::Array2;
+
+/// Cell-centred fields (nz, nr) plus face velocities.
+#[derive(Clone, Debug)]
+pub struct FieldSet {
+    /// Solid volume fraction (nz, nr).
+    pub eta: Array2<f64>,
+    /// Granular temperature (nz, nr).
+    pub temperature: Array2<f64>,
+    /// Pressure (nz, nr).
+    pub pressure: Array2<f64>,
+    /// Cell-centred radial velocity (nz, nr).
+    pub u_r: Array2<f64>,
+    /// Cell-centred vertical velocity (nz, nr).
+    pub u_z: Array2<f64>,
+    /// Radial velocity on radial faces (nz, nr+1).
+    pub u_r_faces: Array2<f64>,
+    /// Vertical velocity on vertical faces (nz+1, nr).
+    pub u_z_faces: Array2<f64>,
+    /// Local Knudsen number (nz, nr), see [`crate::diagnostics::knudsen`].
+    pub knudsen: Array2<f64>,
+}
 
 /// Fields of a state as written to files: cell-centred, indexed [z, r], plus the face
 /// velocities (boundary faces included, where they are zero).
@@ -320,7 +340,9 @@ pub fn max_speed_ratio(model: &Model, y: &[f64]) -> f64 {
         .filter(|&k| {
             let (field, a, b) = g.locate(k);
             match field {
-                crate::grid::Field::RadialVelocity => held(g.cell(a, b - 1), g.cell(a, b)),
+                crate::discretization::grid::Field::RadialVelocity => {
+                    held(g.cell(a, b - 1), g.cell(a, b))
+                }
                 _ => held(g.cell(a - 1, b), g.cell(a, b)),
             }
         })
@@ -389,8 +411,8 @@ pub fn roll_drift(time: &[f64], omega: &[f64]) -> Option<(f64, f64)> {
 mod tests {
     use super::*;
 
-    use crate::equations::Physics;
-    use crate::grid::Grid;
+    use crate::discretization::grid::Grid;
+    use crate::model::Physics;
 
     fn model(nr: usize, nz: usize) -> Model {
         Model::new(Grid::new(nr, nz, 5.0, 20.0), Physics::for_tests())

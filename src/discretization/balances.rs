@@ -10,27 +10,12 @@
 //! `u_z_faces[g * nr + i]` on axial faces including the base and the top (zero);
 //! corner quantities `[g * (nr + 1) + f]`.
 
-use crate::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
-use crate::closure::{Closure, Transport};
-use crate::grid::{Field, Grid};
-use crate::scalar::Real;
+use crate::discretization::grid::{Field, Grid};
+use crate::discretization::scalar::Real;
+use crate::model::Physics;
+use crate::model::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
+use crate::model::closure::Transport;
 use std::sync::Arc;
-
-/// The parameters of the physics, dimensionless.
-#[derive(Clone, Debug)]
-pub struct Physics {
-    pub closure: Closure,
-    /// Particle-particle restitution e.
-    pub restitution: f64,
-    /// Base restitution eb.
-    pub restitution_base: f64,
-    /// Sidewall restitution ew.
-    pub restitution_wall: f64,
-    /// Root-mean-square base velocity Vb*.
-    pub vb: f64,
-    /// Prefactor F of the boundary energy fluxes (1 = kinetic theory, 2 = paper's text).
-    pub flux_factor: f64,
-}
 
 /// Extra, state-independent terms for verification by manufactured solutions: a rate added
 /// to each semi-discrete equation and heat fluxes added at the boundaries. Physical runs
@@ -540,25 +525,10 @@ impl Model {
     }
 }
 
-/// A lossy-wall Jenkins bed for unit tests.
-#[cfg(test)]
-impl Physics {
-    pub(crate) fn for_tests() -> Self {
-        Physics {
-            closure: crate::closure::Closure::Jenkins,
-            restitution: 0.9,
-            restitution_base: 0.9,
-            restitution_wall: 0.7,
-            vb: 1.2,
-            flux_factor: 1.0,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::jacobian::probe_state;
+    use crate::discretization::jacobian::probe_state;
 
     fn model() -> Model {
         Model::new(Grid::new(4, 6, 3.0, 6.0), Physics::for_tests())

@@ -1,0 +1,6 @@
+//! The semi-discrete system dy/dt = f(y) on the staggered r-z grid.
+
+pub mod balances;
+pub mod grid;
+pub mod jacobian;
+pub mod scalar;

@@ -1,0 +1,5 @@
+//! Reaching the steady state: the BDF march, Newton's method and the sparse LU they share.
+
+pub mod linear_solver;
+pub mod march;
+pub mod newton;
