@@ -23,6 +23,7 @@ fn physics(closure: Closure) -> Physics {
         restitution_wall: 1.0,
         vb: 1.54,
         flux_factor: 1.0,
+        particles: 700.0,
     }
 }
 

@@ -533,6 +533,7 @@ fn physics(closure: Closure) -> Physics {
         restitution_wall: 0.8,
         vb: 1.0,
         flux_factor: 1.0,
+        particles: 700.0,
     }
 }
 

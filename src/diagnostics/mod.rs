@@ -38,8 +38,8 @@ pub fn field_set(model: &Model, y: &[f64]) -> FieldSet {
     let pressure = Array2::from_shape_fn((nz, nr), |(j, i)| {
         pressure(fl.n[g.cell(j, i)], fl.t[g.cell(j, i)], e)
     });
-    let u_r_faces = Array2::from_shape_vec((nz, nr + 1), fl.u_r_faces.clone()).expect("shape");
-    let u_z_faces = Array2::from_shape_vec((nz + 1, nr), fl.u_z_faces.clone()).expect("shape");
+    let u_r_faces = Array2::from_shape_vec((nz, nr + 1), fl.u.r.clone()).expect("shape");
+    let u_z_faces = Array2::from_shape_vec((nz + 1, nr), fl.u.z.clone()).expect("shape");
     let (u_r, u_z) = centre_velocities(&u_r_faces, &u_z_faces);
     let knudsen = knudsen(model, y);
     FieldSet {
@@ -135,7 +135,7 @@ pub fn stream_function(model: &Model, y: &[f64]) -> Array2<f64> {
         let mut acc = 0.0;
         for i in 0..nr {
             let n_face = 0.5 * (fl.n[g.cell(gz - 1, i)] + fl.n[g.cell(gz, i)]);
-            acc += g.r_centre(i) * g.dr * n_face * fl.u_z_faces[gz * nr + i];
+            acc += g.r_centre(i) * g.dr * n_face * fl.u.z[gz * nr + i];
             psi[[gz, i + 1]] = acc;
         }
         for f in 1..=nr {
@@ -256,8 +256,8 @@ pub fn vorticity(model: &Model, y: &[f64]) -> Array2<f64> {
     let g = &model.grid;
     let (nr, nz) = (g.nr, g.nz);
     let fl = model.fields(y);
-    let ur = |j: usize, f: usize| fl.u_r_faces[j * (nr + 1) + f];
-    let uz = |gz: usize, i: usize| fl.u_z_faces[gz * nr + i];
+    let ur = |j: usize, f: usize| fl.u.r[j * (nr + 1) + f];
+    let uz = |gz: usize, i: usize| fl.u.z[gz * nr + i];
     let mut w = Array2::zeros((nz + 1, nr + 1));
     for gz in 1..nz {
         for f in 1..nr {
@@ -311,8 +311,8 @@ pub fn mean_flow_energy(model: &Model, y: &[f64]) -> f64 {
     let g = &model.grid;
     // only the velocities: field_set would also compute the Knudsen field, every step
     let fl = model.fields(y);
-    let u_r_faces = Array2::from_shape_vec((g.nz, g.nr + 1), fl.u_r_faces).expect("shape");
-    let u_z_faces = Array2::from_shape_vec((g.nz + 1, g.nr), fl.u_z_faces).expect("shape");
+    let u_r_faces = Array2::from_shape_vec((g.nz, g.nr + 1), fl.u.r).expect("shape");
+    let u_z_faces = Array2::from_shape_vec((g.nz + 1, g.nr), fl.u.z).expect("shape");
     let (u_r, u_z) = centre_velocities(&u_r_faces, &u_z_faces);
     let mut s = 0.0;
     for j in 0..g.nz {

@@ -123,6 +123,7 @@ mod tests {
                 restitution_wall: 0.7,
                 vb: 1.2,
                 flux_factor: 1.0,
+                particles: 700.0,
             };
             let model = Model::new(Grid::new(nr, nz, 3.0, 4.0), physics);
             let pattern = sparsity_pattern(&model);
@@ -157,6 +158,7 @@ mod tests {
             restitution_wall: 0.7,
             vb: 1.2,
             flux_factor: 1.0,
+            particles: 700.0,
         };
         let model = Model::new(Grid::new(4, 5, 3.0, 4.0), physics);
         let x = probe_state(&model);

@@ -504,6 +504,7 @@ impl Case {
             restitution_wall: self.restitution.wall,
             vb: self.vb().expect("validated"),
             flux_factor: self.model.boundary_flux_factor,
+            particles: self.bed.particles,
         }
     }
 }

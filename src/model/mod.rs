@@ -3,6 +3,9 @@
 pub mod boundary;
 pub mod case;
 pub mod closure;
+pub mod regularization;
+
+pub use regularization::Regularization;
 
 use closure::Closure;
 
@@ -20,6 +23,9 @@ pub struct Physics {
     pub vb: f64,
     /// Prefactor F of the boundary energy fluxes (1 = kinetic theory, 2 = paper's text).
     pub flux_factor: f64,
+    /// The number of particles N: with the grid's radius and height, the bed's mean
+    /// density, the scale of the near-vacuum regularization.
+    pub particles: f64,
 }
 
 /// A lossy-wall Jenkins bed for unit tests.
@@ -33,6 +39,7 @@ impl Physics {
             restitution_wall: 0.7,
             vb: 1.2,
             flux_factor: 1.0,
+            particles: 700.0,
         }
     }
 }

@@ -164,8 +164,7 @@ pub fn column_model(model: &Model) -> Model {
     let mut physics = model.physics.clone();
     physics.restitution_wall = 1.0;
     Model::new(Grid::new(1, g.nz, g.radius, g.height), physics)
-        .with_vacuum_density(model.vacuum_density)
-        .with_floors(model.inertia_floor, model.flux_floor)
+        .with_regularization(model.regularization)
 }
 
 /// Copy a one-cell-wide column state (n, T, u_z) onto every radial cell of `grid`:

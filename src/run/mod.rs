@@ -81,24 +81,9 @@ pub fn default_output(case: &Case) -> PathBuf {
     Path::new("output").join(format!("{}.h5", case.name))
 }
 
-/// Vacuum regularization density, relative to the bed's mean density.
-pub const VACUUM_FRACTION: f64 = 1e-9;
-
-/// The inertia floor of the momentum and energy equations, relative to the bed's mean
-/// density: see [`Model::inertial_density`].
-pub const INERTIA_FRACTION: f64 = 1e-6;
-
-/// The density scale of the positive part taken in the mass fluxes, relative to the bed's
-/// mean density: see [`Model::flux_floor`].
-pub const FLUX_FRACTION: f64 = 1e-12;
-
-/// The model of a case, with its near-vacuum regularizations.
+/// The model of a case, with its near-vacuum regularization.
 pub fn model_of(case: &Case) -> Model {
-    let mean =
-        case.bed.particles / (std::f64::consts::PI * case.bed.radius.powi(2) * case.bed.height);
     Model::new(Grid::for_case(case), case.physics())
-        .with_vacuum_density(VACUUM_FRACTION * mean)
-        .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
 }
 
 /// Solver settings of a case.
@@ -423,7 +408,7 @@ pub fn resume(path: &Path, quiet: bool) -> Result<Report, RunError> {
         }
     }
     let y0 = state_from_fields(g, &fields);
-    if let Some(f) = crate::solver::march::check_state(&model, &y0, stored.time) {
+    if let Some(f) = crate::solver::steady::check_state(&model, &y0, stored.time) {
         return Err(input(anyhow!(
             "--resume {}: its last state is unusable: {f}",
             path.display()

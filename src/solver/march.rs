@@ -7,8 +7,8 @@
 
 use crate::discretization::balances::Model;
 use crate::discretization::jacobian::{jvp, sparsity_pattern};
-use crate::model::closure::packing;
 use crate::solver::linear_solver::SupernodalLu;
+use crate::solver::steady::{MAX_PACKING, check_state, fastest};
 use diffsol::{
     ConstantOp, FaerContext, FaerSparseMat, FaerVec, JacobianColoring, Matrix, NonLinearOp,
     NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod, Op,
@@ -20,9 +20,6 @@ use std::time::Instant;
 
 type M = FaerSparseMat<f64>;
 type V = FaerVec<f64>;
-
-/// Largest packing fraction a state may reach before the run is stopped.
-pub const MAX_PACKING: f64 = 0.65;
 
 /// Newton convergence factor of each BDF step (diffsol default 0.2). Near steady state the
 /// right-hand side is the stiffest rate times the Newton error, so a loose Newton test
@@ -293,73 +290,6 @@ impl Outcome {
     pub fn converged(&self) -> bool {
         self.failure.is_none()
     }
-}
-
-/// Where a state changes fastest relative to its own scale: the place a step-size
-/// collapse comes from, e.g. "T at (z = 24.38, r = 7.25)".
-pub fn fastest(model: &Model, y: &[f64]) -> String {
-    let g = &model.grid;
-    let mut dy = vec![0.0; y.len()];
-    model.rhs(y, &mut dy);
-    let s = model.scales(y);
-    let k = (0..y.len())
-        .filter(|&k| (dy[k] / s[k]).is_finite())
-        .max_by(|&a, &b| (dy[a] / s[a]).abs().total_cmp(&(dy[b] / s[b]).abs()))
-        .unwrap_or(0);
-    let (field, a, b) = g.locate(k);
-    let (name, z, r) = match field {
-        crate::discretization::grid::Field::Density => ("n", g.z_centre(a), g.r_centre(b)),
-        crate::discretization::grid::Field::Temperature => ("T", g.z_centre(a), g.r_centre(b)),
-        crate::discretization::grid::Field::RadialVelocity => ("u_r", g.z_centre(a), g.r_face(b)),
-        crate::discretization::grid::Field::AxialVelocity => ("u_z", g.z_face(a), g.r_centre(b)),
-    };
-    format!("{name} at (z = {z:.2}, r = {r:.2})")
-}
-
-/// Check positivity and packing of a state.
-pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
-    let g = &model.grid;
-    if let Some(index) = y.iter().position(|v| !v.is_finite()) {
-        return Some(Failure::NonFinite { time, index });
-    }
-    for j in 0..g.nz {
-        for i in 0..g.nr {
-            let (z, r) = (g.z_centre(j), g.r_centre(i));
-            let n = y[g.n_index(j, i)];
-            let t = y[g.t_index(j, i)];
-            // the raw density may dip below zero by the integrator's absolute error in the
-            // vacuum (see Model::effective_density); a density that is negative on the
-            // scale of the bed is a failure
-            let floor = if model.vacuum_density > 0.0 {
-                -1e3 * model.vacuum_density
-            } else {
-                0.0
-            };
-            if n <= floor {
-                return Some(Failure::Negative {
-                    what: "density",
-                    value: n,
-                    time,
-                    z,
-                    r,
-                });
-            }
-            if t <= 0.0 {
-                return Some(Failure::Negative {
-                    what: "temperature",
-                    value: t,
-                    time,
-                    z,
-                    r,
-                });
-            }
-            let eta = packing(model.effective_density(n));
-            if eta > MAX_PACKING {
-                return Some(Failure::Overpacked { eta, time, z, r });
-            }
-        }
-    }
-    None
 }
 
 /// Integrate from `y0` at `t0` until the scaled residual falls below the tolerance, the

@@ -3,3 +3,4 @@
 pub mod linear_solver;
 pub mod march;
 pub mod newton;
+pub mod steady;

@@ -24,7 +24,7 @@
 
 use crate::discretization::balances::Model;
 use crate::discretization::jacobian::{jvp, sparsity_pattern};
-use crate::solver::march::check_state;
+use crate::solver::steady::check_state;
 use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -392,6 +392,7 @@ mod tests {
             restitution_wall: 0.7,
             vb: 1.2,
             flux_factor: 1.0,
+            particles: 700.0,
         };
         Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
     }

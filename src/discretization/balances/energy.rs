@@ -1,0 +1,108 @@
+//! The energy balance (2.5) per particle, at cell centres (docs/model.md#balances).
+//!
+//! (3/2) n dT/dt = -div J + sigma:E - gamma - (3/2) n u . grad T, with the heat flux
+//! J = -kappa grad T - mu_e grad n on interior faces (face means of the coefficients), the
+//! boundary fluxes (2.40)-(2.44) on the base and the sidewall from the values reconstructed
+//! on the boundary face (docs/model.md#boundary-fluxes), none through the axis or the top.
+
+use super::strain::Strain;
+use super::{Fields, Model};
+use crate::discretization::grid::{Dir, PerDir};
+use crate::discretization::operators::{mean, mean4};
+use crate::discretization::scalar::Real;
+use crate::model::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
+use crate::model::closure::Transport;
+
+impl Model {
+    /// The heat flux J along +d through every face of each direction.
+    fn heat_fluxes<S: Real>(
+        &self,
+        fl: &Fields<S>,
+        tr: &[Transport<S>],
+        carried: &[S],
+    ) -> PerDir<Vec<S>> {
+        let g = &self.grid;
+        let p = &self.physics;
+        let forcing = self.forcing.as_ref();
+        // n and T on the boundary face at the lower or upper end of line `line` along d
+        let boundary_state = |d: Dir, line: usize, upper: bool| {
+            let (c0, c1) = g.boundary_cells(d, line, upper);
+            (
+                extrapolate_to_face(carried[c0], c1.map(|c| carried[c])),
+                extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c])),
+            )
+        };
+        PerDir::from_fn(|d| {
+            let mut heat = vec![S::zero(); g.face_slots(d)];
+            for (j, i) in g.interior_faces(d) {
+                let (a, b) = g.cells_beside(d, j, i);
+                let kappa = mean(tr[a].kappa, tr[b].kappa);
+                let mu_e = mean(tr[a].mu_e, tr[b].mu_e);
+                heat[g.face(d, j, i)] =
+                    -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / g.spacing(d);
+            }
+            // the flux into the bed through each end of each line across d: J there is
+            // +inflow at the lower end and -inflow at the upper end
+            for line in 0..g.count(d.other()) {
+                let (lower, upper) = match d {
+                    // axis: nothing crosses it; sidewall: the loss (2.43)
+                    Dir::R => {
+                        let (n, t) = boundary_state(d, line, true);
+                        let z = g.z_centre(line);
+                        let wall = wall_flux_in(n, t, p.restitution_wall, p.flux_factor)
+                            + forcing.map_or(0.0, |f| f.wall_heat_in(z));
+                        (None, wall)
+                    }
+                    // base: the energy input (2.40); top: adiabatic unless forced
+                    Dir::Z => {
+                        let (n, t) = boundary_state(d, line, false);
+                        let r = g.r_centre(line);
+                        let base = base_flux_in(n, t, p.vb, p.restitution_base, p.flux_factor)
+                            + forcing.map_or(0.0, |f| f.base_heat_in(r));
+                        let top = S::cst(forcing.map_or(0.0, |f| f.top_heat_in(r)));
+                        (Some(base), top)
+                    }
+                };
+                let n = g.count(d);
+                let (jl, il, ju, iu) = match d {
+                    Dir::R => (line, 0, line, n),
+                    Dir::Z => (0, line, n, line),
+                };
+                if let Some(lower) = lower {
+                    heat[g.face(d, jl, il)] = lower;
+                }
+                heat[g.face(d, ju, iu)] = -upper;
+            }
+            heat
+        })
+    }
+
+    pub(super) fn energy<S: Real>(
+        &self,
+        fl: &Fields<S>,
+        tr: &[Transport<S>],
+        e: &Strain<S>,
+        carried: &[S],
+        inertial: &[S],
+        dy: &mut [S],
+    ) {
+        let g = &self.grid;
+        let heat = self.heat_fluxes(fl, tr, carried);
+        let convected = self.advective_fluxes(&fl.t, fl);
+        for (j, i) in g.cell_positions() {
+            let c = g.cell(j, i);
+            let shear2 = mean4(g.corners_of_cell(j, i).map(|k| e.shear[k].powi(2)));
+            let e_e =
+                e.normal.r[c].powi(2) + e.hoop[c].powi(2) + e.normal.z[c].powi(2) + shear2 * 2.0;
+            // sigma:E = -P div u + (lambda - 2 mu / 3)(div u)^2 + 2 mu E:E
+            let work = -tr[c].pressure * e.div[c]
+                + (tr[c].lambda - tr[c].mu * (2.0 / 3.0)) * e.div[c].powi(2)
+                + tr[c].mu * e_e * 2.0;
+            let cooling = tr[c].gamma + tr[c].gamma_div * e.div[c];
+            let conducted = -self.divergence(&heat, j, i);
+            // u . grad T = div(u T) - T div u
+            let advection = self.divergence(&convected, j, i) - fl.t[c] * e.div[c];
+            dy[g.t_index(j, i)] = (conducted + work - cooling) / (inertial[c] * 1.5) - advection;
+        }
+    }
+}

@@ -1,0 +1,275 @@
+//! The semi-discrete balances (2.3)-(2.5) on the staggered grid: dy/dt = f(y)
+//! (docs/model.md#discretization).
+//!
+//! Finite volumes in the axisymmetric r-z plane. Mass is advanced in conservative form
+//! (fluxes n u through faces), so the particle number is conserved to round-off. Momentum
+//! and energy are advanced per unit mass / per particle (the conservative forms minus u or
+//! 3T/2 times the continuity equation): the same steady states, with u and T as unknowns.
+//!
+//! [`Model::rhs`] evaluates, in order: the unpacked fields and the closure at every cell,
+//! the rates of strain and the stresses ([`strain`]), the continuity equation (here), the
+//! momentum equations of both directions ([`momentum`]) and the energy equation
+//! ([`energy`]). Work arrays live where [`Grid`] says: cells at [`Grid::cell`], faces of a
+//! direction (boundaries included) at [`Grid::face`], corners at [`Grid::corner`].
+
+mod energy;
+mod momentum;
+mod strain;
+
+use crate::discretization::grid::{Dir, Field, Grid, PerDir};
+use crate::discretization::operators::donor_limited;
+use crate::discretization::scalar::Real;
+use crate::model::closure::Transport;
+use crate::model::{Physics, Regularization};
+use std::sync::Arc;
+
+/// Extra, state-independent terms for verification by manufactured solutions: a rate added
+/// to each semi-discrete equation and heat fluxes added at the boundaries. Physical runs
+/// have none.
+pub trait Forcing: Send + Sync + std::fmt::Debug {
+    /// Added to d(field)/dt at the unknown's location (r, z): a cell centre for n and T,
+    /// a face centre for u_r and u_z.
+    fn rate(&self, field: Field, r: f64, z: f64) -> f64;
+    /// Added to the energy flux into the bed through the base, at radius r.
+    fn base_heat_in(&self, _r: f64) -> f64 {
+        0.0
+    }
+    /// Added to the energy flux into the bed through the sidewall, at height z.
+    fn wall_heat_in(&self, _z: f64) -> f64 {
+        0.0
+    }
+    /// Added to the energy flux into the bed through the top (otherwise adiabatic), at r.
+    fn top_heat_in(&self, _r: f64) -> f64 {
+        0.0
+    }
+}
+
+/// Grid plus physics: the right-hand side of the semi-discrete system.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub grid: Grid,
+    pub physics: Physics,
+    /// Manufactured-solution terms (None in physical runs).
+    pub forcing: Option<Arc<dyn Forcing>>,
+    /// The near-vacuum regularization, from the bed's mean density unless a test opts out.
+    pub regularization: Regularization,
+}
+
+/// Fields unpacked from the state vector, with boundary faces filled in (zero normal
+/// velocity).
+pub struct Fields<S> {
+    /// Number density at cells.
+    pub n: Vec<S>,
+    /// Temperature at cells.
+    pub t: Vec<S>,
+    /// Normal velocity on every face of each direction.
+    pub u: PerDir<Vec<S>>,
+}
+
+impl Model {
+    /// The model of `physics` on `grid`, with the near-vacuum regularization of the bed's
+    /// mean density N / (pi R^2 L).
+    pub fn new(grid: Grid, physics: Physics) -> Self {
+        let mean = physics.particles / (std::f64::consts::PI * grid.radius.powi(2) * grid.height);
+        Self {
+            grid,
+            physics,
+            forcing: None,
+            regularization: Regularization::for_mean_density(mean),
+        }
+    }
+
+    /// The same model with another regularization (tests of the bare equations use
+    /// [`Regularization::NONE`]).
+    pub fn with_regularization(mut self, regularization: Regularization) -> Self {
+        self.regularization = regularization;
+        self
+    }
+
+    /// The same model with manufactured-solution terms.
+    pub fn with_forcing(mut self, forcing: Arc<dyn Forcing>) -> Self {
+        self.forcing = Some(forcing);
+        self
+    }
+
+    /// The density of the steady measure and the diagnostics:
+    /// [`Regularization::effective_density`].
+    #[inline]
+    pub fn effective_density<S: Real>(&self, n: S) -> S {
+        self.regularization.effective_density(n)
+    }
+
+    /// Add the forcing's rates to dy, and return nothing when there is none.
+    fn add_forcing<S: Real>(&self, dy: &mut [S]) {
+        let Some(forcing) = &self.forcing else { return };
+        let g = &self.grid;
+        for (k, d) in dy.iter_mut().enumerate() {
+            let (field, a, b) = g.locate(k);
+            let (r, z) = match field {
+                Field::Density | Field::Temperature => (g.r_centre(b), g.z_centre(a)),
+                Field::RadialVelocity => g.face_position(Dir::R, a, b),
+                Field::AxialVelocity => g.face_position(Dir::Z, a, b),
+            };
+            *d += S::cst(forcing.rate(field, r, z));
+        }
+    }
+
+    /// Unpack the state; boundary-face velocities are zero.
+    pub fn fields<S: Real>(&self, y: &[S]) -> Fields<S> {
+        let g = &self.grid;
+        let nc = g.cells();
+        let u = PerDir::from_fn(|d| {
+            let mut faces = vec![S::zero(); g.face_slots(d)];
+            for (j, i) in g.interior_faces(d) {
+                faces[g.face(d, j, i)] = y[g.velocity_index(d, j, i)];
+            }
+            faces
+        });
+        Fields {
+            n: y[..nc].to_vec(),
+            t: y[nc..2 * nc].to_vec(),
+            u,
+        }
+    }
+
+    /// Divergence of a face-normal flux field at cell (j, i):
+    /// (1/r) d(r F_r)/dr + dF_z/dz in finite-volume form.
+    #[inline]
+    fn divergence<S: Real>(&self, flux: &PerDir<Vec<S>>, j: usize, i: usize) -> S {
+        let g = &self.grid;
+        let [fr, fz] = Dir::BOTH.map(|d| {
+            let (ju, iu) = d.up(j, i);
+            g.cell_difference(
+                d,
+                d.along(j, i),
+                flux[d][g.face(d, j, i)],
+                flux[d][g.face(d, ju, iu)],
+            )
+        });
+        fr + fz
+    }
+
+    /// Face values of a positive cell field times the normal velocity, on every face (zero
+    /// on the boundary faces, where the normal velocity is zero). See [`donor_limited`]:
+    /// the arithmetic mean, capped at twice the cell the flow leaves.
+    fn advective_fluxes<S: Real>(&self, cell: &[S], fl: &Fields<S>) -> PerDir<Vec<S>> {
+        let g = &self.grid;
+        PerDir::from_fn(|d| {
+            let mut flux = vec![S::zero(); g.face_slots(d)];
+            for (j, i) in g.interior_faces(d) {
+                let k = g.face(d, j, i);
+                let u = fl.u[d][k];
+                let (down, up) = g.cells_beside(d, j, i);
+                flux[k] = donor_limited(cell[down], cell[up], u) * u;
+            }
+            flux
+        })
+    }
+
+    /// Closure at every cell.
+    pub fn transport<S: Real>(&self, fl: &Fields<S>) -> Vec<Transport<S>> {
+        let p = &self.physics;
+        fl.n.iter()
+            .zip(&fl.t)
+            .map(|(&n, &t)| p.closure.transport(n, t, p.restitution))
+            .collect()
+    }
+
+    /// The right-hand side f(y) of dy/dt = f(y).
+    pub fn rhs<S: Real>(&self, y: &[S], dy: &mut [S]) {
+        let g = &self.grid;
+        let reg = &self.regularization;
+        let fl = self.fields(y);
+        let tr = self.transport(&fl);
+        let strain = self.strain(&fl);
+        let stress = self.stress(&tr, &strain);
+        // the densities the mass fluxes carry and the boundary fluxes see, and those the
+        // per-particle equations divide by (see `Regularization`)
+        let carried: Vec<S> = fl.n.iter().map(|&n| reg.carried_density(n)).collect();
+        let inertial: Vec<S> = fl.n.iter().map(|&n| reg.inertial_density(n)).collect();
+
+        // ---- continuity (2.3), conservative ----
+        let mass = self.advective_fluxes(&carried, &fl);
+        for (j, i) in g.cell_positions() {
+            dy[g.n_index(j, i)] = -self.divergence(&mass, j, i);
+        }
+        // ---- momentum (2.4) on the interior faces of each direction ----
+        for d in Dir::BOTH {
+            self.momentum(d, &fl, &stress, &inertial, dy);
+        }
+        // ---- energy (2.5) per particle ----
+        self.energy(&fl, &tr, &strain, &carried, &inertial, dy);
+        self.add_forcing(dy);
+    }
+
+    /// Total particle number N = 2 pi sum n r dr dz.
+    pub fn particles(&self, y: &[f64]) -> f64 {
+        let g = &self.grid;
+        let mut s = 0.0;
+        for (j, i) in g.cell_positions() {
+            s += y[g.n_index(j, i)] * g.volume(i);
+        }
+        s * 2.0 * std::f64::consts::PI
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discretization::jacobian::probe_state;
+
+    fn model() -> Model {
+        Model::new(Grid::new(4, 6, 3.0, 6.0), Physics::for_tests())
+    }
+
+    /// The regularization changes the rates of a state with every cell well above it by
+    /// its relative size squared only, and keeps the rates of a cell emptied to (or just
+    /// below) zero finite, where 1/n makes them infinite.
+    #[test]
+    fn regularization_keeps_an_emptied_cell_finite_and_leaves_a_full_state_alone() {
+        let bare = model().with_regularization(Regularization::NONE);
+        let floored = model().with_regularization(Regularization::for_mean_density(0.05));
+        let y = probe_state(&bare);
+        let (mut a, mut b) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+        bare.rhs(&y, &mut a);
+        floored.rhs(&y, &mut b);
+        for (k, (x, z)) in a.iter().zip(&b).enumerate() {
+            assert!(
+                (x - z).abs() <= 1e-9 * (1.0 + x.abs()),
+                "unknown {k}: {x} vs {z}"
+            );
+        }
+        let g = &bare.grid;
+        let mut empty = y.clone();
+        empty[g.n_index(5, 1)] = 0.0;
+        empty[g.n_index(5, 2)] = -1e-20;
+        bare.rhs(&empty, &mut a);
+        assert!(
+            !a[g.t_index(5, 1)].is_finite(),
+            "1/n at n = 0: {}",
+            a[g.t_index(5, 1)]
+        );
+        // the radial face between the two emptied cells: its n_face is ~0 without the
+        // floor, eps with it, against gravity-sized accelerations elsewhere
+        let face = g.u_r_face_index(5, 2);
+        assert!(a[face].abs() > 1e12, "unfloored acceleration {}", a[face]);
+        floored.rhs(&empty, &mut b);
+        assert!(b[face].abs() < 1e8, "floored acceleration {}", b[face]);
+        let bad: Vec<_> = b
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| !v.is_finite())
+            .map(|(k, v)| (g.locate(k), *v))
+            .collect();
+        assert!(bad.is_empty(), "finite with the floors: {bad:?}");
+    }
+
+    /// Model::new regularizes at the bed's mean density, so what tests build is what runs.
+    #[test]
+    fn new_models_are_regularized_at_the_mean_density() {
+        let m = model();
+        let mean = m.physics.particles / (std::f64::consts::PI * 9.0 * 6.0);
+        assert_eq!(m.regularization, Regularization::for_mean_density(mean));
+        assert!(m.regularization.inertia > 0.0);
+    }
+}

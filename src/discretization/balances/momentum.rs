@@ -1,0 +1,88 @@
+//! The momentum balance (2.4) per unit mass, on the interior faces of one direction
+//! (docs/model.md#balances).
+//!
+//! For the velocity component u_d on its faces:
+//! du_d/dt = (div sigma)_d / n - g_d - (u . grad) u_d, with
+//! (div sigma)_r = (1/r) d(r s_rr)/dr - s_tt/r + d s_rz/dz and
+//! (div sigma)_z = (1/r) d(r s_rz)/dr + d s_zz/dz. The normal stress is differenced between
+//! the face's two cells, the shear stress between the face's two corners; the hoop term
+//! takes the face mean of s_tt, so that the pressure part of the radial force is exactly
+//! -dP/dr. n is the mean inertial density of the two cells, and the advection is centred,
+//! with mirror ghosts across the walls (free slip) and the axis (symmetry).
+
+use super::strain::Stress;
+use super::{Fields, Model};
+use crate::discretization::grid::Dir;
+use crate::discretization::operators::{mean, mean4};
+use crate::discretization::scalar::Real;
+
+impl Model {
+    pub(super) fn momentum<S: Real>(
+        &self,
+        d: Dir,
+        fl: &Fields<S>,
+        stress: &Stress<S>,
+        inertial: &[S],
+        dy: &mut [S],
+    ) {
+        let g = &self.grid;
+        let t = d.other();
+        let u = &fl.u;
+        for (j, i) in g.interior_faces(d) {
+            let (down, up) = g.cells_beside(d, j, i);
+            let k = d.along(j, i);
+            let normal = g.face_difference(d, k, stress.normal[d][down], stress.normal[d][up]);
+            let force = if d == Dir::R {
+                normal - mean(stress.hoop[up], stress.hoop[down]) / g.r_face(i)
+            } else {
+                normal
+            };
+            let (jt, it) = t.up(j, i);
+            let tangential = g.cell_difference(
+                t,
+                t.along(j, i),
+                stress.shear[g.corner(j, i)],
+                stress.shear[g.corner(jt, it)],
+            );
+            let force = force + tangential;
+            let n_face = mean(inertial[up], inertial[down]);
+
+            // (u . grad) u_d: along d between the neighbouring faces of d (zero on the
+            // boundary faces), across it with a mirror ghost beyond the boundary
+            let own = u[d][g.face(d, j, i)];
+            let across = mean4(g.faces_around(d, j, i).map(|(a, b)| u[t][g.face(t, a, b)]));
+            let [adv_r, adv_z] = Dir::BOTH.map(|e| {
+                let (velocity, difference) = if e == d {
+                    let (ju, iu) = d.up(j, i);
+                    let (jd, id) = d.down(j, i);
+                    (own, u[d][g.face(d, ju, iu)] - u[d][g.face(d, jd, id)])
+                } else {
+                    let m = e.along(j, i);
+                    let above = if m + 1 < g.count(e) {
+                        let (ju, iu) = e.up(j, i);
+                        u[d][g.face(d, ju, iu)]
+                    } else {
+                        own
+                    };
+                    let below = if m > 0 {
+                        let (jd, id) = e.down(j, i);
+                        u[d][g.face(d, jd, id)]
+                    } else {
+                        own
+                    };
+                    (across, above - below)
+                };
+                velocity * difference / (g.spacing(e) * 2.0)
+            });
+            let advection = adv_r + adv_z;
+            let acceleration = force / n_face;
+            // gravity along -z
+            let acceleration = if d == Dir::Z {
+                acceleration - 1.0
+            } else {
+                acceleration
+            };
+            dy[g.velocity_index(d, j, i)] = acceleration - advection;
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! Rates of strain and stresses of the axisymmetric flow (docs/model.md#balances).
+//!
+//! E_rr = du_r/dr, E_tt = u_r/r, E_zz = du_z/dz and div u at cell centres; the shear rate
+//! E_rz = (du_r/dz + du_z/dr)/2 at corners, zero on every boundary corner (free slip at the
+//! walls, symmetry at the axis). The stress sigma = -P I + (lambda - 2 mu/3)(div u) I +
+//! 2 mu E: its normal components at cell centres, its shear component at corners with the
+//! mean of the four surrounding cells' viscosity.
+
+use super::{Fields, Model};
+use crate::discretization::grid::{Dir, PerDir};
+use crate::discretization::operators::{mean, mean4};
+use crate::discretization::scalar::Real;
+use crate::model::closure::Transport;
+
+/// Rates of strain.
+pub(super) struct Strain<S> {
+    /// div u at cells.
+    pub div: Vec<S>,
+    /// The normal rates E_rr, E_zz at cells.
+    pub normal: PerDir<Vec<S>>,
+    /// The hoop rate E_tt = u_r / r at cells.
+    pub hoop: Vec<S>,
+    /// The shear rate E_rz at corners.
+    pub shear: Vec<S>,
+}
+
+/// Stresses.
+pub(super) struct Stress<S> {
+    /// sigma_rr, sigma_zz at cells.
+    pub normal: PerDir<Vec<S>>,
+    /// sigma_tt at cells.
+    pub hoop: Vec<S>,
+    /// sigma_rz at corners.
+    pub shear: Vec<S>,
+}
+
+impl Model {
+    pub(super) fn strain<S: Real>(&self, fl: &Fields<S>) -> Strain<S> {
+        let g = &self.grid;
+        let nc = g.cells();
+        let u = &fl.u;
+        let mut div = vec![S::zero(); nc];
+        let mut normal = PerDir::from_fn(|_| vec![S::zero(); nc]);
+        let mut hoop = vec![S::zero(); nc];
+        for (j, i) in g.cell_positions() {
+            let c = g.cell(j, i);
+            div[c] = self.divergence(u, j, i);
+            for d in Dir::BOTH {
+                let (ju, iu) = d.up(j, i);
+                normal[d][c] = (u[d][g.face(d, ju, iu)] - u[d][g.face(d, j, i)]) / g.spacing(d);
+            }
+            let (out, inn) = (u.r[g.face(Dir::R, j, i + 1)], u.r[g.face(Dir::R, j, i)]);
+            hoop[c] = mean(out, inn) / g.r_centre(i);
+        }
+        let mut shear = vec![S::zero(); g.corner_slots()];
+        for j in 1..g.nz {
+            for i in 1..g.nr {
+                // du_r/dz + du_z/dr: each component differenced across the other direction
+                let [a, b] = Dir::BOTH.map(|d| {
+                    let t = d.other();
+                    let (jd, id) = t.down(j, i);
+                    (u[d][g.face(d, j, i)] - u[d][g.face(d, jd, id)]) / g.spacing(t)
+                });
+                shear[g.corner(j, i)] = (a + b) * 0.5;
+            }
+        }
+        Strain {
+            div,
+            normal,
+            hoop,
+            shear,
+        }
+    }
+
+    pub(super) fn stress<S: Real>(&self, tr: &[Transport<S>], e: &Strain<S>) -> Stress<S> {
+        let g = &self.grid;
+        let nc = g.cells();
+        let mut shear = vec![S::zero(); g.corner_slots()];
+        for j in 1..g.nz {
+            for i in 1..g.nr {
+                let k = g.corner(j, i);
+                let mu = mean4(g.cells_around_corner(j, i).map(|c| tr[c].mu));
+                shear[k] = mu * e.shear[k] * 2.0;
+            }
+        }
+        let mut normal = PerDir::from_fn(|_| vec![S::zero(); nc]);
+        let mut hoop = vec![S::zero(); nc];
+        for c in 0..nc {
+            let iso = -tr[c].pressure + (tr[c].lambda - tr[c].mu * (2.0 / 3.0)) * e.div[c];
+            let two_mu = tr[c].mu * 2.0;
+            for d in Dir::BOTH {
+                normal[d][c] = iso + two_mu * e.normal[d][c];
+            }
+            hoop[c] = iso + two_mu * e.hoop[c];
+        }
+        Stress {
+            normal,
+            hoop,
+            shear,
+        }
+    }
+}

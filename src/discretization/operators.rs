@@ -1,0 +1,51 @@
+//! Interpolation operators of the staggered grid: face and corner means of cell values,
+//! and the donor-capped face value the mass and energy fluxes carry. The difference
+//! operators, which need the grid's spacings and metric, are [`Grid::cell_difference`] and
+//! [`Grid::face_difference`].
+//!
+//! [`Grid::cell_difference`]: crate::discretization::grid::Grid::cell_difference
+//! [`Grid::face_difference`]: crate::discretization::grid::Grid::face_difference
+
+use crate::discretization::scalar::Real;
+
+/// The mean of two neighbours: a face value from its two cells.
+#[inline]
+pub fn mean<S: Real>(a: S, b: S) -> S {
+    (a + b) * 0.5
+}
+
+/// The mean of four values, in the order given (z-major around a corner or a face).
+#[inline]
+pub fn mean4<S: Real>(v: [S; 4]) -> S {
+    (v[0] + v[1] + v[2] + v[3]) * 0.25
+}
+
+/// The arithmetic mean `m` of two positive cell values, capped smoothly at twice the cell
+/// value `d`: `m` itself where m <= d, else d (1 + x / sqrt(1 + x^2)) with x = m / d - 1,
+/// which is the mean to O(x^3), joins it smoothly (C2) at x = 0 and stays below 2 d.
+#[inline]
+pub fn capped_mean<S: Real>(m: S, d: S) -> S {
+    if m.value() <= d.value() {
+        m
+    } else {
+        let x = m / d - 1.0;
+        d * (x / (x * x + 1.0).sqrt() + 1.0)
+    }
+}
+
+/// Face value of a positive cell field carried by a normal velocity `u` from the cell
+/// `lower` (smaller index) toward `upper` when u > 0: the arithmetic mean, capped smoothly
+/// at twice the donor cell (the one the flow leaves), see [`capped_mean`]. Where neighbours
+/// are close this is the (second-order) mean; at a free surface or in the dilute top the
+/// outflow of a nearly empty cell vanishes with it, so no cell is emptied below zero, while
+/// inflow into it is not held back.
+///
+/// The cap used to be min(mean, 2 donor): its kink, where neighbouring cells differ by a
+/// factor 3, sits inside the bed wherever the density scale height is about one cell
+/// (dz = 1.25 and T ~ 1: weak drives, strong dissipation), and the BDF's Newton iterations
+/// chattered across it (e = 0.7 with eb = 0.91 crawled at steps of a few time units).
+#[inline]
+pub fn donor_limited<S: Real>(lower: S, upper: S, u: S) -> S {
+    let donor = if u.value() >= 0.0 { lower } else { upper };
+    capped_mean(mean(lower, upper), donor)
+}

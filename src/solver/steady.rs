@@ -1,0 +1,138 @@
+//! The steady-state measure and the checks of a state (docs/model.md#steady-state).
+//!
+//! A state is steady when the mass-weighted root mean square of its rates, each relative
+//! to the unknown's own scale, falls below `run.steady_tol`; the same scales set the
+//! integrator's absolute tolerances. After every step the state must stay physical.
+
+use crate::discretization::balances::Model;
+use crate::discretization::grid::{Dir, Field};
+use crate::discretization::operators::mean;
+use crate::model::closure::packing;
+use crate::solver::march::Failure;
+
+/// Largest packing fraction a state may reach before the run is stopped.
+pub const MAX_PACKING: f64 = 0.65;
+
+impl Model {
+    /// Characteristic size of each unknown for scaling: n, T themselves and sqrt(T) at the
+    /// face for velocities.
+    pub fn scales(&self, y: &[f64]) -> Vec<f64> {
+        let g = &self.grid;
+        let nc = g.cells();
+        let mut s = vec![0.0; y.len()];
+        for c in 0..nc {
+            s[c] = self.effective_density(y[c]).abs();
+            s[nc + c] = y[nc + c].abs();
+        }
+        for d in Dir::BOTH {
+            for (j, i) in g.interior_faces(d) {
+                let (down, up) = g.cells_beside(d, j, i);
+                let tf = mean(y[nc + down], y[nc + up]);
+                s[g.velocity_index(d, j, i)] = tf.abs().sqrt();
+            }
+        }
+        s
+    }
+
+    /// Mass carried by each unknown's control volume (over 2 pi): n V at cells (for n and
+    /// T), the face mean of n times the face's control volume for velocities.
+    pub fn masses(&self, y: &[f64]) -> Vec<f64> {
+        let g = &self.grid;
+        let nc = g.cells();
+        let n: Vec<f64> = y[..nc]
+            .iter()
+            .map(|&n| self.effective_density(n).abs())
+            .collect();
+        let mut m = vec![0.0; y.len()];
+        for (j, i) in g.cell_positions() {
+            let c = g.cell(j, i);
+            m[c] = n[c] * g.volume(i);
+            m[nc + c] = m[c];
+        }
+        for d in Dir::BOTH {
+            for (j, i) in g.interior_faces(d) {
+                let (down, up) = g.cells_beside(d, j, i);
+                m[g.velocity_index(d, j, i)] = mean(n[down], n[up]) * g.face_volume(d, j, i);
+            }
+        }
+        m
+    }
+
+    /// The steady-state measure: the mass-weighted root mean square of f_i / scale_i, i.e.
+    /// the relative rate of change per unit time sqrt(d/g), averaged over the particles.
+    /// Weighting by mass keeps the nearly empty top of the bed, where the rates are fastest
+    /// and hydrodynamics least meaningful, from dominating the verdict.
+    pub fn scaled_residual(&self, y: &[f64], dy: &[f64]) -> f64 {
+        let s = self.scales(y);
+        let m = self.masses(y);
+        let total: f64 = m.iter().sum();
+        let sum: f64 = dy
+            .iter()
+            .zip(&s)
+            .zip(&m)
+            .map(|((d, s), m)| m * (d / s).powi(2))
+            .sum();
+        (sum / total).sqrt()
+    }
+}
+
+/// Where a state changes fastest relative to its own scale: the place a step-size
+/// collapse comes from, e.g. "T at (z = 24.38, r = 7.25)".
+pub fn fastest(model: &Model, y: &[f64]) -> String {
+    let g = &model.grid;
+    let mut dy = vec![0.0; y.len()];
+    model.rhs(y, &mut dy);
+    let s = model.scales(y);
+    let k = (0..y.len())
+        .filter(|&k| (dy[k] / s[k]).is_finite())
+        .max_by(|&a, &b| (dy[a] / s[a]).abs().total_cmp(&(dy[b] / s[b]).abs()))
+        .unwrap_or(0);
+    let (field, a, b) = g.locate(k);
+    let (name, (r, z)) = match field {
+        Field::Density => ("n", (g.r_centre(b), g.z_centre(a))),
+        Field::Temperature => ("T", (g.r_centre(b), g.z_centre(a))),
+        Field::RadialVelocity => ("u_r", g.face_position(Dir::R, a, b)),
+        Field::AxialVelocity => ("u_z", g.face_position(Dir::Z, a, b)),
+    };
+    format!("{name} at (z = {z:.2}, r = {r:.2})")
+}
+
+/// Check positivity and packing of a state.
+pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
+    let g = &model.grid;
+    if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+        return Some(Failure::NonFinite { time, index });
+    }
+    // the raw density may dip below zero by the integrator's absolute error in the vacuum
+    // (see Regularization::effective_density); a density that is negative on the scale of
+    // the bed is a failure
+    let floor = model.regularization.negative_density_floor();
+    for (j, i) in g.cell_positions() {
+        let (z, r) = (g.z_centre(j), g.r_centre(i));
+        let n = y[g.n_index(j, i)];
+        let t = y[g.t_index(j, i)];
+        if n <= floor {
+            return Some(Failure::Negative {
+                what: "density",
+                value: n,
+                time,
+                z,
+                r,
+            });
+        }
+        if t <= 0.0 {
+            return Some(Failure::Negative {
+                what: "temperature",
+                value: t,
+                time,
+                z,
+                r,
+            });
+        }
+        let eta = packing(model.effective_density(n));
+        if eta > MAX_PACKING {
+            return Some(Failure::Overpacked { eta, time, z, r });
+        }
+    }
+    None
+}
