@@ -15,7 +15,7 @@ mod hard;
 use std::path::Path;
 use std::time::Instant;
 use vibrobed::model::case::Case;
-use vibrobed::run::{Method, RunOptions, run};
+use vibrobed::run::{RunOptions, run};
 
 #[global_allocator]
 static ALLOCATOR: vibrobed::memory::Tracking = vibrobed::memory::Tracking;
@@ -26,10 +26,8 @@ fn row(name: &str, sets: &[&str], dir: &Path) -> String {
     let case = Case::load(Path::new(hard::CASE), &sets).expect("hard case loads");
     let grid = format!("{} x {}", case.grid.nr, case.grid.nz);
     let opts = RunOptions {
-        output: dir.join(format!("{}.h5", name.replace([' ', '=', '.'], "_"))),
         force: true,
-        quiet: true,
-        method: Method::Bdf,
+        ..RunOptions::new(dir.join(format!("{}.h5", name.replace([' ', '=', '.'], "_"))))
     };
     // a fresh thread: the peak counts this run's allocations only
     let (result, wall, peak) = std::thread::spawn(move || {
@@ -63,7 +61,7 @@ fn row(name: &str, sets: &[&str], dir: &Path) -> String {
                 "| {name} | {grid} | {} | {outcome} | {} | {} | {wall:.2} | {mib} | {roll} |",
                 r.model.grid.unknowns(),
                 o.steps,
-                o.lu_factorizations,
+                o.profile.factorizations,
             )
         }
         Err(e) => format!(

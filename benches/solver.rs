@@ -30,7 +30,8 @@ use vibrobed::discretization::balances::Model;
 use vibrobed::discretization::jacobian::sparsity_pattern;
 use vibrobed::model::case::Case;
 use vibrobed::run::{initial_state, model_of, settings};
-use vibrobed::solver::march::{Equations, Silent, integrate};
+use vibrobed::solver::march::{Silent, integrate};
+use vibrobed::solver::system::OdeSystem;
 
 type M = FaerSparseMat<f64>;
 type V = FaerVec<f64>;
@@ -98,7 +99,7 @@ fn probe(n: usize) -> Vec<f64> {
 /// and then handed out again and again without being recomputed, so that `set_linearisation`
 /// of the LU times the numeric factorization alone.
 struct IterationMatrix<'a> {
-    eqn: &'a Equations,
+    eqn: &'a OdeSystem,
     c: f64,
     matrix: M,
     sparsity: <M as Matrix>::Sparsity,
@@ -106,7 +107,7 @@ struct IterationMatrix<'a> {
 }
 
 impl<'a> IterationMatrix<'a> {
-    fn new(eqn: &'a Equations, y0: &[f64], c: f64) -> Self {
+    fn new(eqn: &'a OdeSystem, y0: &[f64], c: f64) -> Self {
         let rhs = eqn.rhs();
         let ctx = *rhs.context();
         let n = rhs.nstates();
@@ -184,7 +185,7 @@ fn solve<L: LinearSolver<M>>(lu: &L, b: &mut V) {
 }
 
 fn report_grid(s: &Setup) {
-    let eqn = Equations::new(s.model.clone(), s.y0.clone());
+    let eqn = OdeSystem::new(s.model.clone(), s.y0.clone(), Default::default());
     let n = s.model.grid.unknowns();
     let pattern = sparsity_pattern(&s.model);
     assert_eq!(pattern.len(), eqn.nonzeros());
@@ -221,7 +222,7 @@ fn bench_jacobian(c: &mut Criterion, setups: &[Setup]) {
     let mut group = c.benchmark_group("jacobian");
     group.sample_size(50).sampling_mode(SamplingMode::Flat);
     for s in setups {
-        let eqn = Equations::new(s.model.clone(), s.y0.clone());
+        let eqn = OdeSystem::new(s.model.clone(), s.y0.clone(), Default::default());
         let rhs = eqn.rhs();
         let ctx = *rhs.context();
         let n = rhs.nstates();
@@ -254,7 +255,7 @@ fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
         .sampling_mode(SamplingMode::Flat)
         .measurement_time(Duration::from_secs(8));
     for s in setups {
-        let eqn = Equations::new(s.model.clone(), s.y0.clone());
+        let eqn = OdeSystem::new(s.model.clone(), s.y0.clone(), Default::default());
         let op = IterationMatrix::new(&eqn, &s.y0, C_BDF);
         let ctx = *op.context();
         let n = op.nstates();
@@ -290,9 +291,9 @@ fn bench_run(c: &mut Criterion, s: &Setup) {
         out.residual,
         st.steady_tol,
         out.steps,
-        out.work.rhs_evaluations,
-        out.work.jacobian_evaluations,
-        out.lu_factorizations,
+        out.profile.rhs_evaluations,
+        out.profile.jacobians,
+        out.profile.factorizations,
         out.wall_seconds,
     );
     let mut group = c.benchmark_group("run");
@@ -312,10 +313,8 @@ fn bench_run(c: &mut Criterion, s: &Setup) {
 fn bench_job(c: &mut Criterion, s: &Setup) {
     let dir = tempfile::tempdir().expect("temporary directory");
     let opts = vibrobed::run::RunOptions {
-        output: dir.path().join("job.h5"),
         force: true,
-        quiet: true,
-        method: vibrobed::run::Method::Bdf,
+        ..vibrobed::run::RunOptions::new(dir.path().join("job.h5"))
     };
     let report = vibrobed::run::run(&s.case, &opts).expect("the job runs");
     assert!(report.outcome.converged(), "{:?}", report.outcome.failure);

@@ -1,6 +1,6 @@
 //! The `vibrobed` command line: a thin front end over the library.
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,6 +18,21 @@ struct Cli {
     command: Command,
 }
 
+/// Options that `run` and `sweep` share.
+#[derive(Args)]
+struct CaseOptions {
+    /// Override a case key, e.g. --set restitution.wall=0.8 (repeatable; for a sweep, of
+    /// every point).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// No progress bar (run) or line per finished point (sweep).
+    #[arg(short, long)]
+    quiet: bool,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    force: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a case to steady state and write its HDF5 file.
@@ -31,19 +46,16 @@ enum Command {
         /// Output file (default: output/<case name>.h5).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Override a case key, e.g. --set restitution.wall=0.8 (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-        /// No progress bar.
-        #[arg(short, long)]
-        quiet: bool,
-        /// Overwrite an existing output file.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        common: CaseOptions,
         /// How to find the steady state: march in time (bdf) or solve the steady equations
         /// directly (newton, the baseline).
         #[arg(long, value_enum, default_value = "bdf")]
         method: vibrobed::run::Method,
+        /// Trace every step on stderr and end the summary with where the time went
+        /// (Jacobians, LU factorizations, triangular solves, output).
+        #[arg(long)]
+        profile: bool,
     },
     /// Run a case over a product of parameter values, in parallel: one HDF5 file per point
     /// and a summary table (summary.csv, summary.h5) in output/<case>-sweep/.
@@ -64,15 +76,8 @@ enum Command {
         /// Directory of the point files and the summary (default output/<case>-sweep).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Override a case key for every point (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-        /// No line per finished point.
-        #[arg(short, long)]
-        quiet: bool,
-        /// Overwrite existing point files and summary.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        common: CaseOptions,
     },
     /// Write the figures of a run file (field map, Knudsen map, profiles, start-up) or of a
     /// sweep summary (Omega* and the eye against the varied key) as PNGs beside it.
@@ -117,47 +122,42 @@ fn main() -> ExitCode {
             case,
             resume,
             output,
-            sets,
-            quiet,
-            force,
+            common,
             method,
+            profile,
         } => {
             // Ctrl-C: finish the current step, write the state, mark the file not converged
             let _ = ctrlc::set_handler(|| {
                 vibrobed::run::INTERRUPT.store(true, std::sync::atomic::Ordering::Relaxed);
             });
-            let result = match (case, resume) {
-                (_, Some(file)) => vibrobed::run::resume(&file, quiet),
+            let result = (|| match (case, resume) {
+                (_, Some(file)) => vibrobed::run::resume(
+                    &file,
+                    &RunOptions {
+                        quiet: common.quiet,
+                        profile,
+                        ..RunOptions::new(file.clone())
+                    },
+                ),
                 (Some(case), None) => {
-                    let case = match Case::load(&case, &sets) {
-                        Ok(c) => c,
-                        Err(e) => {
-                            eprintln!("error: {e}");
-                            return ExitCode::from(2);
-                        }
-                    };
+                    let case = Case::load(&case, &common.sets)?;
                     let output = output.unwrap_or_else(|| default_output(&case));
                     run(
                         &case,
                         &RunOptions {
                             output,
-                            force,
-                            quiet,
+                            force: common.force,
+                            quiet: common.quiet,
                             method,
+                            profile,
                         },
                     )
                 }
                 (None, None) => unreachable!("clap requires CASE or --resume"),
-            };
+            })();
             match result {
-                Ok(report) => summary(&report),
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    match e {
-                        RunError::Input(_) => ExitCode::from(2),
-                        RunError::Runtime(_) => ExitCode::from(1),
-                    }
-                }
+                Ok(report) => summary(&report, profile),
+                Err(e) => failed(&e),
             }
         }
         Command::Convergence {
@@ -173,10 +173,8 @@ fn main() -> ExitCode {
             jobs,
             continuation,
             output,
-            sets,
-            quiet,
-            force,
-        } => sweep(&case, &vary, jobs, continuation, output, sets, quiet, force),
+            common,
+        } => sweep(&case, &vary, jobs, continuation, output, common),
         Command::Plot { file, radii } => match vibrobed::plot::figures::plot_file(&file, &radii) {
             Ok(written) => {
                 for w in written {
@@ -202,8 +200,15 @@ fn main() -> ExitCode {
     }
 }
 
-/// The last lines of a run: where the file is, residual, steps, wall time, the roll.
-fn summary(report: &Report) -> ExitCode {
+/// Print an error and give its exit code.
+fn failed(e: &RunError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(e.exit_code())
+}
+
+/// The last lines of a run: where the file is, residual, steps, wall time, the roll (and
+/// with `--profile`, where the time went).
+fn summary(report: &Report, profile: bool) -> ExitCode {
     let o = &report.outcome;
     let status = match &o.failure {
         None => "steady state reached".to_string(),
@@ -233,8 +238,8 @@ fn summary(report: &Report) -> ExitCode {
         report.steady_tol,
         o.time,
         o.steps,
-        o.work.jacobian_evaluations,
-        o.lu_factorizations,
+        o.profile.jacobians,
+        o.profile.factorizations,
         o.wall_seconds,
         peak_memory(),
     );
@@ -271,10 +276,18 @@ fn summary(report: &Report) -> ExitCode {
     } else {
         ""
     };
+    let profile = if profile {
+        format!(
+            "  profile   main solve: {}\n",
+            o.profile.breakdown(o.wall_seconds)
+        )
+    } else {
+        String::new()
+    };
     // a closed stdout (e.g. piped into head) is not an error of the run
     let _ = write!(
         std::io::stdout(),
-        "{text}{formation}{drift}{estimate}{note}"
+        "{text}{formation}{drift}{estimate}{note}{profile}"
     );
     if o.converged() {
         ExitCode::SUCCESS
@@ -308,10 +321,7 @@ fn convergence(
 ) -> ExitCode {
     let case = match Case::load(case, sets) {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return failed(&e.into()),
     };
     let mut parsed = Vec::new();
     for g in grids {
@@ -326,16 +336,12 @@ fn convergence(
             }
         }
     }
+    if let Err(e) = vibrobed::studies::convergence::check_grids(&parsed) {
+        return failed(&RunError::Input(e));
+    }
     let study = match vibrobed::studies::convergence::study(&case, &parsed, rtols, jobs) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            return ExitCode::from(if e.to_string().starts_with("--grids") {
-                2
-            } else {
-                1
-            });
-        }
+        Err(e) => return failed(&RunError::Runtime(e)),
     };
     let dir = std::path::Path::new("output");
     let csv = dir.join(format!("{}-convergence.csv", case.name));
@@ -363,34 +369,28 @@ fn convergence(
 }
 
 /// `vibrobed sweep`: run the points and print the summary table.
-#[allow(clippy::too_many_arguments)]
 fn sweep(
     case_path: &std::path::Path,
     vary: &[vibrobed::studies::sweep::Vary],
     jobs: usize,
     continuation: bool,
     output: Option<PathBuf>,
-    sets: Vec<String>,
-    quiet: bool,
-    force: bool,
+    common: CaseOptions,
 ) -> ExitCode {
     let _ = ctrlc::set_handler(|| {
         vibrobed::run::INTERRUPT.store(true, std::sync::atomic::Ordering::Relaxed);
     });
-    let case = match Case::load(case_path, &sets) {
+    let case = match Case::load(case_path, &common.sets) {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return failed(&e.into()),
     };
     let opts = vibrobed::studies::sweep::SweepOptions {
         dir: output.unwrap_or_else(|| vibrobed::studies::sweep::default_dir(&case)),
         jobs,
         continuation,
-        force,
-        sets,
-        quiet,
+        force: common.force,
+        sets: common.sets,
+        quiet: common.quiet,
     };
     match vibrobed::studies::sweep::sweep(case_path, vary, &opts) {
         Ok(summary) => {
@@ -409,12 +409,6 @@ fn sweep(
                 ExitCode::from(1)
             }
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            match e {
-                RunError::Input(_) => ExitCode::from(2),
-                RunError::Runtime(_) => ExitCode::from(1),
-            }
-        }
+        Err(e) => failed(&e),
     }
 }

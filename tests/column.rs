@@ -134,16 +134,7 @@ fn elastic_wall_run_on_one_column_matches_the_full_grid() {
         ];
         let case = Case::load(std::path::Path::new("cases/column-n700.toml"), &sets).unwrap();
         let output = dir.path().join(format!("reduce-{reduce}.h5"));
-        let report = run(
-            &case,
-            &RunOptions {
-                output,
-                force: false,
-                quiet: true,
-                method: vibrobed::run::Method::Bdf,
-            },
-        )
-        .unwrap();
+        let report = run(&case, &RunOptions::new(output)).unwrap();
         assert!(report.outcome.converged());
         assert_eq!(report.reduced, reduce);
         (report.model, report.outcome.y)

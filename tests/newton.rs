@@ -114,8 +114,8 @@ fn newton_agrees_with_the_time_march_on_paper_vb114() {
          factorizations, residual {:.2e} at t = {:.3e}",
         march.wall_seconds,
         march.steps,
-        march.work.jacobian_evaluations,
-        march.lu_factorizations,
+        march.profile.jacobians,
+        march.profile.factorizations,
         march.residual,
         march.time
     );

@@ -1,3 +1,4 @@
+#![allow(dead_code)]
 //! The semi-discrete balances (2.3)-(2.5) on the staggered grid: dy/dt = f(y).
 //!
 //! Finite volumes in the axisymmetric r-z plane. Mass is advanced in conservative form

@@ -22,9 +22,27 @@ use std::sync::atomic::{AtomicBool, Ordering};
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub output: PathBuf,
+    /// Overwrite an existing output file.
     pub force: bool,
+    /// No progress bar.
     pub quiet: bool,
     pub method: Method,
+    /// Print a trace line per step (time, step size, LU factorizations, Newton iterations)
+    /// on stderr; the profile itself is always in the report.
+    pub profile: bool,
+}
+
+impl RunOptions {
+    /// Write to `output` (not over an existing file), quietly, by the BDF march.
+    pub fn new(output: PathBuf) -> Self {
+        RunOptions {
+            output,
+            force: false,
+            quiet: true,
+            method: Method::Bdf,
+            profile: false,
+        }
+    }
 }
 
 /// How the steady state is found.
@@ -167,6 +185,8 @@ struct RunObserver<'a> {
     resumed: bool,
     /// The time loop runs on one radial column; states are broadcast to the full grid.
     reduced: bool,
+    /// Trace every step on stderr (`--profile`).
+    trace: bool,
 }
 
 impl RunObserver<'_> {
@@ -195,6 +215,18 @@ impl Observer for RunObserver<'_> {
             "t {:.4e}  dt {:.2e}  residual {:.2e}  steps {}",
             info.time, info.step_size, info.residual, info.steps
         ));
+        if self.trace {
+            self.bar.suspend(|| {
+                eprintln!(
+                    "profile: step {} t {:.4e} h {:.3e} LUs {} Newton iterations {}",
+                    info.steps,
+                    info.time,
+                    info.step_size,
+                    info.factorizations,
+                    info.newton_iterations
+                )
+            });
+        }
         Ok(())
     }
     fn snapshot_initial_state(&self) -> bool {
@@ -235,6 +267,22 @@ pub enum RunError {
     /// Something failed while running: exit code 1.
     #[error("{0:#}")]
     Runtime(anyhow::Error),
+}
+
+impl RunError {
+    /// The process exit code of this error: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RunError::Input(_) => 2,
+            RunError::Runtime(_) => 1,
+        }
+    }
+}
+
+impl From<crate::model::case::CaseError> for RunError {
+    fn from(e: crate::model::case::CaseError) -> Self {
+        RunError::Input(e.into())
+    }
 }
 
 fn check_output_path(path: &Path, force: bool) -> Result<(), RunError> {
@@ -306,7 +354,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
     let writer = Writer::create(&opts.output, opts.force, &meta(case, &model.grid))
         .map_err(|e| RunError::Input(e.into()))?;
     match opts.method {
-        Method::Bdf => march(case, model, writer, y0, t0, opts.quiet, false, start),
+        Method::Bdf => march(case, model, writer, y0, t0, opts, false, start),
         Method::Newton => newton(case, model, writer, y0, t0, start),
     }
 }
@@ -340,11 +388,11 @@ fn newton(
         residual: n.residual,
         steps: n.iterations,
         wall_seconds: start.elapsed().as_secs_f64(),
-        work: crate::solver::march::Work {
-            rhs_evaluations: 0,
-            jacobian_evaluations: n.jacobians,
+        profile: crate::solver::profile::Profile {
+            jacobians: n.jacobians,
+            factorizations: n.factorizations,
+            ..Default::default()
         },
-        lu_factorizations: n.factorizations,
         failure,
     };
     if outcome.converged() {
@@ -365,7 +413,8 @@ fn newton(
 
 /// Continue a killed or interrupted run from the last state its file holds, appending to
 /// the same series and snapshots.
-pub fn resume(path: &Path, quiet: bool) -> Result<Report, RunError> {
+/// Only `quiet` and `profile` of `opts` apply: the file is the output.
+pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
     let start = std::time::Instant::now();
     let input = |e: anyhow::Error| RunError::Input(e);
     let stored =
@@ -415,7 +464,7 @@ pub fn resume(path: &Path, quiet: bool) -> Result<Report, RunError> {
         )));
     }
     let writer = Writer::open_append(path).map_err(|e| input(e.into()))?;
-    march(&case, model, writer, y0, stored.time, quiet, true, start)
+    march(&case, model, writer, y0, stored.time, opts, true, start)
 }
 
 /// The time loop with its observer, then the steady group and the summary.
@@ -426,11 +475,11 @@ fn march(
     mut writer: Writer,
     y0: Vec<f64>,
     t0: f64,
-    quiet: bool,
+    opts: &RunOptions,
     resumed: bool,
     start: std::time::Instant,
 ) -> Result<Report, RunError> {
-    let bar = progress_bar(quiet, case.run.steady_tol);
+    let bar = progress_bar(opts.quiet, case.run.steady_tol);
     // model only what the case needs: an elastic wall keeps a uniform bed uniform
     let column = (case.run.reduce && model.physics.restitution_wall == 1.0)
         .then(|| initial::uniform_column(&y0, &model.grid))
@@ -445,6 +494,7 @@ fn march(
             log_tol: case.run.steady_tol.log10(),
             resumed,
             reduced,
+            trace: opts.profile,
         };
         match column {
             Some(c) => {

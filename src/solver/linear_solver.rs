@@ -7,6 +7,7 @@
 //! solver with the supernodal factorization forced. It implements `diffsol-la`'s
 //! `LinearSolver`, which diffsol lifts to its own solver trait.
 
+use crate::solver::profile::Recorder;
 use diffsol::{FaerContext, FaerSparseMat, FaerVec, Matrix, MatrixCommon};
 use diffsol_la::LinearOp;
 use diffsol_la::error::{LaError, LinearSolverError};
@@ -19,18 +20,7 @@ use faer::sparse::linalg::lu::{
 };
 use faer::{Conj, Par};
 use std::cell::RefCell;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::time::Instant;
-
-/// Wall nanoseconds in numeric factorizations (with the matrix assembly) and in triangular
-/// solves, and the number of solves, of this process: the `VIBROBED_PROFILE` breakdown.
-pub static FACTOR_NANOS: AtomicU64 = AtomicU64::new(0);
-pub static SOLVE_NANOS: AtomicU64 = AtomicU64::new(0);
-pub static SOLVES: AtomicU64 = AtomicU64::new(0);
-
-fn add_elapsed(counter: &AtomicU64, since: Instant) {
-    counter.fetch_add(since.elapsed().as_nanos() as u64, Relaxed);
-}
 
 struct Factors {
     a: FaerSparseMat<f64>,
@@ -40,10 +30,12 @@ struct Factors {
     solve_scratch: RefCell<MemBuffer>,
 }
 
-/// Sparse LU with the supernodal numeric factorization (faer), for `diffsol::Bdf`.
+/// Sparse LU with the supernodal numeric factorization (faer), for `diffsol::Bdf`. It
+/// records its factorizations and solves in its run's profile.
 #[derive(Default)]
 pub struct SupernodalLu {
     factors: Option<Factors>,
+    profile: Recorder,
 }
 
 impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
@@ -99,7 +91,10 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
                 Default::default(),
             )
             .expect("numeric LU");
-        add_elapsed(&FACTOR_NANOS, start);
+        self.profile.timed(start, |p, s| {
+            p.factorizations += 1;
+            p.factor_seconds += s;
+        });
     }
 
     fn solve_in_place(&self, x: &mut FaerVec<f64>) -> Result<(), LaError> {
@@ -112,6 +107,14 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
 }
 
 impl SupernodalLu {
+    /// A solver that records into `profile`.
+    pub fn recording(profile: Recorder) -> Self {
+        SupernodalLu {
+            factors: None,
+            profile,
+        }
+    }
+
     fn solve(&self, x: &mut FaerVec<f64>, transpose: bool) -> Result<(), LaError> {
         let f = self
             .factors
@@ -130,8 +133,10 @@ impl SupernodalLu {
                 lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
             }
         }
-        add_elapsed(&SOLVE_NANOS, start);
-        SOLVES.fetch_add(1, Relaxed);
+        self.profile.timed(start, |p, s| {
+            p.solves += 1;
+            p.solve_seconds += s;
+        });
         Ok(())
     }
 }

@@ -1,194 +1,22 @@
 //! Time integration with diffsol's BDF and faer's sparse LU, until steady state.
 //!
-//! [`Equations`] owns the model and implements diffsol's `OdeEquations` (rhs, its exact
-//! Jacobian through dual numbers with diffsol's graph colouring over our stencil sparsity,
-//! and the initial state). [`integrate`] owns the solver: it steps, checks the invariants
-//! after every step, and reports each step and each snapshot time to an [`Observer`].
+//! [`integrate`] owns the solver of an [`OdeSystem`]: it steps, checks the invariants
+//! after every step, and reports each step and each snapshot time to an [`Observer`]
+//! (output writers and progress bars hang on it). The run's [`Profile`] comes back in
+//! its [`Outcome`].
 
 use crate::discretization::balances::Model;
-use crate::discretization::jacobian::{jvp, sparsity_pattern};
 use crate::solver::linear_solver::SupernodalLu;
+use crate::solver::profile::{Profile, Recorder};
 use crate::solver::steady::{MAX_PACKING, check_state, fastest};
-use diffsol::{
-    ConstantOp, FaerContext, FaerSparseMat, FaerVec, JacobianColoring, Matrix, NonLinearOp,
-    NonLinearOpJacobian, OdeBuilder, OdeEquations, OdeEquationsRef, OdeSolverMethod, Op,
-    ParameterisedOp, UnitCallable, Vector, VectorCommon, matrix::sparsity::MatrixSparsity,
-};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use crate::solver::system::{M, OdeSystem, slice};
+use diffsol::{OdeBuilder, OdeSolverMethod};
 use std::time::Instant;
-
-type M = FaerSparseMat<f64>;
-type V = FaerVec<f64>;
 
 /// Newton convergence factor of each BDF step (diffsol default 0.2). Near steady state the
 /// right-hand side is the stiffest rate times the Newton error, so a loose Newton test
 /// leaves a residual floor above `run.steady_tol` in the dilute top of the bed.
 pub const NEWTON_TOLERANCE: f64 = 1e-3;
-
-/// Wall nanoseconds in Jacobian assembly (coloured dual-number probing) of this process.
-pub static JACOBIAN_NANOS: AtomicU64 = AtomicU64::new(0);
-
-/// Counters of the work done.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Work {
-    pub rhs_evaluations: usize,
-    pub jacobian_evaluations: usize,
-}
-
-/// The ODE system dy/dt = f(y) as diffsol sees it.
-pub struct Equations {
-    pub model: Model,
-    y0: Vec<f64>,
-    sparsity: <M as Matrix>::Sparsity,
-    coloring: JacobianColoring<M>,
-    ctx: FaerContext,
-    nonzeros: usize,
-    rhs_calls: Cell<usize>,
-    jac_calls: Cell<usize>,
-}
-
-impl Equations {
-    pub fn new(model: Model, y0: Vec<f64>) -> Self {
-        let ctx = FaerContext::default();
-        let n = model.grid.unknowns();
-        let pattern = sparsity_pattern(&model);
-        let sparsity =
-            <<M as Matrix>::Sparsity as MatrixSparsity<M>>::try_from_indices(n, n, pattern.clone())
-                .expect("valid sparsity");
-        let coloring = JacobianColoring::new(&sparsity, &pattern, ctx);
-        Self {
-            model,
-            y0,
-            sparsity,
-            coloring,
-            ctx,
-            nonzeros: pattern.len(),
-            rhs_calls: Cell::new(0),
-            jac_calls: Cell::new(0),
-        }
-    }
-
-    pub fn work(&self) -> Work {
-        Work {
-            rhs_evaluations: self.rhs_calls.get(),
-            jacobian_evaluations: self.jac_calls.get(),
-        }
-    }
-
-    pub fn nonzeros(&self) -> usize {
-        self.nonzeros
-    }
-}
-
-macro_rules! impl_op {
-    ($t:ty) => {
-        impl Op for $t {
-            type T = f64;
-            type V = V;
-            type M = M;
-            type C = FaerContext;
-            fn context(&self) -> &FaerContext {
-                &self.eqn().ctx
-            }
-            fn nstates(&self) -> usize {
-                self.eqn().y0.len()
-            }
-            fn nout(&self) -> usize {
-                self.eqn().y0.len()
-            }
-            fn nparams(&self) -> usize {
-                0
-            }
-        }
-    };
-}
-
-pub struct Rhs<'a> {
-    eqn: &'a Equations,
-}
-pub struct Init<'a> {
-    eqn: &'a Equations,
-}
-trait EqnRef {
-    fn eqn(&self) -> &Equations;
-}
-impl EqnRef for Equations {
-    fn eqn(&self) -> &Equations {
-        self
-    }
-}
-impl EqnRef for Rhs<'_> {
-    fn eqn(&self) -> &Equations {
-        self.eqn
-    }
-}
-impl EqnRef for Init<'_> {
-    fn eqn(&self) -> &Equations {
-        self.eqn
-    }
-}
-impl_op!(Equations);
-impl_op!(Rhs<'_>);
-impl_op!(Init<'_>);
-
-fn slice(v: &V) -> &[f64] {
-    v.inner().col_as_slice(0)
-}
-fn slice_mut(v: &mut V) -> &mut [f64] {
-    v.inner_mut().col_as_slice_mut(0)
-}
-
-impl NonLinearOp for Rhs<'_> {
-    fn call_inplace(&self, x: &V, _t: f64, y: &mut V) {
-        self.eqn.rhs_calls.set(self.eqn.rhs_calls.get() + 1);
-        self.eqn.model.rhs(slice(x), slice_mut(y));
-    }
-}
-
-impl NonLinearOpJacobian for Rhs<'_> {
-    fn jac_mul_inplace(&self, x: &V, _t: f64, v: &V, y: &mut V) {
-        jvp(&self.eqn.model, slice(x), slice(v), slice_mut(y));
-    }
-    fn jacobian_inplace(&self, x: &V, t: f64, y: &mut M) {
-        self.eqn.jac_calls.set(self.eqn.jac_calls.get() + 1);
-        let start = Instant::now();
-        self.eqn.coloring.jacobian_inplace(self, x, t, y);
-        JACOBIAN_NANOS.fetch_add(start.elapsed().as_nanos() as u64, Relaxed);
-    }
-    fn jacobian_sparsity(&self) -> Option<<M as Matrix>::Sparsity> {
-        Some(self.eqn.sparsity.clone())
-    }
-}
-
-impl ConstantOp for Init<'_> {
-    fn call_inplace(&self, _t: f64, y: &mut V) {
-        slice_mut(y).copy_from_slice(&self.eqn.y0);
-    }
-}
-
-impl<'a> OdeEquationsRef<'a> for Equations {
-    type Mass = ParameterisedOp<'a, UnitCallable<M>>;
-    type Rhs = Rhs<'a>;
-    type Root = ParameterisedOp<'a, UnitCallable<M>>;
-    type Init = Init<'a>;
-    type Out = ParameterisedOp<'a, UnitCallable<M>>;
-    type Reset = ParameterisedOp<'a, UnitCallable<M>>;
-}
-
-impl OdeEquations for Equations {
-    fn rhs(&self) -> Rhs<'_> {
-        Rhs { eqn: self }
-    }
-    fn mass(&self) -> Option<<Self as OdeEquationsRef<'_>>::Mass> {
-        None
-    }
-    fn init(&self) -> Init<'_> {
-        Init { eqn: self }
-    }
-    fn set_params(&mut self, _p: &V) {}
-    fn get_params(&self, _p: &mut V) {}
-}
 
 /// Settings of one integration.
 #[derive(Clone, Debug)]
@@ -209,6 +37,10 @@ pub struct StepInfo {
     pub residual: f64,
     pub steps: usize,
     pub wall_seconds: f64,
+    /// LU factorizations so far.
+    pub factorizations: usize,
+    /// Newton iterations of the BDF steps so far.
+    pub newton_iterations: usize,
 }
 
 /// Hooks of the time loop: output writers and progress bars.
@@ -280,8 +112,8 @@ pub struct Outcome {
     pub residual: f64,
     pub steps: usize,
     pub wall_seconds: f64,
-    pub work: Work,
-    pub lu_factorizations: usize,
+    /// Counts and times of the pieces of the time loop.
+    pub profile: Profile,
     /// `None` when steady state was reached.
     pub failure: Option<Failure>,
 }
@@ -326,30 +158,24 @@ pub fn integrate(
         .collect();
     // a start that is already unphysical (e.g. a bed that does not fit below the packing
     // limit) fails here with its cause, not as Newton failures of the first step
+    let recorder = Recorder::default();
+    let fail = |y: Vec<f64>, time: f64, residual: f64, f: Failure| Outcome {
+        y,
+        time,
+        residual,
+        steps: 0,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        profile: recorder.get(),
+        failure: Some(f),
+    };
     if let Some(f) = check_state(model, &y0, t0) {
-        return Outcome {
-            y: y0,
-            time: t0,
-            residual: f64::NAN,
-            steps: 0,
-            wall_seconds: start.elapsed().as_secs_f64(),
-            work: Work::default(),
-            lu_factorizations: 0,
-            failure: Some(f),
-        };
+        return fail(y0, t0, f64::NAN, f);
     }
-    let eqn = Equations::new(model.clone(), y0.clone());
-    let fail =
-        |y: Vec<f64>, time: f64, residual: f64, steps: usize, f: Failure, w: Work, lu| Outcome {
-            y,
-            time,
-            residual,
-            steps,
-            wall_seconds: start.elapsed().as_secs_f64(),
-            work: w,
-            lu_factorizations: lu,
-            failure: Some(f),
-        };
+    let eqn = OdeSystem::new(model.clone(), y0.clone(), recorder.clone());
+    let solver_failure = |e: diffsol::error::DiffsolError| Failure::Solver {
+        time: t0,
+        message: e.to_string(),
+    };
     let mut problem = match OdeBuilder::<M>::new()
         .t0(t0)
         .h0(1e-3)
@@ -358,66 +184,31 @@ pub fn integrate(
         .build_from_eqn(eqn)
     {
         Ok(p) => p,
-        Err(e) => {
-            return fail(
-                y0,
-                t0,
-                f64::NAN,
-                0,
-                Failure::Solver {
-                    time: t0,
-                    message: e.to_string(),
-                },
-                Work::default(),
-                0,
-            );
-        }
+        Err(e) => return fail(y0, t0, f64::NAN, solver_failure(e)),
     };
     problem.ode_options.max_number_timesteps = usize::MAX;
     problem.ode_options.min_timestep = 1e-12;
     problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
-    let mut solver = match problem.bdf::<SupernodalLu>() {
+    let linear_solver = SupernodalLu::recording(recorder.clone());
+    let built = problem.bdf_state::<SupernodalLu>().and_then(|state| {
+        diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(&problem, state, linear_solver)
+    });
+    let mut solver = match built {
         Ok(s) => s,
-        Err(e) => {
-            return fail(
-                y0,
-                t0,
-                f64::NAN,
-                0,
-                Failure::Solver {
-                    time: t0,
-                    message: e.to_string(),
-                },
-                Work::default(),
-                0,
-            );
-        }
+        Err(e) => return fail(y0, t0, f64::NAN, solver_failure(e)),
     };
     let mut dy = vec![0.0; y0.len()];
     model.rhs(&y0, &mut dy);
     let mut residual = model.scaled_residual(&y0, &dy);
     let mut next_snapshot = t0;
-    let profile = std::env::var_os("VIBROBED_PROFILE").is_some();
-    let (mut step_nanos, mut observer_nanos) = (0u128, 0u128);
     let mut steps = 0;
-    let lu = |s: &diffsol::Bdf<'_, Equations, SupernodalLu>| {
-        s.get_statistics().number_of_linear_solver_setups
-    };
     let initial = if observer.snapshot_initial_state() {
         observer.snapshot(t0, &y0)
     } else {
         Ok(())
     };
     if let Err(e) = initial {
-        return fail(
-            y0,
-            t0,
-            residual,
-            0,
-            Failure::Observer(e.to_string()),
-            Work::default(),
-            0,
-        );
+        return fail(y0, t0, residual, Failure::Observer(e.to_string()));
     }
     next_snapshot += settings.snapshot_every;
     // every exit of the time loop: the state to report, its time and residual, and why
@@ -440,18 +231,7 @@ pub fn integrate(
         }
         let step_start = Instant::now();
         let stepped = solver.step();
-        step_nanos += step_start.elapsed().as_nanos();
-        if profile {
-            let st = solver.get_statistics();
-            eprintln!(
-                "profile: step {} t {:.4e} h {:.3e} LUs {} Newton iterations {}",
-                steps + 1,
-                solver.state().t,
-                solver.state().h,
-                st.number_of_linear_solver_setups,
-                st.number_of_nonlinear_solver_iterations
-            );
-        }
+        recorder.timed(step_start, |p, s| p.step_seconds += s);
         if let Err(e) = stepped {
             let f = Failure::Solver {
                 time: t_now,
@@ -506,37 +286,25 @@ pub fn integrate(
             residual,
             steps,
             wall_seconds: start.elapsed().as_secs_f64(),
+            factorizations: recorder.get().factorizations,
+            newton_iterations: solver
+                .get_statistics()
+                .number_of_nonlinear_solver_iterations,
         };
         let observer_start = Instant::now();
         let observed = observer.step(&info, &y);
-        observer_nanos += observer_start.elapsed().as_nanos();
+        recorder.timed(observer_start, |p, s| p.observer_seconds += s);
         if let Err(e) = observed {
             break (y, time, residual, Some(Failure::Observer(e.to_string())));
         }
     };
-    if profile {
-        use crate::solver::linear_solver::{FACTOR_NANOS, SOLVE_NANOS, SOLVES};
-        let secs = |c: &AtomicU64| c.load(Relaxed) as f64 * 1e-9;
-        eprintln!(
-            "profile: wall {:.2} s, BDF steps {:.2} s (Jacobians {:.2} s, LU factorizations {:.2} s, {} solves {:.2} s; process totals), observer {:.2} s, {} rhs evaluations",
-            start.elapsed().as_secs_f64(),
-            step_nanos as f64 * 1e-9,
-            secs(&JACOBIAN_NANOS),
-            secs(&FACTOR_NANOS),
-            SOLVES.load(Relaxed),
-            secs(&SOLVE_NANOS),
-            observer_nanos as f64 * 1e-9,
-            problem.eqn.work().rhs_evaluations
-        );
-    }
     Outcome {
         y: y_end,
         time: t_end,
         residual,
         steps,
         wall_seconds: start.elapsed().as_secs_f64(),
-        work: problem.eqn.work(),
-        lu_factorizations: lu(&solver),
+        profile: recorder.get(),
         failure,
     }
 }

@@ -3,4 +3,6 @@
 pub mod linear_solver;
 pub mod march;
 pub mod newton;
+pub mod profile;
 pub mod steady;
+pub mod system;

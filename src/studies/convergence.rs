@@ -75,8 +75,8 @@ fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
         unknowns: g.unknowns(),
         converged: out.converged(),
         steps: out.steps,
-        jacobians: out.work.jacobian_evaluations,
-        factorizations: out.lu_factorizations,
+        jacobians: out.profile.jacobians,
+        factorizations: out.profile.factorizations,
         wall_seconds: wall,
         peak_heap_mib,
         eye_r: r.eye_r,
@@ -137,8 +137,8 @@ fn scalars(p: &Point) -> [f64; 4] {
     [p.eye_r, p.eye_z, p.omega, p.max_speed]
 }
 
-/// Run the grids (at the case's rtol) and the tolerances (at the finest grid but one).
-pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) -> Result<Study> {
+/// Check that `grids` can make a study: at least two, each twice as fine as the one before.
+pub fn check_grids(grids: &[(usize, usize)]) -> Result<()> {
     if grids.len() < 2 {
         bail!("--grids: at least two grids are needed for an error estimate");
     }
@@ -153,6 +153,12 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
             );
         }
     }
+    Ok(())
+}
+
+/// Run the grids (at the case's rtol) and the tolerances (at the finest grid but one).
+pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) -> Result<Study> {
+    check_grids(grids)?;
     let base = grids[grids.len().saturating_sub(2)];
     let mut specs: Vec<(usize, usize, f64)> =
         grids.iter().map(|&(r, z)| (r, z, case.run.rtol)).collect();

@@ -8,7 +8,7 @@
 //! predecessor did not converge starts from the case's own initial state.
 
 use crate::model::case::Case;
-use crate::run::{Method, RunError, RunOptions, run};
+use crate::run::{RunError, RunOptions, run};
 use anyhow::anyhow;
 use hdf5::types::VarLenUnicode;
 use rayon::prelude::*;
@@ -241,10 +241,8 @@ fn run_point(point: &Point, from: Option<&Path>, opts: &SweepOptions) -> PointRe
     let result = run(
         &case,
         &RunOptions {
-            output: point.file.clone(),
             force: opts.force,
-            quiet: true,
-            method: Method::Bdf,
+            ..RunOptions::new(point.file.clone())
         },
     );
     let base = PointResult {
