@@ -47,7 +47,7 @@ pub struct Case {
     #[serde(default)]
     pub grid: GridOptions,
     #[serde(default)]
-    pub run: RunOptions,
+    pub run: RunSection,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -150,9 +150,10 @@ impl Default for GridOptions {
     }
 }
 
+/// The `[run]` table of a case file: how the run is integrated and when it stops.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunOptions {
+pub struct RunSection {
     /// Simulated time at which a run that has not reached steady state stops (default 1e7).
     #[serde(default = "default_t_end")]
     pub t_end: f64,
@@ -208,7 +209,7 @@ fn default_rtol() -> f64 {
     1e-5
 }
 
-impl Default for RunOptions {
+impl Default for RunSection {
     fn default() -> Self {
         Self {
             t_end: default_t_end(),

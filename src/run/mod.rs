@@ -2,21 +2,22 @@
 //! and progress bar hung on it as an observer, and the steady state written at the end.
 
 pub mod initial;
+mod observer;
+
+pub use observer::INTERRUPT;
+use observer::{Interruptible, RunObserver, progress_bar};
 
 use crate::diagnostics::{
     CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
     roll_drift,
 };
 use crate::discretization::balances::Model;
-use crate::discretization::grid::Grid;
+use crate::discretization::grid::{Dir, Grid};
 use crate::model::case::{Case, Initial};
 use crate::output::{Estimate, Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
-use crate::solver::march::{Observer, Outcome, Settings, Silent, StepInfo, integrate};
+use crate::solver::march::{Outcome, Settings, Silent, integrate};
 use anyhow::{Context, Result, anyhow, bail};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Where and how a run writes.
 #[derive(Clone, Debug)]
@@ -154,108 +155,20 @@ pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
 /// Inverse of [`field_set`]: the state vector from stored fields.
 pub fn state_from_fields(g: &Grid, f: &crate::diagnostics::FieldSet) -> Vec<f64> {
     let mut y = vec![0.0; g.unknowns()];
-    for j in 0..g.nz {
-        for i in 0..g.nr {
-            y[g.n_index(j, i)] = f.eta[[j, i]] * 6.0 / std::f64::consts::PI;
-            y[g.t_index(j, i)] = f.temperature[[j, i]];
-        }
-        for fr in 1..g.nr {
-            y[g.u_r_face_index(j, fr)] = f.u_r_faces[[j, fr]];
-        }
+    for (j, i) in g.cell_positions() {
+        y[g.n_index(j, i)] = f.eta[[j, i]] * 6.0 / std::f64::consts::PI;
+        y[g.t_index(j, i)] = f.temperature[[j, i]];
     }
-    for gz in 1..g.nz {
-        for i in 0..g.nr {
-            y[g.u_z_face_index(gz, i)] = f.u_z_faces[[gz, i]];
+    for d in Dir::BOTH {
+        let faces = match d {
+            Dir::R => &f.u_r_faces,
+            Dir::Z => &f.u_z_faces,
+        };
+        for (j, i) in g.interior_faces(d) {
+            y[g.velocity_index(d, j, i)] = faces[[j, i]];
         }
     }
     y
-}
-
-/// Set by the Ctrl-C handler of the command line: the run stops after its current step,
-/// writes its state and marks the file not converged.
-pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
-
-/// Writes the series and snapshots, and draws the progress bar.
-struct RunObserver<'a> {
-    model: &'a Model,
-    writer: &'a mut Writer,
-    bar: ProgressBar,
-    log_start: Option<f64>,
-    log_tol: f64,
-    resumed: bool,
-    /// The time loop runs on one radial column; states are broadcast to the full grid.
-    reduced: bool,
-    /// Trace every step on stderr (`--profile`).
-    trace: bool,
-}
-
-impl RunObserver<'_> {
-    fn full<'y>(&self, y: &'y [f64]) -> std::borrow::Cow<'y, [f64]> {
-        if self.reduced {
-            std::borrow::Cow::Owned(initial::broadcast_column(y, &self.model.grid))
-        } else {
-            std::borrow::Cow::Borrowed(y)
-        }
-    }
-}
-
-const BAR_LENGTH: u64 = 1000;
-
-impl Observer for RunObserver<'_> {
-    fn step(&mut self, info: &StepInfo, y: &[f64]) -> Result<()> {
-        let y = &*self.full(y);
-        self.writer
-            .append_series(&series_row(self.model, info.time, info.residual, y))?;
-        // progress: log10 of the residual, from the first one toward the tolerance
-        let lr = info.residual.max(1e-300).log10();
-        let start = *self.log_start.get_or_insert(lr.max(self.log_tol + 1.0));
-        let frac = ((start - lr) / (start - self.log_tol)).clamp(0.0, 1.0);
-        self.bar.set_position((frac * BAR_LENGTH as f64) as u64);
-        self.bar.set_message(format!(
-            "t {:.4e}  dt {:.2e}  residual {:.2e}  steps {}",
-            info.time, info.step_size, info.residual, info.steps
-        ));
-        if self.trace {
-            self.bar.suspend(|| {
-                eprintln!(
-                    "profile: step {} t {:.4e} h {:.3e} LUs {} Newton iterations {}",
-                    info.steps,
-                    info.time,
-                    info.step_size,
-                    info.factorizations,
-                    info.newton_iterations
-                )
-            });
-        }
-        Ok(())
-    }
-    fn snapshot_initial_state(&self) -> bool {
-        !self.resumed
-    }
-    fn interrupted(&self) -> bool {
-        INTERRUPT.load(Ordering::Relaxed)
-    }
-    fn snapshot(&mut self, time: f64, y: &[f64]) -> Result<()> {
-        let y = &*self.full(y);
-        self.writer
-            .write_snapshot(time, &field_set(self.model, y))?;
-        Ok(())
-    }
-}
-
-fn progress_bar(quiet: bool, tol: f64) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::with_draw_target(Some(BAR_LENGTH), ProgressDrawTarget::hidden());
-    }
-    let bar = ProgressBar::new(BAR_LENGTH);
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{elapsed_precise}} [{{bar:30}}] residual to {tol:.0e} (log)  {{msg}}"
-        ))
-        .expect("template")
-        .progress_chars("=> "),
-    );
-    bar
 }
 
 /// Why a run could not be done: bad input (nothing was written) or a failure at run time.
@@ -445,14 +358,14 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
     let mut fields = stored.fields;
     // a snapshot stores cell-centred velocities only: rebuild the face values from them
     if fields.u_r_faces.iter().all(|&v| v == 0.0) && fields.u_r.iter().any(|&v| v != 0.0) {
-        for j in 0..g.nz {
-            for f in 1..g.nr {
-                fields.u_r_faces[[j, f]] = 0.5 * (fields.u_r[[j, f - 1]] + fields.u_r[[j, f]]);
-            }
-        }
-        for gz in 1..g.nz {
-            for i in 0..g.nr {
-                fields.u_z_faces[[gz, i]] = 0.5 * (fields.u_z[[gz - 1, i]] + fields.u_z[[gz, i]]);
+        for d in Dir::BOTH {
+            let (centres, faces) = match d {
+                Dir::R => (&fields.u_r, &mut fields.u_r_faces),
+                Dir::Z => (&fields.u_z, &mut fields.u_z_faces),
+            };
+            for (j, i) in g.interior_faces(d) {
+                let (jd, id) = d.down(j, i);
+                faces[[j, i]] = 0.5 * (centres[[jd, id]] + centres[[j, i]]);
             }
         }
     }
@@ -510,14 +423,6 @@ fn march(
     // the whole run, initial column included
     outcome.wall_seconds = start.elapsed().as_secs_f64();
     finish(case, model, writer, outcome, reduced)
-}
-
-/// No output, but Ctrl-C stops it.
-struct Interruptible;
-impl Observer for Interruptible {
-    fn interrupted(&self) -> bool {
-        INTERRUPT.load(Ordering::Relaxed)
-    }
 }
 
 /// `run.error_estimate`: solve the case again, from its own initial state and in memory, on
