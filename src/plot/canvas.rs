@@ -1,0 +1,411 @@
+//! The drawing framework shared by all figures: the embedded font, colours, the PNG writing
+//! (to a temporary file, renamed into place), titles, charts, meshes, lines and legends.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{FontStyle, register_font};
+
+use super::axis::{Axis, tick_label};
+
+/// Why a plot could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The data cannot be plotted (empty, all NaN, mismatched lengths, ...).
+    #[error("cannot plot {}: {what}", .path.display())]
+    Input { path: PathBuf, what: String },
+    /// plotters failed while drawing or encoding the PNG.
+    #[error("drawing {} failed: {message}", .path.display())]
+    Draw { path: PathBuf, message: String },
+    /// The finished PNG could not be moved into place.
+    #[error("cannot write {}: {source}", .path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+const FONT: &str = "sans-serif";
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+const TITLE_SIZE: f64 = 28.0;
+pub(super) const DESC_SIZE: f64 = 22.0;
+pub(super) const LABEL_SIZE: f64 = 18.0;
+pub(super) const LEGEND_SIZE: f64 = 18.0;
+
+/// Registers the embedded font as "sans-serif", once per process.
+fn ensure_font() -> Result<(), String> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    if *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()) {
+        Ok(())
+    } else {
+        Err("the embedded font assets/DejaVuSans.ttf could not be parsed".into())
+    }
+}
+
+pub(super) fn font(size: f64) -> TextStyle<'static> {
+    TextStyle::from((FONT, size).into_font())
+}
+
+/// Distinct line colours (Tableau 10).
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+pub(super) fn palette(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
+pub(super) const MISSING: RGBColor = RGBColor(200, 200, 200);
+pub(super) const NOT_CONVERGED: RGBColor = RGBColor(150, 150, 150);
+
+/// The colour map of field maps, `f` in [0, 1].
+pub(super) fn viridis(f: f64) -> RGBColor {
+    ViridisRGB::get_color(f.clamp(0.0, 1.0))
+}
+
+/// Splits a polyline at missing points (None) into runs of present ones.
+pub(super) fn segments<T>(points: impl IntoIterator<Item = Option<T>>) -> Vec<Vec<T>> {
+    let mut out = vec![];
+    let mut run = vec![];
+    for p in points {
+        match p {
+            Some(p) => run.push(p),
+            None => {
+                if !run.is_empty() {
+                    out.push(std::mem::take(&mut run));
+                }
+            }
+        }
+    }
+    if !run.is_empty() {
+        out.push(run);
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------------
+
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(super) type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<Axis, Axis>>;
+pub(super) type DrawResult<T = ()> = Result<T, Box<dyn std::error::Error>>;
+
+pub(super) fn input_error(path: &Path, what: impl Into<String>) -> PlotError {
+    PlotError::Input {
+        path: path.to_path_buf(),
+        what: what.into(),
+    }
+}
+
+/// The temporary file a PNG is drawn to: in the same directory (so the rename is atomic),
+/// hidden, unique to this process and call, and ending in `.png` (plotters picks the format
+/// from the extension).
+fn temp_path(path: &Path) -> PathBuf {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "plot".into());
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{stem}.{}-{call}.tmp.png", std::process::id()))
+}
+
+/// Draws a `size` PNG with `draw` to a temporary file and renames it to `path`.
+pub(super) fn render<T>(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Area) -> DrawResult<T>,
+) -> Result<T, PlotError> {
+    let is_png = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        return Err(input_error(path, "the file name must end in .png"));
+    }
+    ensure_font().map_err(|message| PlotError::Draw {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    let tmp = temp_path(path);
+    let drawn = (|| -> DrawResult<T> {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        let out = draw(&root)?;
+        root.present()?;
+        Ok(out)
+    })();
+    match drawn {
+        Ok(out) => std::fs::rename(&tmp, path).map(|()| out).map_err(|source| {
+            let _ = std::fs::remove_file(&tmp);
+            PlotError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
+        }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(PlotError::Draw {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })
+        }
+    }
+}
+
+/// Draws `text` centred at the top of `area`, shrinking the font until it fits.
+pub(super) fn draw_title(area: &Area, text: &str, top: i32) -> DrawResult {
+    if text.is_empty() {
+        return Ok(());
+    }
+    let (w, _) = area.dim_in_pixel();
+    let mut size = TITLE_SIZE;
+    loop {
+        let style = font(size).pos(Pos::new(HPos::Center, VPos::Top));
+        let (tw, _) = area.estimate_text_size(text, &style)?;
+        if tw + 20 <= w || size <= 14.0 {
+            area.draw_text(text, &style, (w as i32 / 2, top))?;
+            return Ok(());
+        }
+        size -= 1.0;
+    }
+}
+
+/// Axis lines, grid, tick labels and axis names in the module's style.
+pub(super) fn draw_mesh(chart: &mut Chart, x_desc: &str, y_desc: &str) -> DrawResult {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(font(LABEL_SIZE))
+        .axis_desc_style(font(DESC_SIZE))
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
+        .x_labels(7)
+        .y_labels(8)
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(BLACK.mix(0.04))
+        .axis_style(BLACK.stroke_width(1))
+        .draw()?;
+    Ok(())
+}
+
+pub(super) fn draw_legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+) -> DrawResult {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .margin(12)
+        .label_font(font(LEGEND_SIZE))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .draw()?;
+    Ok(())
+}
+
+/// Where the data lie in a chart, to put the legend in the emptiest corner.
+pub(super) struct Occupancy {
+    x: Axis,
+    y: Axis,
+    /// Positions as fractions of the axes.
+    pts: Vec<(f64, f64)>,
+}
+
+impl Occupancy {
+    pub(super) fn new(x: Axis, y: Axis) -> Self {
+        Occupancy { x, y, pts: vec![] }
+    }
+
+    pub(super) fn add_point(&mut self, p: (f64, f64)) {
+        self.pts.push((self.x.frac(p.0), self.y.frac(p.1)));
+    }
+
+    /// A polyline, sampled densely enough that long straight segments count too.
+    pub(super) fn add_polyline(&mut self, pts: &[(f64, f64)]) {
+        if let Some(first) = pts.first() {
+            self.add_point(*first);
+        }
+        for w in pts.windows(2) {
+            let (a, b) = (
+                (self.x.frac(w[0].0), self.y.frac(w[0].1)),
+                (self.x.frac(w[1].0), self.y.frac(w[1].1)),
+            );
+            let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 0.02)
+                .ceil()
+                .clamp(1.0, 100.0) as usize;
+            for k in 1..=steps {
+                let f = k as f64 / steps as f64;
+                self.pts
+                    .push((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)));
+            }
+        }
+    }
+
+    /// The corner with the fewest data under a legend of `entries` lines (upper right on ties).
+    pub(super) fn corner(&self, entries: usize) -> SeriesLabelPosition {
+        let w = 0.42;
+        let h = (0.075 * entries as f64 + 0.06).min(0.7);
+        let corners = [
+            (SeriesLabelPosition::UpperRight, true, true),
+            (SeriesLabelPosition::UpperLeft, false, true),
+            (SeriesLabelPosition::LowerRight, true, false),
+            (SeriesLabelPosition::LowerLeft, false, false),
+        ];
+        let count = |right: bool, upper: bool| {
+            self.pts
+                .iter()
+                .filter(|(x, y)| {
+                    (if right { *x > 1.0 - w } else { *x < w })
+                        && (if upper { *y > 1.0 - h } else { *y < h })
+                })
+                .count()
+        };
+        let mut best = (SeriesLabelPosition::UpperRight, usize::MAX);
+        for (pos, right, upper) in corners {
+            let c = count(right, upper);
+            if c < best.1 {
+                best = (pos, c);
+            }
+        }
+        best.0
+    }
+}
+
+pub(super) fn line_style(c: RGBColor) -> ShapeStyle {
+    c.stroke_width(2)
+}
+
+/// A chart on `area` with the module's margins and label areas.
+pub(super) fn chart_on<'a, 'b>(
+    area: &'a Area<'b>,
+    x: Axis,
+    y: Axis,
+    caption: Option<&str>,
+) -> DrawResult<Chart<'a, 'b>> {
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_top(12)
+        .margin_right(24)
+        .margin_left(8)
+        .margin_bottom(8)
+        .x_label_area_size(62)
+        .y_label_area_size(88);
+    if let Some(caption) = caption {
+        builder.caption(caption, font(DESC_SIZE));
+    }
+    Ok(builder.build_cartesian_2d(x, y)?)
+}
+
+/// A line with a legend entry, split at missing points.
+pub(super) fn draw_line(
+    chart: &mut Chart,
+    occupied: &mut Occupancy,
+    points: impl IntoIterator<Item = Option<(f64, f64)>>,
+    style: ShapeStyle,
+    label: Option<&str>,
+) -> DrawResult {
+    let segs = segments(points);
+    for seg in &segs {
+        occupied.add_polyline(seg);
+    }
+    let annotated = chart.draw_series(segs.into_iter().map(|s| PathElement::new(s, style)))?;
+    if let Some(label) = label {
+        annotated
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    }
+    Ok(())
+}
+
+pub(super) fn dashed_line(
+    chart: &mut Chart,
+    from: (f64, f64),
+    to: (f64, f64),
+    style: ShapeStyle,
+    label: &str,
+) -> DrawResult {
+    chart
+        .draw_series(DashedLineSeries::new(vec![from, to], 9, 6, style))?
+        .label(label)
+        .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 4, style));
+    Ok(())
+}
+
+/// Height of the title band above a figure's panels.
+pub(super) const PANEL_TOP: u32 = 56;
+
+pub(super) fn check_box(path: &Path, radius: f64, height: f64) -> Result<(), PlotError> {
+    if !(radius.is_finite() && radius > 0.0 && height.is_finite() && height > 0.0) {
+        return Err(input_error(
+            path,
+            format!("the box must have a positive radius and height, not {radius} x {height}"),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::field_map::field_map;
+    use super::super::testing::{Out, bed, field, map};
+    use super::*;
+
+    #[test]
+    fn png_is_written_atomically_and_only_as_png() {
+        let out = Out::new("atomic");
+        let b = bed(4, 8);
+        let f = field(&b, |r, z| r * z);
+        let path = out.path("map.png");
+        field_map(&path, &map(&b, &f, "t")).unwrap();
+        let names: Vec<_> = std::fs::read_dir(&out.dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names, vec!["map.png".to_string()]);
+        let tmp = temp_path(&path);
+        assert_eq!(tmp.parent(), path.parent());
+        let name = tmp.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            name.starts_with(".map.") && name.ends_with(".tmp.png"),
+            "{name}"
+        );
+        assert_ne!(
+            temp_path(&path),
+            tmp,
+            "each call has its own temporary file"
+        );
+
+        let err = field_map(&out.path("map.jpg"), &map(&b, &f, "t")).unwrap_err();
+        assert!(err.to_string().contains(".png"), "{err}");
+        // A directory that does not exist is an error, not a panic.
+        let missing = out.path("no/such/dir/map.png");
+        let err = field_map(&missing, &map(&b, &f, "t")).unwrap_err();
+        assert!(err.to_string().contains("no/such/dir"), "{err}");
+    }
+
+    #[test]
+    fn missing_points_split_lines() {
+        let pts = [Some(1), None, Some(2), Some(3), None, None];
+        assert_eq!(segments(pts), vec![vec![1], vec![2, 3]]);
+        assert!(segments([None::<i32>, None]).is_empty());
+    }
+}

@@ -1,0 +1,433 @@
+//! The start-up of the roll: Omega*(t), the eye's path in the box, and extra series.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::axis::{Axis, fmt_num, positive_ratio};
+use super::canvas::{
+    Area, Occupancy, PANEL_TOP, PlotError, chart_on, check_box, dashed_line, draw_legend,
+    draw_line, draw_mesh, draw_title, input_error, line_style, palette, render, segments, viridis,
+};
+
+/// The start-up of the roll: Omega*(t), the eye's path, and optional extra series.
+pub struct Startup<'a> {
+    pub title: String,
+    pub time: &'a [f64],
+    /// Omega* at each time; NaN means "no roll yet".
+    pub omega: &'a [f64],
+    pub eye_r: &'a [f64],
+    pub eye_z: &'a [f64],
+    /// Extent of the box, for the eye's path.
+    pub radius: f64,
+    pub height: f64,
+    /// Drawn as a vertical dashed line.
+    pub formation_time: Option<f64>,
+    /// 90 % of it is drawn as a horizontal dashed line.
+    pub steady_omega: Option<f64>,
+    /// Extra series against time, e.g. ("η_wall - η_axis at z* = 1", values); a third panel.
+    pub extra: Vec<(String, &'a [f64])>,
+}
+
+const TIME_DESC: &str = "time t* = t √(g / d)";
+const STARTUP_WIDTH: u32 = 1200;
+const STARTUP_LEFT: u32 = 740;
+
+fn startup_size(with_extra: bool) -> (u32, u32) {
+    (STARTUP_WIDTH, if with_extra { 960 } else { 680 })
+}
+
+/// The box's chart within `area`: physical aspect, centred.
+fn box_area<'b>(area: &Area<'b>, radius: f64, height: f64, caption_h: u32) -> Area<'b> {
+    let (w, h) = area.dim_in_pixel();
+    // Label areas and margins of chart_on: 88 + 8 + 24 across, 62 + 12 + 8 down.
+    let avail_w = f64::from(w.saturating_sub(88 + 8 + 24 + 10));
+    let avail_h = f64::from(h.saturating_sub(62 + 12 + 8 + caption_h + 10));
+    let s = (avail_w / radius).min(avail_h / height);
+    let pw = (s * radius).round().max(40.0) as u32;
+    let ph = (s * height).round().max(40.0) as u32;
+    let cw = pw + 88 + 8 + 24;
+    let ch = ph + 62 + 12 + 8 + caption_h;
+    area.clone().shrink(
+        ((w.saturating_sub(cw)) / 2, (h.saturating_sub(ch)) / 2),
+        (cw, ch),
+    )
+}
+
+/// Writes the start-up of the roll: Omega*(t), the eye's path in the box, and the extra series.
+pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
+    let n = s.time.len();
+    if n == 0 {
+        return Err(input_error(path, "startup: time is empty"));
+    }
+    let mut series = vec![("omega", s.omega), ("eye_r", s.eye_r), ("eye_z", s.eye_z)];
+    series.extend(s.extra.iter().map(|(name, v)| (name.as_str(), *v)));
+    for (name, v) in &series {
+        if v.len() != n {
+            return Err(input_error(
+                path,
+                format!(
+                    "startup: series '{name}' has {} values but time has {n}",
+                    v.len()
+                ),
+            ));
+        }
+    }
+    check_box(path, s.radius, s.height)?;
+    // Log time if the positive times span more than two decades; t <= 0 is then left out.
+    let log_time = positive_ratio(s.time.iter().copied()) > 100.0;
+    let t_ok = |t: f64| t.is_finite() && (!log_time || t > 0.0);
+    let usable = |v: &[f64]| v.iter().zip(s.time).any(|(v, t)| v.is_finite() && t_ok(*t));
+    for (name, v) in &series {
+        if !usable(v) {
+            return Err(input_error(
+                path,
+                format!("startup: series '{name}' has no finite values"),
+            ));
+        }
+    }
+    let t_axis = Axis::fit(s.time.iter().copied().filter(|t| t_ok(*t)), log_time, false)
+        .ok_or_else(|| input_error(path, "startup: time has no usable values"))?;
+    let t_axis = if log_time {
+        t_axis
+    } else {
+        // Linear time starts at the first time, without a margin.
+        let lo = s
+            .time
+            .iter()
+            .copied()
+            .filter(|t| t.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        Axis { lo, ..t_axis }
+    };
+    let target = s.steady_omega.filter(|w| w.is_finite()).map(|w| 0.9 * w);
+    let omega_axis = Axis::fit(
+        s.omega
+            .iter()
+            .zip(s.time)
+            .filter(|(_, t)| t_ok(**t))
+            .map(|(w, _)| *w)
+            .chain(target),
+        false,
+        true,
+    )
+    .expect("checked above: finite omega");
+    let formation = s.formation_time.filter(|t| t_axis.contains(*t));
+    let extra_axis = if s.extra.is_empty() {
+        None
+    } else {
+        Axis::fit(
+            s.extra
+                .iter()
+                .flat_map(|(_, v)| v.iter().zip(s.time))
+                .filter(|(_, t)| t_ok(**t))
+                .map(|(v, _)| *v),
+            false,
+            false,
+        )
+    };
+    let size = startup_size(extra_axis.is_some());
+
+    render(path, size, |root| {
+        draw_title(root, &s.title, 14)?;
+        let body = root
+            .clone()
+            .shrink((0, PANEL_TOP as i32), (size.0, size.1 - PANEL_TOP));
+        let (left, right) = body.split_horizontally(STARTUP_LEFT);
+        let (omega_area, extra_area) = if extra_axis.is_some() {
+            let (a, b) = left.split_vertically((size.1 - PANEL_TOP) / 2);
+            (a, Some(b))
+        } else {
+            (left, None)
+        };
+
+        // Omega*(t).
+        let mut chart = chart_on(&omega_area, t_axis, omega_axis, None)?;
+        draw_mesh(&mut chart, TIME_DESC, "Ω* (angular velocity at the eye)")?;
+        let pts = s
+            .time
+            .iter()
+            .zip(s.omega)
+            .map(|(t, w)| (t_ok(*t) && w.is_finite()).then_some((*t, *w)));
+        let mut occupied = Occupancy::new(t_axis, omega_axis);
+        draw_line(
+            &mut chart,
+            &mut occupied,
+            pts,
+            line_style(palette(0)),
+            Some("Ω*"),
+        )?;
+        if let Some(tf) = formation {
+            dashed_line(
+                &mut chart,
+                (tf, omega_axis.lo),
+                (tf, omega_axis.hi),
+                line_style(palette(3)),
+                &format!("roll formed, t* = {}", fmt_num(tf)),
+            )?;
+        }
+        if let Some(w) = target {
+            dashed_line(
+                &mut chart,
+                (t_axis.lo, w),
+                (t_axis.hi, w),
+                line_style(palette(7)),
+                &format!("90% of steady Ω* = {}", fmt_num(w)),
+            )?;
+        }
+        let entries = 1 + usize::from(formation.is_some()) + usize::from(target.is_some());
+        draw_legend(&mut chart, occupied.corner(entries))?;
+
+        // Extra series.
+        if let (Some(area), Some(y_axis)) = (&extra_area, extra_axis) {
+            let mut chart = chart_on(area, t_axis, y_axis, None)?;
+            draw_mesh(&mut chart, TIME_DESC, "")?;
+            let mut occupied = Occupancy::new(t_axis, y_axis);
+            for (k, (label, v)) in s.extra.iter().enumerate() {
+                let pts = s
+                    .time
+                    .iter()
+                    .zip(*v)
+                    .map(|(t, v)| (t_ok(*t) && v.is_finite()).then_some((*t, *v)));
+                let style = line_style(palette(k + 1));
+                draw_line(&mut chart, &mut occupied, pts, style, Some(label))?;
+            }
+            draw_legend(&mut chart, occupied.corner(s.extra.len()))?;
+        }
+
+        // The eye's path, coloured by time.
+        let caption_h = 34;
+        let area = box_area(&right, s.radius, s.height, caption_h);
+        let mut chart = chart_on(
+            &area,
+            Axis::lin(0.0, s.radius),
+            Axis::lin(0.0, s.height),
+            Some("eye of the roll (dark: early, light: late)"),
+        )?;
+        draw_mesh(&mut chart, "r / d", "z / d")?;
+        let in_box = |r: f64, z: f64| {
+            r.is_finite()
+                && z.is_finite()
+                && (0.0..=s.radius).contains(&r)
+                && (0.0..=s.height).contains(&z)
+        };
+        let path_pts: Vec<Option<(f64, f64, f64)>> = (0..n)
+            .map(|k| {
+                let (t, r, z) = (s.time[k], s.eye_r[k], s.eye_z[k]);
+                (t_ok(t) && in_box(r, z)).then_some((t, r, z))
+            })
+            .collect();
+        let present: Vec<(f64, f64, f64)> = path_pts.iter().flatten().copied().collect();
+        // Colour by time from the eye's first appearance (dark) to its last (light; the
+        // palest yellow is left out, it would not show on white).
+        let (f0, f1) = match (present.first(), present.last()) {
+            (Some(a), Some(b)) => (t_axis.frac(a.0), t_axis.frac(b.0)),
+            _ => (0.0, 1.0),
+        };
+        let colour_of = |t: f64| {
+            let f = if f1 > f0 {
+                (t_axis.frac(t) - f0) / (f1 - f0)
+            } else {
+                1.0
+            };
+            viridis(0.85 * f)
+        };
+        let mut occupied = Occupancy::new(Axis::lin(0.0, s.radius), Axis::lin(0.0, s.height));
+        for seg in segments(path_pts.iter().copied()) {
+            let rz: Vec<(f64, f64)> = seg.iter().map(|p| (p.1, p.2)).collect();
+            occupied.add_polyline(&rz);
+            chart.draw_series(seg.windows(2).map(|w| {
+                PathElement::new(
+                    vec![(w[0].1, w[0].2), (w[1].1, w[1].2)],
+                    colour_of(w[1].0).stroke_width(3),
+                )
+            }))?;
+        }
+        if let (Some(first), Some(last)) = (present.first(), present.last()) {
+            let start = BLACK.stroke_width(2);
+            chart
+                .draw_series(std::iter::once(Circle::new((first.1, first.2), 7, start)))?
+                .label(format!("start, t* = {}", fmt_num(first.0)))
+                .legend(move |(x, y)| Circle::new((x + 12, y), 7, start));
+            let end = palette(3).filled();
+            chart
+                .draw_series(std::iter::once(Circle::new((last.1, last.2), 7, end)))?
+                .label(format!("end, t* = {}", fmt_num(last.0)))
+                .legend(move |(x, y)| Circle::new((x + 12, y), 7, end));
+            draw_legend(&mut chart, occupied.corner(2))?;
+        }
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::{Out, dark_pixels, load};
+    use super::*;
+    use image::RgbImage;
+
+    fn startup_data() -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let time: Vec<f64> = (0..400).map(|k| 0.5 * 1.02f64.powi(k)).collect();
+        let omega = time
+            .iter()
+            .map(|t| {
+                if *t < 20.0 {
+                    f64::NAN
+                } else {
+                    0.02 * (1.0 - (-(t - 20.0) / 300.0).exp())
+                }
+            })
+            .collect();
+        let eye_r = time
+            .iter()
+            .map(|t| {
+                if *t < 20.0 {
+                    f64::NAN
+                } else {
+                    3.0 + 3.5 * (1.0 - (-t / 500.0).exp())
+                }
+            })
+            .collect();
+        let eye_z = time
+            .iter()
+            .map(|t| {
+                if *t < 20.0 {
+                    f64::NAN
+                } else {
+                    16.0 - 5.0 * (1.0 - (-t / 800.0).exp())
+                }
+            })
+            .collect();
+        (time, omega, eye_r, eye_z)
+    }
+
+    #[test]
+    fn startup_skips_missing_omega_and_adds_a_panel_for_extra_series() {
+        let out = Out::new("startup");
+        let (time, omega, eye_r, eye_z) = startup_data();
+        let contrast: Vec<f64> = time
+            .iter()
+            .map(|t| 0.1 * (1.0 - (-t / 200.0).exp()))
+            .collect();
+        let mut s = Startup {
+            title: "start-up".into(),
+            time: &time,
+            omega: &omega,
+            eye_r: &eye_r,
+            eye_z: &eye_z,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: Some(20.0),
+            steady_omega: Some(0.0199),
+            extra: vec![],
+        };
+        let path = out.path("startup.png");
+        startup(&path, &s).unwrap();
+        assert_eq!(load(&path).dimensions(), startup_size(false));
+        s.extra = vec![("η_wall - η_axis at z* = 1".into(), &contrast)];
+        let path = out.path("startup_extra.png");
+        startup(&path, &s).unwrap();
+        let img = load(&path);
+        assert_eq!(img.dimensions(), startup_size(true));
+        assert!(dark_pixels(&img, 0..1200, 0..40) > 100, "no title text");
+
+        // Linear time from t = 0 (a short run).
+        let lin: Vec<f64> = (0..100).map(|k| k as f64).collect();
+        let s_lin = Startup {
+            time: &lin,
+            omega: &omega[..100],
+            eye_r: &eye_r[..100],
+            eye_z: &eye_z[..100],
+            extra: vec![],
+            ..s
+        };
+        let s_lin = Startup {
+            omega: &omega[300..],
+            eye_r: &eye_r[300..],
+            eye_z: &eye_z[300..],
+            ..s_lin
+        };
+        startup(&out.path("startup_linear.png"), &s_lin).unwrap();
+
+        let nan = vec![f64::NAN; time.len()];
+        let none = Startup {
+            title: "x".into(),
+            time: &time,
+            omega: &nan,
+            eye_r: &eye_r,
+            eye_z: &eye_z,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: None,
+            steady_omega: None,
+            extra: vec![],
+        };
+        let err = startup(&out.path("none.png"), &none).unwrap_err();
+        assert!(err.to_string().contains("'omega'"), "{err}");
+        let short = Startup {
+            omega: &omega[..3],
+            ..none
+        };
+        let err = startup(&out.path("short.png"), &short).unwrap_err();
+        assert!(err.to_string().contains("'omega' has 3 values"), "{err}");
+    }
+
+    /// Pixels of exactly colour `c` (plotters' lines are not anti-aliased).
+    fn count_colour(img: &RgbImage, c: RGBColor) -> usize {
+        img.pixels().filter(|p| p.0 == [c.0, c.1, c.2]).count()
+    }
+
+    #[test]
+    fn missing_omega_is_a_gap_not_a_line_to_zero() {
+        let out = Out::new("startup_gap");
+        // A linear time axis (less than two decades), the NaN half on the left.
+        let time: Vec<f64> = (0..200).map(|k| f64::from(k) + 10.0).collect();
+        let mut omega = vec![f64::NAN; 200];
+        omega[100..].fill(1.0);
+        let eye: Vec<f64> = vec![5.0; 200];
+        let s = Startup {
+            title: "gap".into(),
+            time: &time,
+            omega: &omega,
+            eye_r: &eye,
+            eye_z: &eye,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: None,
+            steady_omega: None,
+            extra: vec![],
+        };
+        let path = out.path("gap.png");
+        startup(&path, &s).unwrap();
+        let gap = count_colour(&load(&path), palette(0));
+        // The same history with zeros instead of NaN: a line along the bottom and a step.
+        let mut zeros = omega.clone();
+        zeros[..100].fill(0.0);
+        let path = out.path("zeros.png");
+        startup(&path, &Startup { omega: &zeros, ..s }).unwrap();
+        let zero = count_colour(&load(&path), palette(0));
+        // The plot is ~620 px wide and the line 2 px thick: ~620 px of line for half of it.
+        assert!(gap > 400, "{gap} line pixels");
+        assert!(zero > gap + 800, "{zero} with zeros vs {gap} with NaN");
+    }
+
+    #[test]
+    fn log_time_leaves_out_t_zero() {
+        let out = Out::new("startup_t0");
+        let (mut time, omega, eye_r, eye_z) = startup_data();
+        time[0] = 0.0;
+        let s = Startup {
+            title: "t = 0 first".into(),
+            time: &time,
+            omega: &omega,
+            eye_r: &eye_r,
+            eye_z: &eye_z,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: Some(0.0),
+            steady_omega: None,
+            extra: vec![],
+        };
+        startup(&out.path("t0.png"), &s).unwrap();
+    }
+}

@@ -1,0 +1,93 @@
+//! Helpers of the plot tests: where their PNGs go, decoding them, and a bed to draw.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use image::RgbImage;
+use ndarray::Array2;
+
+use super::FieldMap;
+
+/// Where test PNGs go: `VIBROBED_PLOT_KEEP` (to look at them) or a temporary directory.
+pub(super) struct Out {
+    pub(super) dir: PathBuf,
+    _tmp: Option<tempfile::TempDir>,
+}
+
+impl Out {
+    pub(super) fn new(test: &str) -> Self {
+        match std::env::var_os("VIBROBED_PLOT_KEEP") {
+            Some(d) => {
+                let dir = PathBuf::from(d).join(test);
+                std::fs::create_dir_all(&dir).unwrap();
+                Out { dir, _tmp: None }
+            }
+            None => {
+                let tmp = tempfile::tempdir().unwrap();
+                Out {
+                    dir: tmp.path().to_path_buf(),
+                    _tmp: Some(tmp),
+                }
+            }
+        }
+    }
+    pub(super) fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+}
+
+pub(super) fn load(path: &Path) -> RgbImage {
+    image::open(path).unwrap().to_rgb8()
+}
+
+/// Pixels in rows `rows` and columns `cols` that are clearly darker than the background.
+pub(super) fn dark_pixels(img: &RgbImage, cols: Range<u32>, rows: Range<u32>) -> usize {
+    rows.flat_map(|y| cols.clone().map(move |x| (x, y)))
+        .filter(|(x, y)| {
+            let p = img.get_pixel(*x, *y).0;
+            p.iter().map(|c| u32::from(*c)).sum::<u32>() < 3 * 128
+        })
+        .count()
+}
+
+pub(super) struct Bed {
+    pub(super) r: Vec<f64>,
+    pub(super) z: Vec<f64>,
+    pub(super) radius: f64,
+    pub(super) height: f64,
+}
+
+pub(super) fn bed(nr: usize, nz: usize) -> Bed {
+    let (radius, height) = (12.5, 25.0);
+    let r = (0..nr)
+        .map(|i| (i as f64 + 0.5) * radius / nr as f64)
+        .collect();
+    let z = (0..nz)
+        .map(|j| (j as f64 + 0.5) * height / nz as f64)
+        .collect();
+    Bed {
+        r,
+        z,
+        radius,
+        height,
+    }
+}
+
+pub(super) fn field(b: &Bed, f: impl Fn(f64, f64) -> f64) -> Array2<f64> {
+    Array2::from_shape_fn((b.z.len(), b.r.len()), |(j, i)| f(b.r[i], b.z[j]))
+}
+
+pub(super) fn map<'a>(b: &'a Bed, colour: &'a Array2<f64>, title: &str) -> FieldMap<'a> {
+    FieldMap {
+        title: title.into(),
+        r: &b.r,
+        z: &b.z,
+        radius: b.radius,
+        height: b.height,
+        colour,
+        colour_label: "packing fraction η".into(),
+        log_colour: false,
+        velocity: None,
+        eye: None,
+    }
+}
