@@ -193,53 +193,57 @@ fn log_ticks(lo: f64, hi: f64, major: usize, light: bool) -> Vec<f64> {
     linear_ticks(lo, hi, major, light)
 }
 
-/// A compact tick label: no trailing zeros, exponent notation for very small or large values.
-pub(super) fn fmt_tick(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return if v.is_nan() { "NaN".into() } else { "0".into() };
-    }
-    let a = v.abs();
-    if !(1e-3..1e5).contains(&a) {
-        let e = a.log10().floor() as i32;
-        let m = v / 10f64.powi(e);
-        let m = trim_zeros(format!("{m:.2}"));
-        return if m == "1" {
-            format!("1e{e}")
-        } else if m == "-1" {
-            format!("-1e{e}")
-        } else {
-            format!("{m}e{e}")
-        };
-    }
-    let decimals = (5 - a.log10().floor() as i32).clamp(0, 8) as usize;
-    trim_zeros(format!("{v:.decimals$}"))
+/// How [`fmt_num`] writes a number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Num {
+    /// A tick label: up to 6 significant digits without trailing zeros ("0.6", "25", "1e-4"),
+    /// so that neighbouring ticks stay apart and float noise does not show.
+    Tick,
+    /// A measured value in a label: 3 significant digits, trailing zeros kept ("0.0199",
+    /// "3.40", "1.23e-4"), which is the precision of what is shown.
+    Value,
 }
 
-pub(super) fn trim_zeros(s: String) -> String {
+/// The one number formatter of the plots: fixed notation for magnitudes in [1e-3, 1e5),
+/// exponent notation (3 significant digits) outside, as `style` says.
+pub(super) fn fmt_num(v: f64, style: Num) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let (digits, trim) = match style {
+        Num::Tick => (6, true),
+        Num::Value => (3, false),
+    };
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.2e}");
+        return match s.split_once('e') {
+            Some((m, e)) if trim => format!("{}e{e}", trim_zeros(m)),
+            _ => s,
+        };
+    }
+    let decimals = (digits - 1 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if trim { trim_zeros(&s) } else { s }
+}
+
+/// `s` without the trailing zeros of its fraction (and without the point if nothing is left).
+fn trim_zeros(s: &str) -> String {
     if s.contains('.') {
         let t = s.trim_end_matches('0').trim_end_matches('.');
         if t == "-0" { "0".into() } else { t.into() }
     } else {
-        s
+        s.into()
     }
 }
 
-/// A number for a label, to 3 significant digits.
-pub(super) fn fmt_num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let a = v.abs();
-    if !(1e-3..1e5).contains(&a) {
-        return format!("{v:.2e}");
-    }
-    let decimals = (2 - a.log10().floor() as i32).clamp(0, 6) as usize;
-    format!("{v:.decimals$}")
-}
-
+/// [`fmt_num`] as plotters' tick label formatter.
 #[allow(clippy::ptr_arg)]
 pub(super) fn tick_label(v: &f64) -> String {
-    fmt_tick(*v)
+    fmt_num(*v, Num::Tick)
 }
 
 #[cfg(test)]
@@ -259,13 +263,17 @@ mod tests {
         // Less than a decade still gets ticks.
         assert!(log_ticks(2.1, 2.9, 8, false).len() >= 2);
         assert!(log_ticks(0.9, 8.0, 8, false).len() >= 3);
-        assert_eq!(fmt_tick(0.6000000000000001), "0.6");
-        assert_eq!(fmt_tick(25.0), "25");
-        assert_eq!(fmt_tick(1e-4), "1e-4");
-        assert_eq!(fmt_tick(2e5), "2e5");
-        assert_eq!(fmt_tick(0.001), "0.001");
-        assert_eq!(fmt_num(0.019908), "0.0199");
-        assert_eq!(fmt_num(412.3), "412");
+        assert_eq!(fmt_num(0.6000000000000001, Num::Tick), "0.6");
+        assert_eq!(fmt_num(25.0, Num::Tick), "25");
+        assert_eq!(fmt_num(1e-4, Num::Tick), "1e-4");
+        assert_eq!(fmt_num(2e5, Num::Tick), "2e5");
+        assert_eq!(fmt_num(0.001, Num::Tick), "0.001");
+        // A mantissa that rounds up to 10 moves to the next power of ten.
+        assert_eq!(fmt_num(9.9999e-5, Num::Tick), "1e-4");
+        assert_eq!(fmt_num(3.4, Num::Value), "3.40");
+        assert_eq!(fmt_num(1.234e-4, Num::Value), "1.23e-4");
+        assert_eq!(fmt_num(0.019908, Num::Value), "0.0199");
+        assert_eq!(fmt_num(412.3, Num::Value), "412");
         assert_eq!(positive_ratio([0.0, 2.0, f64::NAN, 50.0, -3.0]), 25.0);
         assert_eq!(positive_ratio([f64::NAN, 0.0]), 1.0);
     }

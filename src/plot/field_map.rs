@@ -9,7 +9,7 @@ use plotters::coord::ranged1d::{BoldPoints, Ranged};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::axis::{Axis, fmt_num, fmt_tick, tick_label};
+use super::axis::{Axis, Num, fmt_num, tick_label};
 use super::canvas::{
     Area, DESC_SIZE, DrawResult, LABEL_SIZE, MISSING, PlotError, check_box, draw_title, font,
     input_error, render, viridis,
@@ -300,7 +300,7 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
                 }
             }
             // The arrows' scale, on a line of its own under the axis name.
-            let note = format!("arrows: largest |u| = {} √(g d)", fmt_num(vmax));
+            let note = format!("arrows: largest |u| = {} √(g d)", fmt_num(vmax, Num::Value));
             root.draw_text(
                 &note,
                 &font(LABEL_SIZE).pos(Pos::new(HPos::Center, VPos::Bottom)),
@@ -320,7 +320,11 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
                 root.draw(&PathElement::new(vec![(ex - 15, ey), (ex + 15, ey)], style))?;
                 root.draw(&PathElement::new(vec![(ex, ey - 15), (ex, ey + 15)], style))?;
             }
-            let text = format!("eye ({}, {})", fmt_num(r), fmt_num(z));
+            let text = format!(
+                "eye ({}, {})",
+                fmt_num(r, Num::Value),
+                fmt_num(z, Num::Value)
+            );
             let style = font(LABEL_SIZE).color(&BLACK);
             let (tw, th) = root.estimate_text_size(&text, &style)?;
             let (tw, th) = (tw as i32, th as i32);
@@ -371,7 +375,7 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
                 vec![(bxr.end - 1, y), (bxr.end + 5, y)],
                 BLACK.stroke_width(1),
             ))?;
-            let text = fmt_tick(v);
+            let text = fmt_num(v, Num::Tick);
             widest = widest.max(root.estimate_text_size(&text, &tick_style)?.0 as i32);
             root.draw_text(&text, &tick_style, (bxr.end + 9, y))?;
         }

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::axis::{Axis, fmt_num, positive_ratio};
+use super::axis::{Axis, Num, fmt_num, positive_ratio};
 use super::canvas::{
     Area, Occupancy, PANEL_TOP, PlotError, chart_on, check_box, dashed_line, draw_legend,
     draw_line, draw_mesh, draw_title, input_error, line_style, palette, render, segments, viridis,
@@ -163,7 +163,7 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
                 (tf, omega_axis.lo),
                 (tf, omega_axis.hi),
                 line_style(palette(3)),
-                &format!("roll formed, t* = {}", fmt_num(tf)),
+                &format!("roll formed, t* = {}", fmt_num(tf, Num::Value)),
             )?;
         }
         if let Some(w) = target {
@@ -172,7 +172,7 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
                 (t_axis.lo, w),
                 (t_axis.hi, w),
                 line_style(palette(7)),
-                &format!("90% of steady Ω* = {}", fmt_num(w)),
+                &format!("90% of steady Ω* = {}", fmt_num(w, Num::Value)),
             )?;
         }
         let entries = 1 + usize::from(formation.is_some()) + usize::from(target.is_some());
@@ -247,12 +247,12 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
             let start = BLACK.stroke_width(2);
             chart
                 .draw_series(std::iter::once(Circle::new((first.1, first.2), 7, start)))?
-                .label(format!("start, t* = {}", fmt_num(first.0)))
+                .label(format!("start, t* = {}", fmt_num(first.0, Num::Value)))
                 .legend(move |(x, y)| Circle::new((x + 12, y), 7, start));
             let end = palette(3).filled();
             chart
                 .draw_series(std::iter::once(Circle::new((last.1, last.2), 7, end)))?
-                .label(format!("end, t* = {}", fmt_num(last.0)))
+                .label(format!("end, t* = {}", fmt_num(last.0, Num::Value)))
                 .legend(move |(x, y)| Circle::new((x + 12, y), 7, end));
             draw_legend(&mut chart, occupied.corner(2))?;
         }

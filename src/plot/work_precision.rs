@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::axis::{Axis, trim_zeros};
+use super::axis::{Axis, Num, fmt_num};
 use super::canvas::{
     LABEL_SIZE, LEGEND_SIZE, Occupancy, PANEL_TOP, PlotError, chart_on, draw_legend, draw_line,
     draw_mesh, draw_title, font, input_error, palette, render,
@@ -133,7 +133,7 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
                 style,
             ))?;
             let (x, y) = chart.backend_coord(&(x_axis.hi, tol));
-            let text = trim_zeros(format!("{:.3}", 100.0 * tol)) + "%";
+            let text = fmt_num(100.0 * tol, Num::Tick) + "%";
             root.draw_text(
                 &text,
                 &font(LEGEND_SIZE)
