@@ -47,16 +47,7 @@ impl Axis {
         log: bool,
         zero: bool,
     ) -> Option<Self> {
-        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in values {
-            if v.is_finite() && (!log || v > 0.0) {
-                min = min.min(v);
-                max = max.max(v);
-            }
-        }
-        if min > max {
-            return None;
-        }
+        let (mut min, mut max) = extent(values, log)?;
         if log {
             let (a, b) = (min.log10(), max.log10());
             let pad = if b - a < 1e-9 { 0.15 } else { 0.04 * (b - a) };
@@ -79,6 +70,33 @@ impl Axis {
         let lo = if zero && min == 0.0 { 0.0 } else { min - pad };
         let hi = if zero && max == 0.0 { 0.0 } else { max + pad };
         Some(Axis::lin(lo, hi))
+    }
+}
+
+/// What a logarithmic axis chosen by [`Axis::fit_span`] does with values <= 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum NonPositive {
+    /// They are left out (gaps in the lines).
+    Skip,
+    /// Any finite one keeps the axis linear.
+    Linear,
+}
+
+impl Axis {
+    /// The lin/log choice on the data's span: a logarithmic axis if the positive finite
+    /// values span more than a factor `ratio` (10: a decade), subject to `non_positive`;
+    /// otherwise a linear one. Fitted as by [`Axis::fit`] without 0; `None` if there is
+    /// nothing to fit.
+    pub(super) fn fit_span(
+        values: impl IntoIterator<Item = f64>,
+        ratio: f64,
+        non_positive: NonPositive,
+    ) -> Option<Self> {
+        let values: Vec<f64> = values.into_iter().collect();
+        let allowed =
+            non_positive == NonPositive::Skip || values.iter().all(|v| !v.is_finite() || *v > 0.0);
+        let log = allowed && positive_ratio(values.iter().copied()) > ratio;
+        Axis::fit(values, log, false)
     }
 }
 
@@ -106,15 +124,21 @@ impl Ranged for Axis {
     }
 }
 
-/// The largest over the smallest of the positive finite values (1 if there are none).
-pub(super) fn positive_ratio(values: impl IntoIterator<Item = f64>) -> f64 {
+/// The smallest and the largest of the finite values (of the positive ones if `log`);
+/// `None` if there are none.
+pub(super) fn extent(values: impl IntoIterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .into_iter()
-        .filter(|v| v.is_finite() && *v > 0.0)
+        .filter(|v| v.is_finite() && (!log || *v > 0.0))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
-    if hi >= lo { hi / lo } else { 1.0 }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// The largest over the smallest of the positive finite values (1 if there are none).
+pub(super) fn positive_ratio(values: impl IntoIterator<Item = f64>) -> f64 {
+    extent(values, true).map_or(1.0, |(lo, hi)| hi / lo)
 }
 
 /// A 1-2-5 step giving at most about `n` intervals over `span`.

@@ -5,14 +5,13 @@ use std::ops::Range;
 use std::path::Path;
 
 use ndarray::Array2;
-use plotters::coord::ranged1d::{BoldPoints, Ranged};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::axis::{Axis, Num, fmt_num, tick_label};
+use super::axis::{Axis, Num, extent, fmt_num};
 use super::canvas::{
-    Area, DESC_SIZE, DrawResult, LABEL_SIZE, MISSING, PlotError, check_box, draw_title, font,
-    input_error, render, viridis,
+    Area, DrawResult, LABEL_SIZE, MISSING, PlotError, check_box, draw_colour_bar, draw_frame,
+    draw_title, font, in_box, input_error, mesh, render, viridis, within,
 };
 
 /// Speeds at or below this (in sqrt(g d)) everywhere count as a quiescent bed: a field map then
@@ -120,8 +119,7 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
         ));
     }
     check_box(path, m.radius, m.height)?;
-    let inside = |v: &f64, hi: f64| v.is_finite() && *v >= 0.0 && *v <= hi;
-    if !m.r.iter().all(|r| inside(r, m.radius)) || !m.z.iter().all(|z| inside(z, m.height)) {
+    if !m.r.iter().all(|r| within(*r, m.radius)) || !m.z.iter().all(|z| within(*z, m.height)) {
         return Err(input_error(
             path,
             "cell centres must be finite and inside the box",
@@ -140,43 +138,29 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
             ),
         ));
     }
-    let colour_axis =
-        Axis::fit(m.colour.iter().copied(), m.log_colour, false).ok_or_else(|| {
-            input_error(
-                path,
-                format!(
-                    "colour field '{}' has no {} values",
-                    m.colour_label,
-                    if m.log_colour {
-                        "positive finite"
-                    } else {
-                        "finite"
-                    }
-                ),
-            )
-        })?;
-    // Colours span exactly the data (the fit's padding is for line plots).
-    let colour_axis = {
-        let (lo, hi) = m
-            .colour
-            .iter()
-            .filter(|v| colour_axis.contains(**v))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
-        if hi > lo {
-            Axis {
-                lo,
-                hi,
-                log: m.log_colour,
-            }
+    let (lo, hi) = extent(m.colour.iter().copied(), m.log_colour).ok_or_else(|| {
+        let which = if m.log_colour {
+            "positive finite"
         } else {
-            colour_axis
+            "finite"
+        };
+        let what = format!("colour field '{}' has no {which} values", m.colour_label);
+        input_error(path, what)
+    })?;
+    // Colours span exactly the data (the fit's padding is for line plots) unless it is
+    // constant.
+    let colour_axis = if hi > lo {
+        Axis {
+            lo,
+            hi,
+            log: m.log_colour,
         }
+    } else {
+        Axis::fit([lo], m.log_colour, false).expect("a finite value")
     };
     let eye = m.eye.filter(|(r, z)| r.is_finite() && z.is_finite());
     if let Some((r, z)) = eye
-        && !(inside(&r, m.radius) && inside(&z, m.height))
+        && !in_box((r, z), m.radius, m.height)
     {
         return Err(input_error(
             path,
@@ -210,7 +194,7 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
     let size = (FM_WIDTH, height);
 
     render(path, size, |root| {
-        draw_title(root, &title, 14)?;
+        draw_title(root, &title)?;
 
         // The map.
         let area = root
@@ -238,23 +222,13 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
                 )
             })
         }))?;
-        chart
-            .configure_mesh()
+        mesh(&mut chart, "r / d", "z / d")
             .disable_mesh()
-            .x_desc("r / d")
-            .y_desc("z / d")
-            .label_style(font(LABEL_SIZE))
-            .axis_desc_style(font(DESC_SIZE))
-            .x_label_formatter(&tick_label)
-            .y_label_formatter(&tick_label)
             .x_labels(6)
             .y_labels(10)
             .draw()?;
         let (px, py) = chart.plotting_area().get_pixel_range();
-        root.draw(&Rectangle::new(
-            [(px.start, py.start), (px.end - 1, py.end - 1)],
-            BLACK.stroke_width(1),
-        ))?;
+        draw_frame(root, (&px, &py))?;
 
         // Arrows.
         let mut arrows = 0;
@@ -348,46 +322,13 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
             (bx, FM_TITLE as i32),
             (FM_BAR_WIDTH + FM_BAR_LABELS, ph + FM_BOTTOM),
         );
-        let mut bar = ChartBuilder::on(&bar_area)
-            .margin_bottom(FM_BOTTOM)
-            .margin_right(FM_BAR_LABELS)
-            .build_cartesian_2d(Axis::lin(0.0, 1.0), colour_axis)?;
-        const SLICES: usize = 256;
-        bar.draw_series((0..SLICES).map(|k| {
-            let f0 = k as f64 / SLICES as f64;
-            let f1 = (k + 1) as f64 / SLICES as f64;
-            Rectangle::new(
-                [(0.0, colour_axis.at(f0)), (1.0, colour_axis.at(f1))],
-                viridis(0.5 * (f0 + f1)).filled(),
-            )
-        }))?;
-        let (bxr, byr) = bar.plotting_area().get_pixel_range();
-        root.draw(&Rectangle::new(
-            [(bxr.start, byr.start), (bxr.end - 1, byr.end - 1)],
-            BLACK.stroke_width(1),
-        ))?;
-        // Ticks and their labels right of the bar, then the field's name, reading upwards.
-        let tick_style = font(LABEL_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
-        let mut widest = 0;
-        for v in colour_axis.key_points(BoldPoints(8)) {
-            let (_, y) = bar.backend_coord(&(1.0, v));
-            root.draw(&PathElement::new(
-                vec![(bxr.end - 1, y), (bxr.end + 5, y)],
-                BLACK.stroke_width(1),
-            ))?;
-            let text = fmt_num(v, Num::Tick);
-            widest = widest.max(root.estimate_text_size(&text, &tick_style)?.0 as i32);
-            root.draw_text(&text, &tick_style, (bxr.end + 9, y))?;
-        }
-        let name_style = font(DESC_SIZE)
-            .transform(FontTransform::Rotate270)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        let name_size = root.estimate_text_size(&m.colour_label, &font(DESC_SIZE))?;
-        let name_x = bxr.end + 9 + widest + 10 + name_size.1 as i32 / 2;
-        root.draw_text(
+        let (bxr, byr) = draw_colour_bar(
+            root,
+            &bar_area,
+            colour_axis,
             &m.colour_label,
-            &name_style,
-            (name_x, (byr.start + byr.end) / 2),
+            FM_BAR_LABELS,
+            FM_BOTTOM,
         )?;
 
         Ok(FieldLayout {
@@ -610,11 +551,7 @@ mod tests {
         m.colour = &holes;
         field_map(&out.path("holes.png"), &m).unwrap();
         // Nothing was left behind by the failures.
-        let names: Vec<_> = std::fs::read_dir(&out.dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().into_string().unwrap())
-            .collect();
-        assert_eq!(names, vec!["holes.png".to_string()]);
+        assert_eq!(out.names(), vec!["holes.png".to_string()]);
     }
 
     #[test]

@@ -2,10 +2,9 @@
 
 use std::path::Path;
 
-use super::axis::{Axis, positive_ratio};
+use super::axis::{Axis, NonPositive};
 use super::canvas::{
-    Occupancy, PANEL_TOP, PlotError, chart_on, draw_legend, draw_line, draw_mesh, draw_title,
-    input_error, line_style, palette, render,
+    Panel, PlotError, check_finite, check_len, input_error, line_style, palette, render_figure,
 };
 
 /// Vertical profiles: eta against z* and T* against z*, one line per curve.
@@ -26,6 +25,13 @@ pub struct Profile<'a> {
     pub temperature: &'a [f64],
 }
 
+impl<'a> Profile<'a> {
+    /// The two series of the profile, named as in the errors.
+    fn series(&self) -> [(&'static str, &'a [f64]); 2] {
+        [("eta", self.eta), ("temperature", self.temperature)]
+    }
+}
+
 const PROFILES_SIZE: (u32, u32) = (1200, 720);
 
 /// Writes eta against z* and T* against z*, side by side, one line per curve.
@@ -38,33 +44,17 @@ pub fn profiles(path: &Path, p: &Profiles) -> Result<(), PlotError> {
     }
     let n = p.z.len();
     for c in &p.curves {
-        for (name, v) in [("eta", c.eta), ("temperature", c.temperature)] {
-            if v.len() != n {
-                return Err(input_error(
-                    path,
-                    format!(
-                        "profile '{}': {name} has {} values but z has {n}",
-                        c.label,
-                        v.len()
-                    ),
-                ));
-            }
+        for (name, v) in c.series() {
+            let what = format!("profile '{}': {name}", c.label);
+            check_len(path, &what, v.len(), "z", n)?;
         }
     }
     let z_axis = Axis::fit(p.z.iter().copied(), false, true)
         .ok_or_else(|| input_error(path, "profiles: z has no finite values"))?;
     for c in &p.curves {
-        for (name, v) in [("eta", c.eta), ("temperature", c.temperature)] {
-            let any = v
-                .iter()
-                .zip(p.z)
-                .any(|(a, z)| a.is_finite() && z.is_finite());
-            if !any {
-                return Err(input_error(
-                    path,
-                    format!("profile '{}': {name} has no finite values", c.label),
-                ));
-            }
+        for (name, v) in c.series() {
+            let what = format!("profile '{}': {name}", c.label);
+            check_finite(path, &what, v, p.z, f64::is_finite)?;
         }
     }
     let eta_axis = Axis::fit(
@@ -73,51 +63,32 @@ pub fn profiles(path: &Path, p: &Profiles) -> Result<(), PlotError> {
         true,
     )
     .expect("checked above: finite eta");
-    let t_lin = Axis::fit(
+    // A log T axis if the positive temperatures span more than a decade.
+    let t_axis = Axis::fit_span(
         p.curves.iter().flat_map(|c| c.temperature.iter().copied()),
-        false,
-        false,
+        10.0,
+        NonPositive::Skip,
     )
     .expect("checked above: finite T");
-    let t_log = Axis::fit(
-        p.curves.iter().flat_map(|c| c.temperature.iter().copied()),
-        true,
-        false,
-    );
-    // A log T axis if the positive temperatures span more than a decade.
-    let t_ratio = positive_ratio(p.curves.iter().flat_map(|c| c.temperature.iter().copied()));
-    let t_axis = match t_log {
-        Some(a) if t_ratio > 10.0 => a,
-        _ => t_lin,
-    };
 
-    render(path, PROFILES_SIZE, |root| {
-        draw_title(root, &p.title, 14)?;
-        let body = root.clone().shrink(
-            (0, PANEL_TOP as i32),
-            (PROFILES_SIZE.0, PROFILES_SIZE.1 - PANEL_TOP),
-        );
+    render_figure(path, PROFILES_SIZE, &p.title, |_, body| {
         let (left, right) = body.split_horizontally(PROFILES_SIZE.0 / 2);
         let panels = [
             (&left, eta_axis, "packing fraction η", true),
             (&right, t_axis, "granular temperature T* = T / (g d)", false),
         ];
         for (area, x_axis, x_desc, is_eta) in panels {
-            let mut chart = chart_on(area, x_axis, z_axis, None)?;
-            draw_mesh(&mut chart, x_desc, "z / d")?;
-            let mut occupied = Occupancy::new(x_axis, z_axis);
+            let mut panel = Panel::new(area, (x_axis, z_axis), None, x_desc, "z / d")?;
             for (k, c) in p.curves.iter().enumerate() {
                 let values = if is_eta { c.eta } else { c.temperature };
                 let pts = values
                     .iter()
                     .zip(p.z)
                     .map(|(v, z)| (x_axis.contains(*v) && z.is_finite()).then_some((*v, *z)));
-                let style = line_style(palette(k));
-                draw_line(&mut chart, &mut occupied, pts, style, Some(&c.label))?;
+                panel.line(pts, line_style(palette(k)), Some(&c.label))?;
             }
             if is_eta {
-                let corner = occupied.corner(p.curves.len());
-                draw_legend(&mut chart, corner)?;
+                panel.legend(p.curves.len())?;
             }
         }
         Ok(())

@@ -4,10 +4,10 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::axis::{Axis, Num, fmt_num, positive_ratio};
+use super::axis::{Axis, NonPositive, Num, extent, fmt_num};
 use super::canvas::{
-    Area, Occupancy, PANEL_TOP, PlotError, chart_on, check_box, dashed_line, draw_legend,
-    draw_line, draw_mesh, draw_title, input_error, line_style, palette, render, segments, viridis,
+    Area, PANEL_FRAME, PANEL_TOP, Panel, PlotError, check_box, check_finite, check_len, in_box,
+    input_error, line_style, palette, render_figure, segments, viridis,
 };
 
 /// The start-up of the roll: Omega*(t), the eye's path, and optional extra series.
@@ -40,18 +40,28 @@ fn startup_size(with_extra: bool) -> (u32, u32) {
 /// The box's chart within `area`: physical aspect, centred.
 fn box_area<'b>(area: &Area<'b>, radius: f64, height: f64, caption_h: u32) -> Area<'b> {
     let (w, h) = area.dim_in_pixel();
-    // Label areas and margins of chart_on: 88 + 8 + 24 across, 62 + 12 + 8 down.
-    let avail_w = f64::from(w.saturating_sub(88 + 8 + 24 + 10));
-    let avail_h = f64::from(h.saturating_sub(62 + 12 + 8 + caption_h + 10));
+    let (frame_w, frame_h) = (PANEL_FRAME.0, PANEL_FRAME.1 + caption_h);
+    let avail_w = f64::from(w.saturating_sub(frame_w + 10));
+    let avail_h = f64::from(h.saturating_sub(frame_h + 10));
     let s = (avail_w / radius).min(avail_h / height);
     let pw = (s * radius).round().max(40.0) as u32;
     let ph = (s * height).round().max(40.0) as u32;
-    let cw = pw + 88 + 8 + 24;
-    let ch = ph + 62 + 12 + 8 + caption_h;
+    let (cw, ch) = (pw + frame_w, ph + frame_h);
     area.clone().shrink(
         ((w.saturating_sub(cw)) / 2, (h.saturating_sub(ch)) / 2),
         (cw, ch),
     )
+}
+
+/// The points (t, v) of a series against time, missing where v is not finite or t not `t_ok`.
+fn against_time<'v>(
+    time: &'v [f64],
+    v: &'v [f64],
+    t_ok: impl Fn(f64) -> bool + 'v,
+) -> impl Iterator<Item = Option<(f64, f64)>> + 'v {
+    time.iter()
+        .zip(v)
+        .map(move |(t, v)| (t_ok(*t) && v.is_finite()).then_some((*t, *v)))
 }
 
 /// Writes the start-up of the roll: Omega*(t), the eye's path in the box, and the extra series.
@@ -63,76 +73,38 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
     let mut series = vec![("omega", s.omega), ("eye_r", s.eye_r), ("eye_z", s.eye_z)];
     series.extend(s.extra.iter().map(|(name, v)| (name.as_str(), *v)));
     for (name, v) in &series {
-        if v.len() != n {
-            return Err(input_error(
-                path,
-                format!(
-                    "startup: series '{name}' has {} values but time has {n}",
-                    v.len()
-                ),
-            ));
-        }
+        let what = format!("startup: series '{name}'");
+        check_len(path, &what, v.len(), "time", n)?;
     }
     check_box(path, s.radius, s.height)?;
     // Log time if the positive times span more than two decades; t <= 0 is then left out.
-    let log_time = positive_ratio(s.time.iter().copied()) > 100.0;
-    let t_ok = |t: f64| t.is_finite() && (!log_time || t > 0.0);
-    let usable = |v: &[f64]| v.iter().zip(s.time).any(|(v, t)| v.is_finite() && t_ok(*t));
+    let t_fit = Axis::fit_span(s.time.iter().copied(), 100.0, NonPositive::Skip);
+    let log_time = t_fit.is_some_and(|a| a.log);
+    let t_ok = move |t: f64| t.is_finite() && (!log_time || t > 0.0);
     for (name, v) in &series {
-        if !usable(v) {
-            return Err(input_error(
-                path,
-                format!("startup: series '{name}' has no finite values"),
-            ));
-        }
+        let what = format!("startup: series '{name}'");
+        check_finite(path, &what, v, s.time, t_ok)?;
     }
-    let t_axis = Axis::fit(s.time.iter().copied().filter(|t| t_ok(*t)), log_time, false)
-        .ok_or_else(|| input_error(path, "startup: time has no usable values"))?;
-    let t_axis = if log_time {
-        t_axis
-    } else {
-        // Linear time starts at the first time, without a margin.
-        let lo = s
-            .time
-            .iter()
-            .copied()
-            .filter(|t| t.is_finite())
-            .fold(f64::INFINITY, f64::min);
-        Axis { lo, ..t_axis }
+    let t_axis = t_fit.ok_or_else(|| input_error(path, "startup: time has no usable values"))?;
+    // Linear time starts at the first time, without a margin.
+    let t_axis = match extent(s.time.iter().copied(), false) {
+        Some((lo, _)) if !log_time => Axis { lo, ..t_axis },
+        _ => t_axis,
     };
     let target = s.steady_omega.filter(|w| w.is_finite()).map(|w| 0.9 * w);
-    let omega_axis = Axis::fit(
-        s.omega
-            .iter()
-            .zip(s.time)
-            .filter(|(_, t)| t_ok(**t))
-            .map(|(w, _)| *w)
-            .chain(target),
-        false,
-        true,
-    )
-    .expect("checked above: finite omega");
+    // The values of a series at usable times.
+    let values = |v| against_time(s.time, v, t_ok).flatten().map(|(_, v)| v);
+    let omega_axis =
+        Axis::fit(values(s.omega).chain(target), false, true).expect("checked above: finite omega");
     let formation = s.formation_time.filter(|t| t_axis.contains(*t));
     let extra_axis = if s.extra.is_empty() {
         None
     } else {
-        Axis::fit(
-            s.extra
-                .iter()
-                .flat_map(|(_, v)| v.iter().zip(s.time))
-                .filter(|(_, t)| t_ok(**t))
-                .map(|(v, _)| *v),
-            false,
-            false,
-        )
+        Axis::fit(s.extra.iter().flat_map(|(_, v)| values(v)), false, false)
     };
     let size = startup_size(extra_axis.is_some());
 
-    render(path, size, |root| {
-        draw_title(root, &s.title, 14)?;
-        let body = root
-            .clone()
-            .shrink((0, PANEL_TOP as i32), (size.0, size.1 - PANEL_TOP));
+    render_figure(path, size, &s.title, |_, body| {
         let (left, right) = body.split_horizontally(STARTUP_LEFT);
         let (omega_area, extra_area) = if extra_axis.is_some() {
             let (a, b) = left.split_vertically((size.1 - PANEL_TOP) / 2);
@@ -142,79 +114,58 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
         };
 
         // Omega*(t).
-        let mut chart = chart_on(&omega_area, t_axis, omega_axis, None)?;
-        draw_mesh(&mut chart, TIME_DESC, "Ω* (angular velocity at the eye)")?;
-        let pts = s
-            .time
-            .iter()
-            .zip(s.omega)
-            .map(|(t, w)| (t_ok(*t) && w.is_finite()).then_some((*t, *w)));
-        let mut occupied = Occupancy::new(t_axis, omega_axis);
-        draw_line(
-            &mut chart,
-            &mut occupied,
-            pts,
+        let omega_desc = "Ω* (angular velocity at the eye)";
+        let mut panel = Panel::new(
+            &omega_area,
+            (t_axis, omega_axis),
+            None,
+            TIME_DESC,
+            omega_desc,
+        )?;
+        panel.line(
+            against_time(s.time, s.omega, t_ok),
             line_style(palette(0)),
             Some("Ω*"),
         )?;
         if let Some(tf) = formation {
-            dashed_line(
-                &mut chart,
-                (tf, omega_axis.lo),
-                (tf, omega_axis.hi),
-                line_style(palette(3)),
-                &format!("roll formed, t* = {}", fmt_num(tf, Num::Value)),
-            )?;
+            let label = format!("roll formed, t* = {}", fmt_num(tf, Num::Value));
+            let (from, to) = ((tf, omega_axis.lo), (tf, omega_axis.hi));
+            panel.dashed(from, to, line_style(palette(3)), Some(&label))?;
         }
         if let Some(w) = target {
-            dashed_line(
-                &mut chart,
-                (t_axis.lo, w),
-                (t_axis.hi, w),
-                line_style(palette(7)),
-                &format!("90% of steady Ω* = {}", fmt_num(w, Num::Value)),
-            )?;
+            let label = format!("90% of steady Ω* = {}", fmt_num(w, Num::Value));
+            let (from, to) = ((t_axis.lo, w), (t_axis.hi, w));
+            panel.dashed(from, to, line_style(palette(7)), Some(&label))?;
         }
-        let entries = 1 + usize::from(formation.is_some()) + usize::from(target.is_some());
-        draw_legend(&mut chart, occupied.corner(entries))?;
+        panel.legend(1 + usize::from(formation.is_some()) + usize::from(target.is_some()))?;
 
         // Extra series.
         if let (Some(area), Some(y_axis)) = (&extra_area, extra_axis) {
-            let mut chart = chart_on(area, t_axis, y_axis, None)?;
-            draw_mesh(&mut chart, TIME_DESC, "")?;
-            let mut occupied = Occupancy::new(t_axis, y_axis);
+            let mut panel = Panel::new(area, (t_axis, y_axis), None, TIME_DESC, "")?;
             for (k, (label, v)) in s.extra.iter().enumerate() {
-                let pts = s
-                    .time
-                    .iter()
-                    .zip(*v)
-                    .map(|(t, v)| (t_ok(*t) && v.is_finite()).then_some((*t, *v)));
-                let style = line_style(palette(k + 1));
-                draw_line(&mut chart, &mut occupied, pts, style, Some(label))?;
+                panel.line(
+                    against_time(s.time, v, t_ok),
+                    line_style(palette(k + 1)),
+                    Some(label),
+                )?;
             }
-            draw_legend(&mut chart, occupied.corner(s.extra.len()))?;
+            panel.legend(s.extra.len())?;
         }
 
         // The eye's path, coloured by time.
         let caption_h = 34;
         let area = box_area(&right, s.radius, s.height, caption_h);
-        let mut chart = chart_on(
+        let mut panel = Panel::new(
             &area,
-            Axis::lin(0.0, s.radius),
-            Axis::lin(0.0, s.height),
+            (Axis::lin(0.0, s.radius), Axis::lin(0.0, s.height)),
             Some("eye of the roll (dark: early, light: late)"),
+            "r / d",
+            "z / d",
         )?;
-        draw_mesh(&mut chart, "r / d", "z / d")?;
-        let in_box = |r: f64, z: f64| {
-            r.is_finite()
-                && z.is_finite()
-                && (0.0..=s.radius).contains(&r)
-                && (0.0..=s.height).contains(&z)
-        };
         let path_pts: Vec<Option<(f64, f64, f64)>> = (0..n)
             .map(|k| {
                 let (t, r, z) = (s.time[k], s.eye_r[k], s.eye_z[k]);
-                (t_ok(t) && in_box(r, z)).then_some((t, r, z))
+                (t_ok(t) && in_box((r, z), s.radius, s.height)).then_some((t, r, z))
             })
             .collect();
         let present: Vec<(f64, f64, f64)> = path_pts.iter().flatten().copied().collect();
@@ -232,11 +183,10 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
             };
             viridis(0.85 * f)
         };
-        let mut occupied = Occupancy::new(Axis::lin(0.0, s.radius), Axis::lin(0.0, s.height));
         for seg in segments(path_pts.iter().copied()) {
             let rz: Vec<(f64, f64)> = seg.iter().map(|p| (p.1, p.2)).collect();
-            occupied.add_polyline(&rz);
-            chart.draw_series(seg.windows(2).map(|w| {
+            panel.occupied.add_polyline(&rz);
+            panel.chart.draw_series(seg.windows(2).map(|w| {
                 PathElement::new(
                     vec![(w[0].1, w[0].2), (w[1].1, w[1].2)],
                     colour_of(w[1].0).stroke_width(3),
@@ -244,17 +194,11 @@ pub fn startup(path: &Path, s: &Startup) -> Result<(), PlotError> {
             }))?;
         }
         if let (Some(first), Some(last)) = (present.first(), present.last()) {
-            let start = BLACK.stroke_width(2);
-            chart
-                .draw_series(std::iter::once(Circle::new((first.1, first.2), 7, start)))?
-                .label(format!("start, t* = {}", fmt_num(first.0, Num::Value)))
-                .legend(move |(x, y)| Circle::new((x + 12, y), 7, start));
-            let end = palette(3).filled();
-            chart
-                .draw_series(std::iter::once(Circle::new((last.1, last.2), 7, end)))?
-                .label(format!("end, t* = {}", fmt_num(last.0, Num::Value)))
-                .legend(move |(x, y)| Circle::new((x + 12, y), 7, end));
-            draw_legend(&mut chart, occupied.corner(2))?;
+            let start = format!("start, t* = {}", fmt_num(first.0, Num::Value));
+            let end = format!("end, t* = {}", fmt_num(last.0, Num::Value));
+            panel.circles([(first.1, first.2)], 7, BLACK.stroke_width(2), &start)?;
+            panel.circles([(last.1, last.2)], 7, palette(3).filled(), &end)?;
+            panel.legend(2)?;
         }
         Ok(())
     })
@@ -268,36 +212,15 @@ mod tests {
 
     fn startup_data() -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
         let time: Vec<f64> = (0..400).map(|k| 0.5 * 1.02f64.powi(k)).collect();
-        let omega = time
-            .iter()
-            .map(|t| {
-                if *t < 20.0 {
-                    f64::NAN
-                } else {
-                    0.02 * (1.0 - (-(t - 20.0) / 300.0).exp())
-                }
-            })
-            .collect();
-        let eye_r = time
-            .iter()
-            .map(|t| {
-                if *t < 20.0 {
-                    f64::NAN
-                } else {
-                    3.0 + 3.5 * (1.0 - (-t / 500.0).exp())
-                }
-            })
-            .collect();
-        let eye_z = time
-            .iter()
-            .map(|t| {
-                if *t < 20.0 {
-                    f64::NAN
-                } else {
-                    16.0 - 5.0 * (1.0 - (-t / 800.0).exp())
-                }
-            })
-            .collect();
+        // NaN (no roll) before t* = 20.
+        let after_20 = |f: fn(f64) -> f64| -> Vec<f64> {
+            time.iter()
+                .map(|t| if *t < 20.0 { f64::NAN } else { f(*t) })
+                .collect()
+        };
+        let omega = after_20(|t| 0.02 * (1.0 - (-(t - 20.0) / 300.0).exp()));
+        let eye_r = after_20(|t| 3.0 + 3.5 * (1.0 - (-t / 500.0).exp()));
+        let eye_z = after_20(|t| 16.0 - 5.0 * (1.0 - (-t / 800.0).exp()));
         (time, omega, eye_r, eye_z)
     }
 

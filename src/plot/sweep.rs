@@ -4,10 +4,10 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::axis::{Axis, positive_ratio};
+use super::axis::{Axis, NonPositive};
 use super::canvas::{
-    Area, NOT_CONVERGED, Occupancy, PANEL_TOP, PlotError, chart_on, draw_legend, draw_line,
-    draw_mesh, draw_title, input_error, palette, render,
+    Area, NOT_CONVERGED, Panel, PlotError, check_finite, check_len, input_error, palette,
+    render_figure,
 };
 
 /// A parameter sweep: Omega* and the eye against the parameter (like Figs 13, 15).
@@ -38,32 +38,14 @@ pub fn sweep(path: &Path, s: &SweepPlot) -> Result<(), PlotError> {
         ("converged", s.converged.len()),
     ];
     for (name, len) in lens {
-        if len != n {
-            return Err(input_error(
-                path,
-                format!("sweep: '{name}' has {len} values but x has {n}"),
-            ));
-        }
+        check_len(path, &format!("sweep: '{name}'"), len, "x", n)?;
     }
     for (name, v) in [("omega", s.omega), ("eye_r", s.eye_r), ("eye_z", s.eye_z)] {
-        if !v
-            .iter()
-            .zip(s.x)
-            .any(|(v, x)| v.is_finite() && x.is_finite())
-        {
-            return Err(input_error(
-                path,
-                format!("sweep: '{name}' has no finite values"),
-            ));
-        }
+        check_finite(path, &format!("sweep: '{name}'"), v, s.x, f64::is_finite)?;
     }
-    let lin_x = Axis::fit(s.x.iter().copied(), false, false)
+    // A log x axis if the (all positive) values span more than two decades.
+    let x_axis = Axis::fit_span(s.x.iter().copied(), 100.0, NonPositive::Linear)
         .ok_or_else(|| input_error(path, "sweep: x has no finite values"))?;
-    let all_positive = s.x.iter().all(|x| !x.is_finite() || *x > 0.0);
-    let x_axis = match Axis::fit(s.x.iter().copied(), true, false) {
-        Some(a) if all_positive && positive_ratio(s.x.iter().copied()) > 100.0 => a,
-        _ => lin_x,
-    };
     let mut order: Vec<usize> = (0..n).filter(|k| s.x[*k].is_finite()).collect();
     order.sort_by(|a, b| s.x[*a].total_cmp(&s.x[*b]));
     let omega_axis = Axis::fit(s.omega.iter().copied(), false, true).expect("checked above");
@@ -71,12 +53,7 @@ pub fn sweep(path: &Path, s: &SweepPlot) -> Result<(), PlotError> {
         Axis::fit(s.eye_r.iter().chain(s.eye_z).copied(), false, true).expect("checked above");
     let any_unconverged = order.iter().any(|k| !s.converged[*k]);
 
-    render(path, SWEEP_SIZE, |root| {
-        draw_title(root, &s.title, 14)?;
-        let body = root.clone().shrink(
-            (0, PANEL_TOP as i32),
-            (SWEEP_SIZE.0, SWEEP_SIZE.1 - PANEL_TOP),
-        );
+    render_figure(path, SWEEP_SIZE, &s.title, |_, body| {
         let (left, right) = body.split_horizontally(SWEEP_SIZE.0 / 2);
         type Lines<'l> = Vec<(&'l str, &'l [f64])>;
         let panels: [(&Area, Axis, &str, Lines); 2] = [
@@ -94,47 +71,32 @@ pub fn sweep(path: &Path, s: &SweepPlot) -> Result<(), PlotError> {
             ),
         ];
         for (p, (area, y_axis, y_desc, lines)) in panels.into_iter().enumerate() {
-            let mut chart = chart_on(area, x_axis, y_axis, None)?;
-            draw_mesh(&mut chart, &s.parameter, y_desc)?;
-            let mut occupied = Occupancy::new(x_axis, y_axis);
+            let mut panel = Panel::new(area, (x_axis, y_axis), None, &s.parameter, y_desc)?;
+            let hollow = NOT_CONVERGED.stroke_width(2);
             for (k, (label, v)) in lines.iter().enumerate() {
                 let colour = palette(2 * p + k);
                 let pts = order
                     .iter()
                     .map(|i| (v[*i].is_finite()).then_some((s.x[*i], v[*i])));
-                let style = colour.mix(0.6).stroke_width(2);
-                draw_line(&mut chart, &mut occupied, pts, style, None)?;
-                let filled = colour.filled();
-                chart
-                    .draw_series(
-                        order
-                            .iter()
-                            .filter(|i| v[**i].is_finite() && s.converged[**i])
-                            .map(|i| Circle::new((s.x[*i], v[*i]), 6, filled)),
-                    )?
-                    .label(*label)
-                    .legend(move |(x, y)| Circle::new((x + 12, y), 6, filled));
-                let hollow = NOT_CONVERGED.stroke_width(2);
-                for i in order
-                    .iter()
-                    .filter(|i| v[**i].is_finite() && !s.converged[**i])
-                {
-                    let c = (s.x[*i], v[*i]);
-                    chart.draw_series([
+                panel.line(pts, colour.mix(0.6).stroke_width(2), None)?;
+                let at = |converged: bool| {
+                    order
+                        .iter()
+                        .filter(move |i| v[**i].is_finite() && s.converged[**i] == converged)
+                        .map(|i| (s.x[*i], v[*i]))
+                };
+                panel.circles(at(true), 6, colour.filled(), label)?;
+                for c in at(false) {
+                    panel.chart.draw_series([
                         Circle::new(c, 6, WHITE.filled()),
                         Circle::new(c, 6, hollow),
                     ])?;
                 }
             }
             if any_unconverged {
-                let hollow = NOT_CONVERGED.stroke_width(2);
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                    .label("not converged")
-                    .legend(move |(x, y)| Circle::new((x + 12, y), 6, hollow));
+                panel.circles([], 6, hollow, "not converged")?;
             }
-            let entries = lines.len() + usize::from(any_unconverged);
-            draw_legend(&mut chart, occupied.corner(entries))?;
+            panel.legend(lines.len() + usize::from(any_unconverged))?;
         }
         Ok(())
     })

@@ -10,7 +10,7 @@ use super::FieldMap;
 
 /// Where test PNGs go: `VIBROBED_PLOT_KEEP` (to look at them) or a temporary directory.
 pub(super) struct Out {
-    pub(super) dir: PathBuf,
+    dir: PathBuf,
     _tmp: Option<tempfile::TempDir>,
 }
 
@@ -33,6 +33,13 @@ impl Out {
     }
     pub(super) fn path(&self, name: &str) -> PathBuf {
         self.dir.join(name)
+    }
+    /// The names of the files in the directory.
+    pub(super) fn names(&self) -> Vec<String> {
+        std::fs::read_dir(&self.dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect()
     }
 }
 

@@ -7,8 +7,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::{Axis, Num, fmt_num};
 use super::canvas::{
-    LABEL_SIZE, LEGEND_SIZE, Occupancy, PANEL_TOP, PlotError, chart_on, draw_legend, draw_line,
-    draw_mesh, draw_title, font, input_error, palette, render,
+    LABEL_SIZE, LEGEND_SIZE, Panel, PlotError, check_len, font, input_error, palette, render_figure,
 };
 
 /// A work-precision diagram: relative error against wall time, log-log.
@@ -57,27 +56,12 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
     }
     let ok = |t: f64, e: f64| t.is_finite() && t > 0.0 && e.is_finite() && e > 0.0;
     for s in &w.series {
-        if s.wall_seconds.len() != s.error.len() {
-            return Err(input_error(
-                path,
-                format!(
-                    "work-precision series '{}': {} wall times but {} errors",
-                    s.label,
-                    s.wall_seconds.len(),
-                    s.error.len()
-                ),
-            ));
-        }
-        if !s.point_labels.is_empty() && s.point_labels.len() != s.error.len() {
-            return Err(input_error(
-                path,
-                format!(
-                    "work-precision series '{}': {} point labels but {} points",
-                    s.label,
-                    s.point_labels.len(),
-                    s.error.len()
-                ),
-            ));
+        let what = |name: &str| format!("work-precision series '{}': {name}", s.label);
+        let n = s.wall_seconds.len();
+        check_len(path, &what("error"), s.error.len(), "wall_seconds", n)?;
+        if !s.point_labels.is_empty() {
+            let len = s.point_labels.len();
+            check_len(path, &what("point_labels"), len, "error", s.error.len())?;
         }
         if !s.wall_seconds.iter().zip(s.error).any(|(t, e)| ok(*t, *e)) {
             return Err(input_error(
@@ -116,23 +100,18 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
     )
     .expect("checked above");
 
-    render(path, WORK_SIZE, |root| {
-        draw_title(root, &w.title, 14)?;
-        let body = root.clone().shrink(
-            (0, PANEL_TOP as i32),
-            (WORK_SIZE.0, WORK_SIZE.1 - PANEL_TOP),
-        );
-        let mut chart = chart_on(&body, x_axis, y_axis, None)?;
-        draw_mesh(&mut chart, "wall time / s", "relative error")?;
+    render_figure(path, WORK_SIZE, &w.title, |root, body| {
+        let mut panel = Panel::new(
+            body,
+            (x_axis, y_axis),
+            None,
+            "wall time / s",
+            "relative error",
+        )?;
         if let Some(tol) = tolerance {
             let style = BLACK.mix(0.55).stroke_width(2);
-            chart.draw_series(DashedLineSeries::new(
-                vec![(x_axis.lo, tol), (x_axis.hi, tol)],
-                9,
-                6,
-                style,
-            ))?;
-            let (x, y) = chart.backend_coord(&(x_axis.hi, tol));
+            panel.dashed((x_axis.lo, tol), (x_axis.hi, tol), style, None)?;
+            let (x, y) = panel.chart.backend_coord(&(x_axis.hi, tol));
             let text = fmt_num(100.0 * tol, Num::Tick) + "%";
             root.draw_text(
                 &text,
@@ -142,19 +121,14 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
                 (x - 6, y - 6),
             )?;
         }
-        let mut occupied = Occupancy::new(x_axis, y_axis);
         for (k, s) in w.series.iter().enumerate() {
             let colour = palette(k);
             let pts = points(s);
-            draw_line(
-                &mut chart,
-                &mut occupied,
-                pts.iter().map(|p| Some((p.0, p.1))),
-                colour.stroke_width(2),
-                None,
-            )?;
+            let line = pts.iter().map(|p| Some((p.0, p.1)));
+            panel.line(line, colour.stroke_width(2), None)?;
             let style = colour.filled();
-            chart
+            panel
+                .chart
                 .draw_series(pts.iter().map(|p| {
                     EmptyElement::at((p.0, p.1)) + Polygon::new(marker_outline(k), style)
                 }))?
@@ -169,7 +143,7 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
         }
         // Point labels after all lines, so that no line crosses them; each in the first free
         // place around its point inside the plot area.
-        let (area_x, area_y) = chart.plotting_area().get_pixel_range();
+        let (area_x, area_y) = panel.chart.plotting_area().get_pixel_range();
         // Drawn point labels: box (x0, y0, x1, y1), text, and the pixel x of the point.
         let mut placed: Vec<(i32, i32, i32, i32, String, i32)> = vec![];
         for (k, s) in w.series.iter().enumerate() {
@@ -183,7 +157,7 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
                 if text.is_empty() {
                     continue;
                 }
-                let (px, py) = chart.backend_coord(&(p.0, p.1));
+                let (px, py) = panel.chart.backend_coord(&(p.0, p.1));
                 let (tw, th) = root.estimate_text_size(text, &label_style)?;
                 let (tw, th) = (tw as i32, th as i32);
                 // The same label already drawn at this x (the same run) is enough.
@@ -219,7 +193,7 @@ pub fn work_precision(path: &Path, w: &WorkPrecision) -> Result<(), PlotError> {
                 placed.push((x, y, x + tw, y + th, text.clone(), px));
             }
         }
-        draw_legend(&mut chart, occupied.corner(w.series.len()))?;
+        panel.legend(w.series.len())?;
         Ok(())
     })
 }
