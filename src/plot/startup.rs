@@ -224,6 +224,28 @@ mod tests {
         (time, omega, eye_r, eye_z)
     }
 
+    /// A start-up in a 12.5 x 25 box, without formation time, steady Omega* or extra series.
+    fn history<'a>(
+        title: &str,
+        time: &'a [f64],
+        omega: &'a [f64],
+        eye_r: &'a [f64],
+        eye_z: &'a [f64],
+    ) -> Startup<'a> {
+        Startup {
+            title: title.into(),
+            time,
+            omega,
+            eye_r,
+            eye_z,
+            radius: 12.5,
+            height: 25.0,
+            formation_time: None,
+            steady_omega: None,
+            extra: vec![],
+        }
+    }
+
     #[test]
     fn startup_skips_missing_omega_and_adds_a_panel_for_extra_series() {
         let out = Out::new("startup");
@@ -233,16 +255,9 @@ mod tests {
             .map(|t| 0.1 * (1.0 - (-t / 200.0).exp()))
             .collect();
         let mut s = Startup {
-            title: "start-up".into(),
-            time: &time,
-            omega: &omega,
-            eye_r: &eye_r,
-            eye_z: &eye_z,
-            radius: 12.5,
-            height: 25.0,
             formation_time: Some(20.0),
             steady_omega: Some(0.0199),
-            extra: vec![],
+            ..history("start-up", &time, &omega, &eye_r, &eye_z)
         };
         let path = out.path("startup.png");
         startup(&path, &s).unwrap();
@@ -273,18 +288,7 @@ mod tests {
         startup(&out.path("startup_linear.png"), &s_lin).unwrap();
 
         let nan = vec![f64::NAN; time.len()];
-        let none = Startup {
-            title: "x".into(),
-            time: &time,
-            omega: &nan,
-            eye_r: &eye_r,
-            eye_z: &eye_z,
-            radius: 12.5,
-            height: 25.0,
-            formation_time: None,
-            steady_omega: None,
-            extra: vec![],
-        };
+        let none = history("x", &time, &nan, &eye_r, &eye_z);
         let err = startup(&out.path("none.png"), &none).unwrap_err();
         assert!(err.to_string().contains("'omega'"), "{err}");
         let short = Startup {
@@ -308,18 +312,7 @@ mod tests {
         let mut omega = vec![f64::NAN; 200];
         omega[100..].fill(1.0);
         let eye: Vec<f64> = vec![5.0; 200];
-        let s = Startup {
-            title: "gap".into(),
-            time: &time,
-            omega: &omega,
-            eye_r: &eye,
-            eye_z: &eye,
-            radius: 12.5,
-            height: 25.0,
-            formation_time: None,
-            steady_omega: None,
-            extra: vec![],
-        };
+        let s = history("gap", &time, &omega, &eye, &eye);
         let path = out.path("gap.png");
         startup(&path, &s).unwrap();
         let gap = count_colour(&load(&path), palette(0));
@@ -340,16 +333,8 @@ mod tests {
         let (mut time, omega, eye_r, eye_z) = startup_data();
         time[0] = 0.0;
         let s = Startup {
-            title: "t = 0 first".into(),
-            time: &time,
-            omega: &omega,
-            eye_r: &eye_r,
-            eye_z: &eye_z,
-            radius: 12.5,
-            height: 25.0,
             formation_time: Some(0.0),
-            steady_omega: None,
-            extra: vec![],
+            ..history("t = 0 first", &time, &omega, &eye_r, &eye_z)
         };
         startup(&out.path("t0.png"), &s).unwrap();
     }
