@@ -1,5 +1,5 @@
 //! `vibrobed plot`: the figures of a run and of a sweep summary are written beside the
-//! file as PNGs (the drawing itself is tested in `src/plot.rs`).
+//! file as PNGs (the drawing itself is tested in `src/plot/`).
 
 use std::path::Path;
 use std::process::{Command, Output};
