@@ -1,31 +1,22 @@
-//! Hard cases: each run either reaches steady state with the invariants held (N to 1e-10,
-//! T > 0 and eta < 0.65 everywhere) or stops with an error that names the cause, and in
-//! neither case writes a NaN or an infinity.
+//! Hard cases: each run's outcome is pinned both ways by its entry in `common/hard.rs`.
+//! A case listed as converging must reach steady state with the invariants held (N to
+//! 1e-10, T > 0 and eta < 0.65 everywhere); a case listed as failing must fail, and for
+//! its recorded cause (the `/steady` `reason` attribute, or the `error:` line of a run
+//! that stops before writing a file), not for another one; a failing case that starts to
+//! converge fails the test until the list is updated. No run writes a NaN or an infinity.
 //!
-//! Which cases converge is recorded in `common/hard.rs`; a case that starts failing where it
-//! converged before fails the test. The two that do not converge today fail early and
-//! name the cause: the narrow cell (no admissible steady state: packing fraction) and
-//! Garzo-Dufty at N = 2100 (step-size collapse).
+//! The two that do not converge today: the narrow cell (no admissible steady state: the
+//! column start packs above 0.65) and Garzo-Dufty at N = 2100 (step-size collapse in the
+//! march, with T the fastest-changing unknown).
 
 #[path = "common/h5.rs"]
 mod h5;
 #[path = "common/hard.rs"]
 mod hard;
 
-use hard::{BASE, CASE, CASES, FINE};
+use hard::{BASE, CASE, CASES, COLUMN_START, Cause, Expect, FINE, Stage};
 use std::path::Path;
 use std::process::Command;
-
-/// Causes a failed run may name.
-const CAUSES: &[&str] = &[
-    "step size",
-    "nonlinear solver",
-    "negative temperature",
-    "negative density",
-    "packing fraction",
-    "step budget",
-    "not converged",
-];
 
 fn finite_datasets(file: &Path) -> Result<(), String> {
     let f = hdf5::File::open(file).map_err(|e| e.to_string())?;
@@ -107,44 +98,131 @@ fn check_drift(file: &Path, line: &str) {
     );
 }
 
+/// The reason a failed run recorded, checked against the stage it is expected at: the
+/// `/steady` `reason` of its file (with `converged = 0`, and repeated by the summary's first
+/// line after the case name), or the `error:` line of a column start that failed before
+/// the file was written.
+fn recorded_reason(
+    file: &Path,
+    stdout: &str,
+    stderr: &str,
+    stage: &Stage,
+) -> Result<String, String> {
+    match stage {
+        Stage::ColumnStart => {
+            if file.exists() {
+                return Err("a file was written: the run got past its column start".into());
+            }
+            let line = stderr
+                .lines()
+                .find_map(|l| l.strip_prefix("error: "))
+                .ok_or("no `error:` line on stderr")?;
+            line.strip_prefix(COLUMN_START)
+                .map(str::to_string)
+                .ok_or_else(|| format!("the error is not the column start's: {line}"))
+        }
+        Stage::March { after } => {
+            if !file.exists() {
+                return Err(format!("no file written; stderr: {stderr}"));
+            }
+            let converged: u8 = hdf5::File::open(file)
+                .and_then(|f| f.group("steady"))
+                .and_then(|g| g.attr("converged"))
+                .and_then(|a| a.read_scalar())
+                .map_err(|e| format!("/steady converged: {e}"))?;
+            if converged != 0 {
+                return Err(format!("/steady converged = {converged} on exit 1"));
+            }
+            let reason = h5::attr_str(file, "steady", "reason");
+            let first = stdout.lines().next().unwrap_or("");
+            if first.split_once(": ").map(|(_, r)| r) != Some(reason.as_str()) {
+                return Err(format!(
+                    "the summary's first line `{first}` does not give the recorded reason `{reason}`"
+                ));
+            }
+            let time = h5::attr(file, "steady", "time");
+            if time < *after {
+                return Err(format!(
+                    "stopped at t = {time}, before t = {after}: {reason}"
+                ));
+            }
+            Ok(reason)
+        }
+    }
+}
+
+/// Whether `reason` is the expected cause: it begins with `begins` and names each of
+/// `names`, in order, after that.
+fn matches(reason: &str, cause: &Cause) -> bool {
+    let Some(mut rest) = reason.strip_prefix(cause.begins) else {
+        return false;
+    };
+    for name in cause.names {
+        match rest.find(name) {
+            Some(k) => rest = &rest[k + name.len()..],
+            None => return false,
+        }
+    }
+    true
+}
+
 #[test]
 fn hard_cases_converge_or_fail_cleanly() {
     let dir = tempfile::tempdir().unwrap();
+    let mut wrong = Vec::new();
     for (k, case) in CASES.iter().enumerate() {
         let file = dir.path().join(format!("hard-{k}.h5"));
         let sets: Vec<&str> = BASE.iter().chain(case.sets).copied().collect();
         let out = run(&sets, &file);
-        let text = format!(
-            "{}{}",
+        let (stdout, stderr) = (
             String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
+            String::from_utf8_lossy(&out.stderr),
         );
+        let text = format!("{stdout}{stderr}");
         let first = text.lines().next().unwrap_or("").to_string();
         eprintln!("{:32} exit {:?}: {first}", case.name, out.status.code());
         assert!(!text.contains("panicked"), "{}: {text}", case.name);
-        match out.status.code() {
-            Some(0) => invariants(&file).unwrap_or_else(|e| panic!("{}: {e}", case.name)),
-            Some(1) => {
-                assert!(
-                    !case.converges,
-                    "{} converged before and fails now: {text}",
-                    case.name
-                );
-                assert!(
-                    CAUSES.iter().any(|c| first.contains(c) || text.contains(c)),
-                    "{}: the failure names no cause: {text}",
-                    case.name
-                );
-                if let Some(line) = text.lines().find(|l| l.trim_start().starts_with("drift")) {
-                    check_drift(&file, line);
-                }
+        let verdict: Result<(), String> = match (&case.expect, out.status.code()) {
+            (Expect::Converges, Some(0)) => invariants(&file),
+            (Expect::Converges, Some(1)) => Err(format!(
+                "converged before and fails now (if that is expected, make it \
+                 Expect::Fails with its cause in tests/common/hard.rs): {text}"
+            )),
+            (Expect::Fails(_), Some(0)) => Err(format!(
+                "is listed as failing but now reaches steady state: update \
+                 tests/common/hard.rs (Expect::Converges) and the README's hard-case table \
+                 ({first})"
+            )),
+            (Expect::Fails(cause), Some(1)) => {
+                recorded_reason(&file, &stdout, &stderr, &cause.stage).and_then(|reason| {
+                    if matches(&reason, cause) {
+                        Ok(())
+                    } else {
+                        Err(format!(
+                            "fails for another reason than the listed one (begins `{}`, \
+                             names {:?}): `{reason}`; if the new cause is expected, update \
+                             tests/common/hard.rs",
+                            cause.begins, cause.names
+                        ))
+                    }
+                })
             }
-            other => panic!("{}: exit {other:?}: {text}", case.name),
+            (_, other) => Err(format!("exit {other:?}: {text}")),
+        };
+        if out.status.code() == Some(1)
+            && let Some(line) = text.lines().find(|l| l.trim_start().starts_with("drift"))
+        {
+            check_drift(&file, line);
         }
         if file.exists() {
             finite_datasets(&file).unwrap_or_else(|e| panic!("{}: {e}", case.name));
         }
+        if let Err(e) = verdict {
+            eprintln!("  WRONG: {e}");
+            wrong.push(format!("{}: {e}", case.name));
+        }
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
 /// The fine grid of the hard-case list: too slow for CI (~2 min), run with `--ignored`;

@@ -27,3 +27,17 @@ pub fn attr(file: &Path, group: &str, name: &str) -> f64 {
         .read_scalar()
         .unwrap()
 }
+
+/// A scalar string attribute of a group, e.g. `("steady", "reason")`.
+pub fn attr_str(file: &Path, group: &str, name: &str) -> String {
+    hdf5::File::open(file)
+        .unwrap()
+        .group(group)
+        .unwrap()
+        .attr(name)
+        .unwrap()
+        .read_scalar::<hdf5::types::VarLenUnicode>()
+        .unwrap()
+        .as_str()
+        .to_string()
+}

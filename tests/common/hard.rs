@@ -22,48 +22,81 @@ pub struct Hard {
     pub name: &'static str,
     /// `--set` overrides on top of [`BASE`].
     pub sets: &'static [&'static str],
-    /// Reaches steady state today (a regression if it stops doing so).
-    pub converges: bool,
+    /// What the case does today; `tests/hard_cases.rs` holds it to that both ways.
+    pub expect: Expect,
 }
+
+/// The outcome a hard case is pinned to.
+pub enum Expect {
+    /// Reaches steady state with the invariants held (a regression if it stops doing so).
+    Converges,
+    /// Stops without a steady state, for this cause (if it starts to converge, or fails
+    /// for another reason, the list needs updating).
+    Fails(Cause),
+}
+
+/// Why a failing case stops, as its run records it: the `/steady` `reason` attribute of
+/// the file (which the summary's first line repeats after the case name), or, for a run
+/// that stops before it writes a file, the `error:` line on stderr.
+pub struct Cause {
+    pub stage: Stage,
+    /// The reason begins with this,
+    pub begins: &'static str,
+    /// and names each of these, in this order, after it.
+    pub names: &'static [&'static str],
+}
+
+/// Where a failing run stops.
+pub enum Stage {
+    /// In the initial elastic-wall column, before any file is written: the error line is
+    /// `error: ` + [`COLUMN_START`] + the reason.
+    ColumnStart,
+    /// In the march: the file's `/steady` has `converged = 0`, the reason, and a `time`
+    /// of at least `after` (the run got that far before it failed).
+    March { after: f64 },
+}
+
+/// How the error of a failed column start begins (`vibrobed::run::initial_state`).
+pub const COLUMN_START: &str = "the elastic-wall column (initial state) did not converge: ";
 
 pub const CASES: &[Hard] = &[
     // Both used to fail in the near-vacuum above the bed, and converge since the inertia
-    // floor and the positive part of the carried densities (src/equations.rs): the dense
-    // bed's column start had Newton failures where its dilute top is colder than half a
-    // cell (T ~ 0.4 < dz / 2), and the weak drive crawled with a layer of gas hanging from
-    // the lid above a nearly empty cell. The weak drive still crawls on 10 x 36 and 16 x 32
-    // (see the README's hard-case table)
+    // floor and the positive part of the carried densities (docs/model.md#near-vacuum):
+    // the dense bed's column start had Newton failures where its dilute top is colder than
+    // half a cell (T ~ 0.4 < dz / 2), and the weak drive crawled with a layer of gas
+    // hanging from the lid above a nearly empty cell. The weak drive still crawls on
+    // 10 x 36 and 16 x 32 (see the README's hard-case table)
     Hard {
         name: "dense bed N = 2800",
         sets: &["bed.particles=2800"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "weak drive Vb = 0.6",
         sets: &["drive.vb=0.6"],
-        converges: true,
+        expect: Expect::Converges,
     },
     // the same two on the paper cases' grid, where the dense bed converges too (the weak
     // drive does not: see the README's hard-case table)
     Hard {
         name: "dense bed N = 2800 on 10 x 36",
         sets: &["bed.particles=2800", "grid.nr=10", "grid.nz=36"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "strong drive Vb = 4",
         sets: &["drive.vb=4"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "strong dissipation e = 0.7",
         sets: &["restitution.particle=0.7"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "strong dissipation e = eb = 0.7",
         sets: &["restitution.particle=0.7", "restitution.base=0.7"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "strong dissipation e = eb = 0.7 on 10 x 36",
@@ -73,22 +106,22 @@ pub const CASES: &[Hard] = &[
             "grid.nr=10",
             "grid.nz=36",
         ],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "very lossy wall ew = 0.2",
         sets: &["restitution.wall=0.2"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "elastic particles e = 1",
         sets: &["restitution.particle=1"],
-        converges: true,
+        expect: Expect::Converges,
     },
     Hard {
         name: "tall box L = 60",
         sets: &["bed.height=60"],
-        converges: true,
+        expect: Expect::Converges,
     },
     // N = 700 in R = 4 is 13.9 particles per unit base area: the steady elastic-wall column
     // of the independent 1-D solver (tests/common/column1d.rs) packs to eta = 0.76 at
@@ -97,12 +130,16 @@ pub const CASES: &[Hard] = &[
     Hard {
         name: "narrow cell R = 4",
         sets: &["bed.radius=4"],
-        converges: false,
+        expect: Expect::Fails(Cause {
+            stage: Stage::ColumnStart,
+            begins: "packing fraction ",
+            names: &["above the maximum 0.65"],
+        }),
     },
     Hard {
         name: "coarse grid 4 x 8",
         sets: &["grid.nr=4", "grid.nz=8"],
-        converges: true,
+        expect: Expect::Converges,
     },
     // Garzo-Dufty at N = 2100: the axis cell at the top of the dense layer (z ~ 8.75) cools
     // towards T = 0 while the dilute gas above it heats to T ~ 5, and the steps collapse
@@ -114,7 +151,12 @@ pub const CASES: &[Hard] = &[
     Hard {
         name: "Garzo-Dufty N = 2100",
         sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
-        converges: false,
+        expect: Expect::Fails(Cause {
+            // well after the roll has formed (t ~ 10)
+            stage: Stage::March { after: 100.0 },
+            begins: "the integrator failed at t = ",
+            names: &["Step size is too small", "fastest-changing unknown: T at"],
+        }),
     },
 ];
 
