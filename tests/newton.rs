@@ -1,6 +1,7 @@
 //! Newton's method on the discrete steady equations (with the mass constraint in place of
-//! one continuity row) against the time march to steady state: the same state where
-//! Newton converges, the particle number held exactly, and the elastic-wall column at rest.
+//! one continuity row) against the time march to steady state: Newton converges from the
+//! march's own quiescent start (cold) and from the marched state (hot), to the same state,
+//! holds the particle number exactly, and finds the elastic-wall column at rest.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -45,6 +46,21 @@ fn paper_vb114() -> &'static Marched {
             y0,
             march,
         }
+    })
+}
+
+/// Most Newton iterations from the quiescent column (6 today).
+const COLD_ITERATIONS: usize = 10;
+
+/// Newton from the quiescent column that the march of [`paper_vb114`] starts from (shared by
+/// the tests that check it).
+fn cold_start() -> &'static NewtonOutcome {
+    static CELL: OnceLock<NewtonOutcome> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let m = paper_vb114();
+        let out = solve_steady(&m.model, &m.y0, &options(m.particles, 1e-10));
+        newton_record("the column (cold start)", &out);
+        out
     })
 }
 
@@ -120,19 +136,25 @@ fn newton_agrees_with_the_time_march_on_paper_vb114() {
         march.time
     );
 
-    // cold start: Newton from the same quiescent column the march started from
-    let cold = solve_steady(&m.model, &m.y0, &options(m.particles, 1e-10));
-    newton_record("the column (cold start)", &cold);
-    match &cold.failure {
-        None => {
-            assert!(cold.residual < 1e-10);
-            assert_agree(&m.model, &cold.y, &march.y, "cold-start Newton vs march");
-        }
-        Some(why) => eprintln!(
-            "NOTE: Newton from the quiescent column did not converge ({why}); only the \
-             check from the time-marched state applies"
-        ),
-    }
+    // cold start: Newton from the same quiescent column the march started from converges
+    // (README, "The baseline": 6 iterations), to the march's state
+    let cold = cold_start();
+    assert!(
+        cold.converged(),
+        "Newton from the quiescent column did not converge: {:?}",
+        cold.failure
+    );
+    assert!(
+        cold.iterations <= COLD_ITERATIONS,
+        "cold start: {} iterations (at most {COLD_ITERATIONS} expected)",
+        cold.iterations
+    );
+    assert!(
+        cold.residual < 1e-10,
+        "cold start: residual {:.3e}",
+        cold.residual
+    );
+    assert_agree(&m.model, &cold.y, &march.y, "cold-start Newton vs march");
 
     // hot start: from the time-marched state, Newton converges at once (quadratically),
     // which checks the Jacobian and the mass row; the tolerance is below the march's
@@ -180,12 +202,11 @@ fn newton_holds_the_particle_number() {
     let err = relative_mass_error(&m.model, &out.y, other);
     assert!(err < 1e-12, "particle number off by {err:.3e}");
 
-    // the cold start, where it converges
-    let cold = solve_steady(&m.model, &m.y0, &options(m.particles, 1e-10));
-    if cold.converged() {
-        let err = relative_mass_error(&m.model, &cold.y, m.particles);
-        assert!(err < 1e-12, "cold start: particle number off by {err:.3e}");
-    }
+    // the cold start (which converges: see the test above) holds it too
+    let cold = cold_start();
+    assert!(cold.converged(), "cold start: {:?}", cold.failure);
+    let err = relative_mass_error(&m.model, &cold.y, m.particles);
+    assert!(err < 1e-12, "cold start: particle number off by {err:.3e}");
 }
 
 #[test]
