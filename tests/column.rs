@@ -1,6 +1,7 @@
 //! The elastic-wall column: the 2-D finite-volume code against the independent 1-D
 //! two-point boundary-value solver (tests/common/column1d.rs, sharing no code with it),
-//! and the radially uniform steady state at rest.
+//! and the radially uniform steady state at rest; all with the model a run builds, near-
+//! vacuum regularization included (docs/model.md#near-vacuum).
 
 #[path = "common/column1d.rs"]
 mod column1d;
@@ -11,9 +12,22 @@ use vibrobed::discretization::grid::Grid;
 use vibrobed::model::Physics;
 use vibrobed::model::closure::Closure;
 use vibrobed::run::initial;
+use vibrobed::run::{FLUX_FRACTION, INERTIA_FRACTION, VACUUM_FRACTION};
 use vibrobed::solver::march::{Settings, Silent, integrate};
 
 const PARTICLES: f64 = 700.0;
+const RADIUS: f64 = 14.5;
+const HEIGHT: f64 = 30.0;
+
+/// The column's model as a run builds it (`vibrobed::run::model_of`): with the near-vacuum
+/// regularization scaled by the bed's mean number density, so that these tests check the
+/// regularized model that runs (the test below holds it to `model_of`).
+fn regularized(grid: Grid, physics: Physics) -> Model {
+    let mean = PARTICLES / (std::f64::consts::PI * RADIUS * RADIUS * HEIGHT);
+    Model::new(grid, physics)
+        .with_vacuum_density(VACUUM_FRACTION * mean)
+        .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
+}
 
 fn physics(closure: Closure) -> Physics {
     Physics {
@@ -38,7 +52,7 @@ fn settings(steady_tol: f64) -> Settings {
 
 /// Run the 2-D code (nr radial cells) on the ew = 1 column to steady state.
 fn steady(closure: Closure, nr: usize, nz: usize, steady_tol: f64) -> (Model, Vec<f64>) {
-    let model = Model::new(Grid::new(nr, nz, 14.5, 30.0), physics(closure));
+    let model = regularized(Grid::new(nr, nz, RADIUS, HEIGHT), physics(closure));
     let y0 = initial::rest(&model, PARTICLES);
     let out = integrate(&model, y0, 0.0, &settings(steady_tol), &mut Silent);
     assert!(out.converged(), "{:?}", out.failure);
@@ -48,8 +62,8 @@ fn steady(closure: Closure, nr: usize, nz: usize, steady_tol: f64) -> (Model, Ve
 fn compare_with_reference(closure: Closure, reference: RefClosure) {
     let p = ColumnParams {
         particles: PARTICLES,
-        radius: 14.5,
-        height: 30.0,
+        radius: RADIUS,
+        height: HEIGHT,
         e: 0.91,
         eb: 0.91,
         vb: 1.54,
@@ -85,6 +99,45 @@ fn jenkins_column_matches_one_dimensional_solve() {
 #[test]
 fn garzo_dufty_column_matches_one_dimensional_solve() {
     compare_with_reference(Closure::GarzoDufty, RefClosure::GarzoDufty);
+}
+
+/// The model these tests build is the one `vibrobed run` builds for the same column
+/// (`cases/column-n700.toml`): the same physics and the same near-vacuum regularization.
+#[test]
+fn the_tests_build_the_model_a_run_builds() {
+    use vibrobed::model::case::Case;
+    let sets = ["grid.nr=8".to_string(), "grid.nz=24".to_string()];
+    let case = Case::load(std::path::Path::new("cases/column-n700.toml"), &sets).unwrap();
+    let run = vibrobed::run::model_of(&case);
+    let ours = regularized(Grid::new(8, 24, RADIUS, HEIGHT), physics(Closure::Jenkins));
+    let describe = |m: &Model| {
+        let (g, p) = (&m.grid, &m.physics);
+        format!(
+            "{} x {} cells on {} x {}; {:?} e {} eb {} ew {} Vb {} F {}",
+            g.nr,
+            g.nz,
+            g.radius,
+            g.height,
+            p.closure,
+            p.restitution,
+            p.restitution_base,
+            p.restitution_wall,
+            p.vb,
+            p.flux_factor,
+        )
+    };
+    assert_eq!(describe(&ours), describe(&run));
+    for (what, a, b) in [
+        ("vacuum density", ours.vacuum_density, run.vacuum_density),
+        ("inertia floor", ours.inertia_floor, run.inertia_floor),
+        ("flux floor", ours.flux_floor, run.flux_floor),
+    ] {
+        assert!(a > 0.0, "{what}: {a}");
+        assert!(
+            (a / b - 1.0).abs() < 1e-12,
+            "{what}: {a:e} here, {b:e} in a run"
+        );
+    }
 }
 
 /// ew = 1: the steady state is radially uniform and motionless, on a grid with many radial
