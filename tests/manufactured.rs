@@ -2,8 +2,8 @@
 //!
 //! Smooth fields n, T, u_r, u_z (non-zero velocities) that satisfy the boundary conditions
 //! built into the discretization (impenetrable, free-slip walls; symmetry at the axis) are
-//! made a steady solution of the continuous equations (MODEL.md, in the per-unit-mass form of
-//! src/equations.rs) by a forcing: minus the continuous right-hand side at the exact fields,
+//! made a steady solution of the continuous equations (docs/model.md#balances, in the
+//! per-unit-mass form of docs/model.md#discrete-balances) by a forcing: minus the continuous right-hand side at the exact fields,
 //! plus boundary heat fluxes that make up the difference between the exact fields' normal
 //! heat flux and the model's base, sidewall and (adiabatic) top conditions. The continuous
 //! operator is evaluated here independently of the discrete code: the exact fields are
@@ -13,7 +13,10 @@
 //!
 //! Each run starts from the exact fields at the unknowns and integrates to steady state;
 //! the steady state's L2 error against the exact fields must fall at second order on three
-//! grids for every field and both closures.
+//! grids for every field and both closures. The model is the one a run builds, with the
+//! near-vacuum regularization at the manufactured density's mean (docs/model.md#near-vacuum);
+//! the manufactured density stays far above its density scales, so the continuous operator
+//! (which divides by n itself) is the regularized one to (eps / n)^2 ~ 1e-11.
 
 use std::f64::consts::PI;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
@@ -25,6 +28,7 @@ use vibrobed::discretization::scalar::Real;
 use vibrobed::model::Physics;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
+use vibrobed::run::{FLUX_FRACTION, INERTIA_FRACTION, VACUUM_FRACTION};
 use vibrobed::solver::march::{Settings, Silent, integrate};
 
 // ---------------------------------------------------------------------------------------
@@ -245,6 +249,35 @@ fn sin_z<S: Num>(z: S, k: f64) -> S {
 fn density<S: Num>(r: S, z: S) -> S {
     let q = (r / RADIUS).powi(2);
     cos_r(r, 1.0) * 0.04 + cos_z(z, 1.0) * 0.1 + q * sin_z(z, 1.0) * 0.03 + 0.2
+}
+
+/// The volume mean of [`density`] over the cylinder (midpoint rule, r-weighted, on a grid
+/// much finer than any test grid): 0.2 - 0.16 / pi^2 + 0.03 / pi = 0.1933 analytically.
+fn mean_density() -> f64 {
+    let (nr, nz) = (400, 400);
+    let (dr, dz) = (RADIUS / nr as f64, HEIGHT / nz as f64);
+    let (mut s, mut v) = (0.0, 0.0);
+    for j in 0..nz {
+        for i in 0..nr {
+            let (r, z) = ((i as f64 + 0.5) * dr, (j as f64 + 0.5) * dz);
+            s += r * density(r, z);
+            v += r;
+        }
+    }
+    s / v
+}
+
+/// The model a run builds for this bed (`vibrobed::run::model_of`): the near-vacuum
+/// regularization scaled by the mean density, here the manufactured field's. Its inertia
+/// floor (1e-6 of the mean, 1.9e-7) is 3e5 times below the least density (0.06), so the
+/// regularized discrete operator approximates the continuous one (1/n) to (eps/n)^2 ~ 1e-11,
+/// far below the discretization errors measured (1e-4 and more); a density field reaching
+/// down toward eps would measure the regularization, not the order.
+fn regularized(grid: Grid, physics: Physics) -> Model {
+    let mean = mean_density();
+    Model::new(grid, physics)
+        .with_vacuum_density(VACUUM_FRACTION * mean)
+        .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
 }
 
 /// T in [0.98, 2.6]: even in r with zero slope at the axis; non-zero normal slope at the
@@ -566,7 +599,8 @@ fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
         physics: physics(closure),
     };
     let forcing = Manufactured::new(&exact, &grid);
-    let model = Model::new(grid.clone(), physics(closure)).with_forcing(Arc::new(forcing));
+    let model = regularized(grid.clone(), physics(closure)).with_forcing(Arc::new(forcing));
+    assert!(model.inertia_floor > 0.0 && model.flux_floor > 0.0 && model.vacuum_density > 0.0);
     let y0 = exact_state(&grid);
     let settings = Settings {
         t_end: 1e8,
@@ -668,6 +702,13 @@ fn manufactured_fields_satisfy_the_boundary_conditions() {
             }
         }
     }
+    // the mean density the regularization is scaled by, against its closed form
+    let mean = 0.2 - 0.16 / (PI * PI) + 0.03 / PI;
+    assert!(
+        (mean_density() / mean - 1.0).abs() < 1e-5,
+        "{}",
+        mean_density()
+    );
     // second derivatives through nested duals against central differences of first ones
     let (r, z) = (1.3, 2.1);
     let sr = exact.stress(D::var(r), D::fixed(z));
