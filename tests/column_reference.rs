@@ -194,7 +194,7 @@ fn elastic_particles_give_the_closed_form_isothermal_column() {
     }
 }
 
-/// Test 2: particle number, base flux (2.40), adiabatic top, the integrated energy
+/// Test 2: particle number, base flux (2.41), adiabatic top, the integrated energy
 /// balance, hydrostatics and the flux law (2.9) hold on the computed profiles.
 #[test]
 fn conservation_and_boundary_conditions_hold() {
@@ -226,7 +226,7 @@ fn check_profile(p: &ColumnParams, prof: &ColumnProfile, label: &str) {
         "{label}: int n dz = {integral}, expected {mass}"
     );
 
-    // Base flux (2.40), written out here, with n, T at z = 0.
+    // Base flux (2.41), written out here, with n, T at z = 0.
     let (n0, t0) = (prof.n[0], prof.temperature[0]);
     let eta0 = PI * n0 / 6.0;
     let g0 = (2.0 - eta0) / (2.0 * (1.0 - eta0).powi(3));

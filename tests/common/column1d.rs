@@ -3,12 +3,12 @@
 //! With elastic sidewalls (ew = 1) the steady state of the vibrated bed is radially
 //! uniform and at rest, so the hydrodynamic equations (2.3)-(2.5) reduce to a 1-D
 //! two-point boundary-value problem in the altitude z (dimensionless units of
-//! `MODEL.md`, "Units": m = d = g = 1, packing fraction eta = pi n / 6):
+//! docs/model.md#units: m = d = g = 1, packing fraction eta = pi n / 6):
 //!
 //! * hydrostatic balance, (2.4) at rest: dP/dz = -n, with P = n T Z(eta) of (2.39);
 //! * energy balance, (2.5) at rest: dJ/dz = -gamma;
 //! * heat-flux law (2.9): J = -kappa dT/dz - mu_e dn/dz (J > 0 upwards);
-//! * vibrating base (2.40): J(0) = F sqrt(2/pi) n g0 [2 Vb^2 s^(1/2) - (1 - eb) s^(3/2)],
+//! * vibrating base (2.41): J(0) = F sqrt(2/pi) n g0 [2 Vb^2 s^(1/2) - (1 - eb) s^(3/2)],
 //!   s = T + Vb^2, with n, T and g0 the values at z = 0 (the ODE state there, so no
 //!   face reconstruction is involved);
 //! * adiabatic top: J(L) = 0;
@@ -26,8 +26,9 @@
 //! falls by orders of magnitude. The starting point is an isothermal barometric bed
 //! whose temperature balances the base flux against the dilute dissipation.
 //!
-//! Both closures are transcribed here directly from `MODEL.md` (Jenkins (2.10)-(2.16),
-//! Garzo-Dufty (2.18)-(2.34) in the packing-fraction form of Garzo & Dufty 1999), and
+//! Both closures are transcribed here directly from the formulas of docs/model.md
+//! (#jenkins-closure: (2.10)-(2.16); #garzo-dufty-closure: (2.18)-(2.34) in the
+//! packing-fraction form of Garzo & Dufty 1999), and
 //! this file shares no code with the main crate: it is meant to cross-check it. The
 //! derivatives of g0 and of p* = Z that (2.34) and the hydrostatics need are analytic.
 //!
@@ -50,7 +51,7 @@ pub enum RefClosure {
     GarzoDufty,
 }
 
-/// Physical inputs of the column (all dimensionless, `MODEL.md` "Units").
+/// Physical inputs of the column (all dimensionless, docs/model.md#units).
 #[derive(Clone, Debug)]
 pub struct ColumnParams {
     /// Number of particles N.
@@ -67,7 +68,7 @@ pub struct ColumnParams {
     pub vb: f64,
     /// Constitutive closure.
     pub closure: RefClosure,
-    /// Boundary flux factor F of (2.40) (1 = kinetic theory, 2 = literal OCR text).
+    /// Boundary flux factor F of (2.41) (1 = kinetic theory, 2 = literal OCR text).
     pub flux_factor: f64,
 }
 
@@ -421,7 +422,8 @@ pub fn jenkins(n: f64, t: f64, e: f64) -> Transport {
 }
 
 /// Garzo & Dufty (1999) closure, (2.18)-(2.34), written with phi = eta and chi = g0
-/// (`MODEL.md`: the paper's G there is n g0 and its "eta" in (2.23), (2.29) is n).
+/// (docs/model.md#garzo-dufty-closure: the paper's G there is n g0 and its "eta" in
+/// (2.23), (2.29) is n).
 ///
 /// gamma is the static cooling (3/2) n T nu0 zeta0, (2.22) and (2.28); the first-order
 /// term zeta_U div u of (2.35) vanishes at rest and is not implemented.
@@ -481,7 +483,7 @@ pub fn garzo_dufty(n: f64, t: f64, e: f64) -> Transport {
 // Boundary condition
 // ---------------------------------------------------------------------------------------
 
-/// Energy flux into the bed through the vibrating base, (2.40):
+/// Energy flux into the bed through the vibrating base, (2.41):
 /// F sqrt(2/pi) n g0 [2 Vb^2 s^(1/2) - (1 - eb) s^(3/2)], s = T + Vb^2.
 pub fn base_flux(n: f64, t: f64, eb: f64, vb: f64, flux_factor: f64) -> f64 {
     let s = t + vb * vb;
@@ -655,7 +657,7 @@ impl Column {
     }
 
     /// Isothermal barometric bed n = n0 exp(-z/T) whose temperature balances the base
-    /// flux (2.40) against the dilute Jenkins dissipation gamma = 4 sqrt(pi) (1-e) n^2 T^(3/2)
+    /// flux (2.41) against the dilute Jenkins dissipation gamma = 4 sqrt(pi) (1-e) n^2 T^(3/2)
     /// (2.14 with G -> pi n / 6, P -> n T), found by bisection. Returns (ln n0, ln T0).
     fn initial_guess(&self) -> [f64; 2] {
         let l = self.height;

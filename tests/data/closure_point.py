@@ -1,7 +1,8 @@
-"""Independent evaluation of both closures at one point, transcribed from MODEL.md.
+"""Independent evaluation of both closures at one point, transcribed from the formulas of
+docs/model.md (#jenkins-closure, #garzo-dufty-closure).
 
 Run `python3 tests/data/closure_point.py`; its output is pasted into
-src/closure/tests_point.rs. Written separately from the Rust code, from the formulas.
+src/model/closure/tests_point.rs. Written separately from the Rust code, from the formulas.
 """
 from math import pi, sqrt
 
