@@ -12,21 +12,17 @@ use vibrobed::discretization::grid::Grid;
 use vibrobed::model::Physics;
 use vibrobed::model::closure::Closure;
 use vibrobed::run::initial;
-use vibrobed::run::{FLUX_FRACTION, INERTIA_FRACTION, VACUUM_FRACTION};
 use vibrobed::solver::march::{Settings, Silent, integrate};
 
 const PARTICLES: f64 = 700.0;
 const RADIUS: f64 = 14.5;
 const HEIGHT: f64 = 30.0;
 
-/// The column's model as a run builds it (`vibrobed::run::model_of`): with the near-vacuum
-/// regularization scaled by the bed's mean number density, so that these tests check the
-/// regularized model that runs (the test below holds it to `model_of`).
+/// The column's model as a run builds it (`vibrobed::run::model_of`): `Model::new`
+/// regularizes the near vacuum at the bed's mean number density N / (pi R^2 L), so these
+/// tests check the regularized model that runs (the test below holds it to `model_of`).
 fn regularized(grid: Grid, physics: Physics) -> Model {
-    let mean = PARTICLES / (std::f64::consts::PI * RADIUS * RADIUS * HEIGHT);
     Model::new(grid, physics)
-        .with_vacuum_density(VACUUM_FRACTION * mean)
-        .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
 }
 
 fn physics(closure: Closure) -> Physics {
@@ -37,7 +33,7 @@ fn physics(closure: Closure) -> Physics {
         restitution_wall: 1.0,
         vb: 1.54,
         flux_factor: 1.0,
-        particles: 700.0,
+        particles: PARTICLES,
     }
 }
 
@@ -128,10 +124,11 @@ fn the_tests_build_the_model_a_run_builds() {
         )
     };
     assert_eq!(describe(&ours), describe(&run));
+    let (o, r) = (ours.regularization, run.regularization);
     for (what, a, b) in [
-        ("vacuum density", ours.vacuum_density, run.vacuum_density),
-        ("inertia floor", ours.inertia_floor, run.inertia_floor),
-        ("flux floor", ours.flux_floor, run.flux_floor),
+        ("vacuum density", o.vacuum, r.vacuum),
+        ("inertia floor", o.inertia, r.inertia),
+        ("flux floor", o.flux, r.flux),
     ] {
         assert!(a > 0.0, "{what}: {a}");
         assert!(

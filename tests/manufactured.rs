@@ -26,9 +26,9 @@ use vibrobed::discretization::balances::{Forcing, Model};
 use vibrobed::discretization::grid::{Field, Grid};
 use vibrobed::discretization::scalar::Real;
 use vibrobed::model::Physics;
+use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
-use vibrobed::run::{FLUX_FRACTION, INERTIA_FRACTION, VACUUM_FRACTION};
 use vibrobed::solver::march::{Settings, Silent, integrate};
 
 // ---------------------------------------------------------------------------------------
@@ -275,9 +275,7 @@ fn mean_density() -> f64 {
 /// down toward eps would measure the regularization, not the order.
 fn regularized(grid: Grid, physics: Physics) -> Model {
     let mean = mean_density();
-    Model::new(grid, physics)
-        .with_vacuum_density(VACUUM_FRACTION * mean)
-        .with_floors(INERTIA_FRACTION * mean, FLUX_FRACTION * mean)
+    Model::new(grid, physics).with_regularization(Regularization::for_mean_density(mean))
 }
 
 /// T in [0.98, 2.6]: even in r with zero slope at the axis; non-zero normal slope at the
@@ -601,7 +599,8 @@ fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
     };
     let forcing = Manufactured::new(&exact, &grid);
     let model = regularized(grid.clone(), physics(closure)).with_forcing(Arc::new(forcing));
-    assert!(model.inertia_floor > 0.0 && model.flux_floor > 0.0 && model.vacuum_density > 0.0);
+    let reg = model.regularization;
+    assert!(reg.inertia > 0.0 && reg.flux > 0.0 && reg.vacuum > 0.0);
     let y0 = exact_state(&grid);
     let settings = Settings {
         t_end: 1e8,

@@ -1,5 +1,5 @@
 //! The staggered (MAC) r-z grid: where every quantity lives, and the layout of the state
-//! vector (docs/model.md#discretization).
+//! vector (docs/model.md#grid-and-state).
 //!
 //! Positions are (j, i): j counts along z, i along r. Cells (j, i), j < nz, i < nr, carry n
 //! and T at their centres. The faces of direction d are numbered like the cells whose lower

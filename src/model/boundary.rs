@@ -3,7 +3,7 @@
 //! With s = T + Vb^2, the energy flux into the bed through the vibrating base is
 //! F sqrt(2/pi) n g0 [2 Vb^2 sqrt(s) - (1 - eb) s^(3/2)] and through the sidewall
 //! -F sqrt(2/pi) n g0 (1 - ew) T^(3/2). F = `model.boundary_flux_factor` (1 by default:
-//! kinetic theory for a flat wall; 2 is the paper's OCR text read literally, see MODEL.md).
+//! kinetic theory for a flat wall; 2 is the paper's OCR text read literally, see docs/model.md#boundary-fluxes).
 
 use crate::discretization::scalar::Real;
 use crate::model::closure::{contact_value, packing};

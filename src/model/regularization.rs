@@ -1,4 +1,4 @@
-//! The near-vacuum regularization (docs/model.md#near-vacuum-regularization).
+//! The near-vacuum regularization (docs/model.md#near-vacuum).
 //!
 //! The top of a dense or weakly driven bed is nearly empty, and there the per-particle
 //! momentum and energy equations are singular: a cell's acceleration and heating rate go

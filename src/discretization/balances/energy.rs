@@ -1,4 +1,4 @@
-//! The energy balance (2.5) per particle, at cell centres (docs/model.md#balances).
+//! The energy balance (2.5) per particle, at cell centres (docs/model.md#discrete-balances).
 //!
 //! (3/2) n dT/dt = -div J + sigma:E - gamma - (3/2) n u . grad T, with the heat flux
 //! J = -kappa grad T - mu_e grad n on interior faces (face means of the coefficients), the

@@ -1,5 +1,5 @@
 //! The semi-discrete balances (2.3)-(2.5) on the staggered grid: dy/dt = f(y)
-//! (docs/model.md#discretization).
+//! (docs/model.md#discrete-balances).
 //!
 //! Finite volumes in the axisymmetric r-z plane. Mass is advanced in conservative form
 //! (fluxes n u through faces), so the particle number is conserved to round-off. Momentum

@@ -1,5 +1,5 @@
 //! The momentum balance (2.4) per unit mass, on the interior faces of one direction
-//! (docs/model.md#balances).
+//! (docs/model.md#discrete-balances).
 //!
 //! For the velocity component u_d on its faces:
 //! du_d/dt = (div sigma)_d / n - g_d - (u . grad) u_d, with

@@ -1,4 +1,4 @@
-//! Rates of strain and stresses of the axisymmetric flow (docs/model.md#balances).
+//! Rates of strain and stresses of the axisymmetric flow (docs/model.md#discrete-balances).
 //!
 //! E_rr = du_r/dr, E_tt = u_r/r, E_zz = du_z/dz and div u at cell centres; the shear rate
 //! E_rz = (du_r/dz + du_z/dr)/2 at corners, zero on every boundary corner (free slip at the

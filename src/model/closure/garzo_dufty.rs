@@ -1,6 +1,6 @@
 //! Garzo & Dufty (1999) closure, paper (2.18)-(2.38), written with the packing fraction
 //! phi = eta and chi = g0 (the paper's G in that section is n g0, its "eta" in (2.23) and
-//! (2.29) is n; see MODEL.md).
+//! (2.29) is n; see docs/model.md#garzo-dufty-closure).
 //!
 //! The first-order cooling zeta_U (2.35)-(2.38) multiplies div u and so vanishes at rest.
 //! Implemented form, as we read the OCR of (2.35)-(2.38) against Garzo & Dufty (1999):
@@ -159,7 +159,7 @@ mod tests {
         assert!(rel(c.pressure, super::super::pressure(0.8, 1.1, 0.91)) < 1e-14);
     }
 
-    /// Values from `tests/data/closure_point.py`, an independent transcription of MODEL.md.
+    /// Values from `tests/data/closure_point.py`, an independent transcription of the equations in docs/model.md#garzo-dufty-closure.
     #[test]
     fn one_point_by_hand() {
         let c = transport(0.6, 1.9, 0.91);

@@ -66,7 +66,7 @@ mod tests {
         assert!(transport(0.5, 1.7, 0.9).gamma > 0.0);
     }
 
-    /// Values from `tests/data/closure_point.py`, an independent transcription of MODEL.md.
+    /// Values from `tests/data/closure_point.py`, an independent transcription of the equations in docs/model.md#jenkins-closure.
     #[test]
     fn one_point_by_hand() {
         let c = transport(0.6, 1.9, 0.91);
