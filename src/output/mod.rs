@@ -44,7 +44,7 @@
 //!   with `run.error_estimate` also `estimate_coarse_grid` (string, e.g. `"5x18"`),
 //!   `eye_r_extrapolated`, `eye_z_extrapolated`, `omega_extrapolated`,
 //!   `eye_r_error`, `eye_z_error`, `omega_error` (f64: Richardson values and
-//!   estimated absolute errors, see [`Estimate`]), and last `reason` (string: why
+//!   estimated absolute errors, see [`Estimate`](crate::studies::estimate::Estimate)), and last `reason` (string: why
 //!   the run stopped, `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
 //!   overwritten), so `/steady` is complete only when all its attributes are
@@ -73,6 +73,7 @@ use hdf5::{Dataset, File, Group, H5Type, Location};
 use ndarray::Array2;
 
 use crate::diagnostics::FieldSet;
+use crate::studies::estimate::Estimate;
 
 /// Version of the file layout described in the module documentation.
 pub const FORMAT_VERSION: &str = "2";
@@ -228,39 +229,6 @@ pub struct SteadyInfo {
     pub reason: String,
     /// The grid-error estimate (`run.error_estimate`), when one was made.
     pub estimate: Option<Estimate>,
-}
-
-/// Richardson estimate of the grid error of the roll's scalars, from this grid and the one
-/// half as fine: for a second-order scheme the error of the answer f_h is about
-/// (f_h - f_2h) / 3, and f_h + (f_h - f_2h) / 3 is the extrapolated value.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimate {
-    /// The coarse grid (nr, nz).
-    pub coarse: (usize, usize),
-    /// Extrapolated eye and Omega*.
-    pub eye_r: f64,
-    pub eye_z: f64,
-    pub omega: f64,
-    /// Estimated error (absolute) of this grid's eye and Omega*.
-    pub eye_r_error: f64,
-    pub eye_z_error: f64,
-    pub omega_error: f64,
-}
-
-impl Estimate {
-    /// From this grid's (eye_r, eye_z, omega) and the coarse grid's.
-    pub fn richardson(coarse: (usize, usize), fine: [f64; 3], half: [f64; 3]) -> Estimate {
-        let d = [0, 1, 2].map(|k| (fine[k] - half[k]) / 3.0);
-        Estimate {
-            coarse,
-            eye_r: fine[0] + d[0],
-            eye_z: fine[1] + d[1],
-            omega: fine[2] + d[2],
-            eye_r_error: d[0].abs(),
-            eye_z_error: d[1].abs(),
-            omega_error: d[2].abs(),
-        }
-    }
 }
 
 /// Incremental writer of one output file (see the module documentation).

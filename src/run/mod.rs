@@ -10,8 +10,9 @@ use crate::diagnostics::{
 use crate::discretization::balances::Model;
 use crate::discretization::grid::Grid;
 use crate::model::case::{Case, Initial};
-use crate::output::{Estimate, Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
+use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
 use crate::solver::march::{Observer, Outcome, Settings, Silent, StepInfo, integrate};
+use crate::studies::estimate::Estimate;
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;

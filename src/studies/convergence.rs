@@ -13,6 +13,7 @@ use crate::discretization::balances::Model;
 use crate::model::case::Case;
 use crate::run::{initial_state, model_of, settings};
 use crate::solver::march::{Silent, integrate};
+use crate::studies::estimate::{ORDER, richardson};
 use anyhow::{Result, bail};
 use rayon::prelude::*;
 use std::fmt::Write;
@@ -177,7 +178,7 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
     let ng = grids.len();
     let (f1, f2) = (scalars(&points[ng - 1]), scalars(&points[ng - 2]));
     let mut exact = [0.0; 4];
-    let mut order = [2.0; 4];
+    let mut order = [ORDER; 4];
     for q in 0..4 {
         if ng >= 3 {
             let f3 = scalars(&points[ng - 3])[q];
@@ -186,7 +187,7 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
                 order[q] = ratio.log2().clamp(0.5, 4.0);
             }
         }
-        exact[q] = f1[q] + (f1[q] - f2[q]) / (2f64.powf(order[q]) - 1.0);
+        exact[q] = richardson(f1[q], f2[q], order[q]);
     }
     let (fine, medium) = (&points[ng - 1], &points[ng - 2]);
     let errors = points
@@ -210,13 +211,21 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
                 if p.nr == fine.nr && p.nz == fine.nz {
                     // the finest grid: its error estimate |fine - medium| / 3 on the medium cells
                     let a = restrict(pf, fine.nr, 2, medium.nr, medium.nz);
-                    let ext: Vec<f64> = a.iter().zip(mf).map(|(x, y)| x + (x - y) / 3.0).collect();
+                    let ext: Vec<f64> = a
+                        .iter()
+                        .zip(mf)
+                        .map(|(&x, &y)| richardson(x, y, ORDER))
+                        .collect();
                     e[4 + k] = l2(&a, &ext, medium.nr);
                     continue;
                 }
                 let a = restrict(pf, fine.nr, fine.nr / p.nr, p.nr, p.nz);
                 let b = restrict(mf, medium.nr, medium.nr / p.nr, p.nr, p.nz);
-                let ext: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + (x - y) / 3.0).collect();
+                let ext: Vec<f64> = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(&x, &y)| richardson(x, y, ORDER))
+                    .collect();
                 e[4 + k] = l2(pp, &ext, p.nr);
             }
             e

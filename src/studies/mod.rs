@@ -1,4 +1,6 @@
-//! Many runs of a case: parameter sweeps and grid-convergence studies.
+//! Many runs of a case: parameter sweeps and grid-convergence studies, and the Richardson
+//! extrapolation they and the error estimate of a run share.
 
 pub mod convergence;
+pub mod estimate;
 pub mod sweep;
