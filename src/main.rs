@@ -205,10 +205,7 @@ fn main() -> ExitCode {
 /// The last lines of a run: where the file is, residual, steps, wall time, the roll.
 fn summary(report: &Report) -> ExitCode {
     let o = &report.outcome;
-    let status = match &o.failure {
-        None => "steady state reached".to_string(),
-        Some(f) => f.to_string(),
-    };
+    let status = vibrobed::output::reason(o.failure.as_ref());
     let r = &report.roll;
     let roll = if r.max_speed_ratio < vibrobed::diagnostics::AT_REST {
         format!(

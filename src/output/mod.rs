@@ -78,6 +78,18 @@ use crate::studies::estimate::Estimate;
 /// Version of the file layout described in the module documentation.
 pub const FORMAT_VERSION: &str = "2";
 
+/// The `reason` of a run that reached steady state.
+pub const STEADY_REACHED: &str = "steady state reached";
+
+/// Why a run stopped, as `/steady`'s `reason`, the sweep summary and the run's last lines
+/// say it: [`STEADY_REACHED`], or the failure.
+pub fn reason(failure: Option<&impl std::fmt::Display>) -> String {
+    match failure {
+        None => STEADY_REACHED.to_string(),
+        Some(f) => f.to_string(),
+    }
+}
+
 /// Number of `/series` datasets.
 const N_SERIES: usize = 10;
 const SERIES: [&str; N_SERIES] = [

@@ -526,10 +526,7 @@ fn finish(
     reduced: bool,
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
-    let reason = match &outcome.failure {
-        None => "steady state reached".to_string(),
-        Some(f) => f.to_string(),
-    };
+    let reason = crate::output::reason(outcome.failure.as_ref());
     let roll = roll(&model, &outcome.y);
     let residual = reportable(outcome.residual);
     let has_roll = roll.max_speed_ratio >= crate::diagnostics::AT_REST;

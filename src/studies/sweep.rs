@@ -93,7 +93,7 @@ pub struct PointResult {
     pub steps: usize,
     /// The file the point started from (continuation), if any.
     pub started_from: Option<PathBuf>,
-    /// "steady state reached" or why not.
+    /// [`crate::output::STEADY_REACHED`] or why not.
     pub reason: String,
 }
 
@@ -278,10 +278,7 @@ fn run_point(point: &Point, from: Option<&Path>, opts: &SweepOptions) -> PointRe
                 omega_error: report.estimate.as_ref().ok().map(|e| e.omega_error),
                 wall_seconds: o.wall_seconds,
                 steps: o.steps,
-                reason: match &o.failure {
-                    None => "steady state reached".into(),
-                    Some(f) => f.to_string(),
-                },
+                reason: crate::output::reason(o.failure.as_ref()),
                 ..base
             }
         }
