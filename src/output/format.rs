@@ -1,0 +1,50 @@
+//! Numbers as text, for everything printed outside the figures (whose axis labels have
+//! their own rules in [`crate::plot`]): [`num`] for what people read (`vibrobed info`).
+
+/// Formats a number compactly, like C's `%g` with 6 significant digits.
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let exp = x.abs().log10().floor();
+    if (-4.0..6.0).contains(&exp) {
+        let decimals = (5.0 - exp).max(0.0) as usize;
+        let s = format!("{x:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{x:.5e}");
+        match s.split_once('e') {
+            Some((mantissa, exp)) if mantissa.contains('.') => {
+                let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+                format!("{mantissa}e{exp}")
+            }
+            _ => s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn number_formatting() {
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.0), "1");
+        assert_eq!(num(0.1 + 0.2), "0.3");
+        assert_eq!(num(12.300000000000002), "12.3");
+        assert_eq!(num(123456.0), "123456");
+        assert_eq!(num(1234567.0), "1.23457e6");
+        assert_eq!(num(1e-9), "1e-9");
+        assert_eq!(num(-2.5e-7), "-2.5e-7");
+        assert_eq!(num(-0.00012), "-0.00012");
+        assert_eq!(num(f64::NAN), "NaN");
+    }
+}

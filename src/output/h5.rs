@@ -1,0 +1,233 @@
+//! HDF5 access with errors that name the file and what is wrong: what the
+//! [`Writer`](super::Writer) and the [`reader`](super::reader) share.
+
+use std::path::Path;
+use std::str::FromStr;
+
+use hdf5::types::{VarLenAscii, VarLenUnicode};
+use hdf5::{Dataset, File, Group, H5Type, Location};
+use ndarray::Array2;
+
+use super::layout::GRID;
+use super::{Context, OutputError, invalid, not_vibrobed};
+
+// Reading.
+
+/// Opens an existing file read-only, with errors that say what is wrong.
+pub(super) fn open_existing(path: &Path) -> Result<File, OutputError> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => {
+            return Err(invalid(path, "is a directory, not an output file"));
+        }
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(OutputError::NotFound {
+                path: path.to_path_buf(),
+            });
+        }
+        Err(source) => {
+            return Err(OutputError::Io {
+                path: path.to_path_buf(),
+                context: "cannot read".into(),
+                source,
+            });
+        }
+    }
+    File::open(path).map_err(|source| {
+        let hint = if source.to_string().contains("lock") {
+            "; is a run still writing it? Set HDF5_USE_FILE_LOCKING=FALSE to read it anyway"
+        } else {
+            ""
+        };
+        OutputError::Open {
+            path: path.to_path_buf(),
+            source,
+            hint: hint.to_string(),
+        }
+    })
+}
+
+pub(super) fn require_group(file: &File, path: &Path, name: &str) -> Result<Group, OutputError> {
+    if !file.link_exists(name) {
+        return Err(not_vibrobed(path, format!("no /{name}")));
+    }
+    file.group(name)
+        .map_err(|_| not_vibrobed(path, format!("/{name} is not a group")))
+}
+
+pub(super) fn require_dataset(
+    group: &Group,
+    path: &Path,
+    name: &str,
+) -> Result<Dataset, OutputError> {
+    let full = format!("{}/{name}", group.name());
+    if !group.link_exists(name) {
+        return Err(not_vibrobed(path, format!("no {full}")));
+    }
+    group
+        .dataset(name)
+        .map_err(|_| not_vibrobed(path, format!("{full} is not a dataset")))
+}
+
+/// Shape of a dataset, checked to have `ndim` dimensions.
+pub(super) fn dataset_shape(
+    ds: &Dataset,
+    path: &Path,
+    ndim: usize,
+) -> Result<Vec<usize>, OutputError> {
+    let shape = ds
+        .get_shape()
+        .ctx(path, || format!("reading the shape of {}", ds.name()))?;
+    if shape.len() != ndim {
+        return Err(invalid(
+            path,
+            format!(
+                "{} has {} dimensions, expected {ndim}",
+                ds.name(),
+                shape.len()
+            ),
+        ));
+    }
+    Ok(shape)
+}
+
+pub(super) fn dataset_len(ds: &Dataset, path: &Path) -> Result<usize, OutputError> {
+    Ok(dataset_shape(ds, path, 1)?[0])
+}
+
+/// A whole 1-D dataset.
+pub(super) fn read_1d<T: H5Type>(ds: &Dataset, path: &Path) -> Result<Vec<T>, OutputError> {
+    dataset_len(ds, path)?;
+    ds.read_raw().ctx(path, || format!("reading {}", ds.name()))
+}
+
+pub(super) fn has_attr(loc: &Location, name: &str) -> bool {
+    loc.attr_names()
+        .map(|names| names.iter().any(|n| n == name))
+        .unwrap_or(false)
+}
+
+pub(super) fn where_is(loc: &Location) -> String {
+    let name = loc.name();
+    if name == "/" {
+        "root attribute".into()
+    } else {
+        format!("attribute of {name}")
+    }
+}
+
+pub(super) fn read_str_attr(
+    loc: &Location,
+    path: &Path,
+    name: &str,
+) -> Result<String, OutputError> {
+    if !has_attr(loc, name) {
+        return Err(not_vibrobed(path, format!("no {} `{name}`", where_is(loc))));
+    }
+    let attr = loc
+        .attr(name)
+        .ctx(path, || format!("opening {} `{name}`", where_is(loc)))?;
+    if let Ok(s) = attr.read_scalar::<VarLenUnicode>() {
+        return Ok(s.as_str().to_string());
+    }
+    if let Ok(s) = attr.read_scalar::<VarLenAscii>() {
+        return Ok(s.as_str().to_string());
+    }
+    Err(invalid(
+        path,
+        format!("{} `{name}` is not a string", where_is(loc)),
+    ))
+}
+
+pub(super) fn read_num_attr<T: H5Type>(
+    loc: &Location,
+    path: &Path,
+    name: &str,
+) -> Result<T, OutputError> {
+    if !has_attr(loc, name) {
+        return Err(not_vibrobed(path, format!("no {} `{name}`", where_is(loc))));
+    }
+    loc.attr(name)
+        .and_then(|a| a.read_scalar::<T>())
+        .ctx(path, || format!("reading {} `{name}`", where_is(loc)))
+}
+
+pub(super) fn read_2d(
+    group: &Group,
+    path: &Path,
+    name: &str,
+    expected: (usize, usize),
+) -> Result<Array2<f64>, OutputError> {
+    let ds = require_dataset(group, path, name)?;
+    let shape = dataset_shape(&ds, path, 2)?;
+    if (shape[0], shape[1]) != expected {
+        return Err(invalid(
+            path,
+            format!(
+                "{} has shape {shape:?}, expected {expected:?} from /{GRID}",
+                ds.name()
+            ),
+        ));
+    }
+    ds.read_2d::<f64>()
+        .ctx(path, || format!("reading {}", ds.name()))
+}
+
+// Writing.
+
+pub(super) fn check_shape(
+    path: &Path,
+    what: &str,
+    arr: &Array2<f64>,
+    expected: (usize, usize),
+) -> Result<(), OutputError> {
+    if arr.dim() == expected {
+        Ok(())
+    } else {
+        Err(invalid(
+            path,
+            format!(
+                "{what} has shape {:?}, expected {:?} from the grid (nz, nr)",
+                arr.dim(),
+                expected
+            ),
+        ))
+    }
+}
+
+pub(super) fn varlen(path: &Path, what: &str, s: &str) -> Result<VarLenUnicode, OutputError> {
+    VarLenUnicode::from_str(s)
+        .map_err(|e| invalid(path, format!("{what} cannot be stored as a string: {e}")))
+}
+
+pub(super) fn write_scalar_attr<T: H5Type>(
+    loc: &Location,
+    path: &Path,
+    name: &str,
+    value: &T,
+) -> Result<(), OutputError> {
+    if loc
+        .attr_names()
+        .ctx(path, || "listing attributes".into())?
+        .iter()
+        .any(|n| n == name)
+    {
+        loc.delete_attr(name)
+            .ctx(path, || format!("removing attribute {name}"))?;
+    }
+    loc.new_attr::<T>()
+        .shape(())
+        .create(name)
+        .and_then(|a| a.write_scalar(value))
+        .ctx(path, || format!("writing attribute {name}"))
+}
+
+pub(super) fn write_string_attr(
+    loc: &Location,
+    path: &Path,
+    name: &str,
+    value: &str,
+) -> Result<(), OutputError> {
+    let v = varlen(path, &format!("attribute {name}"), value)?;
+    write_scalar_attr(loc, path, name, &v)
+}

@@ -1,0 +1,351 @@
+//! The run file's layout (described in [`crate::output`]) as names, sizes and records: what
+//! [`crate::output::Writer`] writes and [`crate::output::reader`] reads back.
+
+use std::fmt::Display;
+
+use crate::studies::estimate::Estimate;
+
+/// Version of the file layout described in the module documentation of [`crate::output`].
+pub const FORMAT_VERSION: &str = "2";
+
+/// Root attributes.
+pub mod root {
+    /// The resolved case, as TOML text.
+    pub const CASE: &str = "case";
+    /// The program version that wrote the file.
+    pub const VERSION: &str = "version";
+    /// The constitutive closure.
+    pub const CLOSURE: &str = "closure";
+    /// The layout version, [`super::FORMAT_VERSION`].
+    pub const FORMAT: &str = "format";
+    /// `u8`: 0 while the run is going, 1 once finished.
+    pub const COMPLETE: &str = "complete";
+}
+
+/// Groups.
+pub const GRID: &str = "grid";
+pub const SERIES: &str = "series";
+pub const SNAPSHOTS: &str = "snapshots";
+pub const STEADY: &str = "steady";
+
+/// The datasets of `/grid`: radial and vertical cell centres, then faces.
+pub const GRID_R: &str = "r";
+pub const GRID_Z: &str = "z";
+pub const GRID_R_FACES: &str = "r_faces";
+pub const GRID_Z_FACES: &str = "z_faces";
+
+/// The time of every row of `/series` and of every snapshot of `/snapshots`.
+pub const TIME: &str = "time";
+
+/// Number of `/series` datasets.
+pub const N_SERIES: usize = 10;
+/// The `/series` datasets, in the order of [`SeriesRow::values`].
+pub const SERIES_NAMES: [&str; N_SERIES] = [
+    TIME,
+    "residual",
+    "mass",
+    "mean_flow_energy",
+    "eye_r",
+    "eye_z",
+    "omega",
+    "eta_contrast_z1",
+    "eta_contrast_z3",
+    "eta_contrast_z5",
+];
+/// Number of `/snapshots` fields.
+pub const N_SNAPSHOT: usize = 5;
+/// The `/snapshots` fields (besides `time`).
+pub const SNAPSHOT_FIELDS: [&str; N_SNAPSHOT] = ["eta", "T", "u_r", "u_z", "Kn"];
+/// The `/steady` datasets; their shapes are [`steady_shapes`].
+pub const STEADY_FIELDS: [&str; 8] = [
+    "eta",
+    "T",
+    "P",
+    "u_r",
+    "u_z",
+    "u_r_faces",
+    "u_z_faces",
+    "Kn",
+];
+
+/// The shapes (rows, columns) of [`STEADY_FIELDS`] on an nr x nz grid.
+pub fn steady_shapes(nz: usize, nr: usize) -> [(usize, usize); 8] {
+    [
+        (nz, nr),
+        (nz, nr),
+        (nz, nr),
+        (nz, nr),
+        (nz, nr),
+        (nz, nr + 1),
+        (nz + 1, nr),
+        (nz, nr),
+    ]
+}
+
+/// Attributes of `/steady` ([`SteadyInfo`]).
+pub mod steady_attr {
+    pub const CONVERGED: &str = "converged";
+    pub const RESIDUAL: &str = "residual";
+    pub const TIME: &str = "time";
+    pub const STEPS: &str = "steps";
+    pub const WALL_SECONDS: &str = "wall_seconds";
+    pub const EYE_R: &str = "eye_r";
+    pub const EYE_Z: &str = "eye_z";
+    pub const OMEGA: &str = "omega";
+    pub const MAX_SPEED_RATIO: &str = "max_speed_ratio";
+    pub const FORMATION_TIME: &str = "formation_time";
+    /// Written last: its presence marks `/steady` complete.
+    pub const REASON: &str = "reason";
+    /// With `run.error_estimate`: the coarse grid, e.g. `"5x18"`, then
+    /// [`super::ESTIMATE_ATTRS`].
+    pub const ESTIMATE_COARSE_GRID: &str = "estimate_coarse_grid";
+}
+
+/// The attributes every complete `/steady` has, in the order they are written.
+pub const STEADY_ATTRS: [&str; 11] = [
+    steady_attr::CONVERGED,
+    steady_attr::RESIDUAL,
+    steady_attr::TIME,
+    steady_attr::STEPS,
+    steady_attr::WALL_SECONDS,
+    steady_attr::EYE_R,
+    steady_attr::EYE_Z,
+    steady_attr::OMEGA,
+    steady_attr::MAX_SPEED_RATIO,
+    steady_attr::FORMATION_TIME,
+    steady_attr::REASON,
+];
+
+/// The f64 attributes of an [`Estimate`], in the order they are written: the extrapolated
+/// eye and Omega*, then their estimated errors.
+pub const ESTIMATE_ATTRS: [&str; 6] = [
+    "eye_r_extrapolated",
+    "eye_z_extrapolated",
+    "omega_extrapolated",
+    "eye_r_error",
+    "eye_z_error",
+    "omega_error",
+];
+
+/// An [`Estimate`]'s values in the order of [`ESTIMATE_ATTRS`].
+pub fn estimate_values(e: &Estimate) -> [f64; 6] {
+    [
+        e.eye_r,
+        e.eye_z,
+        e.omega,
+        e.eye_r_error,
+        e.eye_z_error,
+        e.omega_error,
+    ]
+}
+
+/// Rows per chunk of the `/series` datasets (4 KiB chunks).
+pub const SERIES_CHUNK: usize = 512;
+/// Entries per chunk of `/snapshots/time`.
+pub const SNAPSHOT_TIME_CHUNK: usize = 64;
+
+/// The `reason` of a run that reached steady state.
+pub const STEADY_REACHED: &str = "steady state reached";
+
+/// Why a run stopped, as `/steady`'s `reason`, the sweep summary and the run's last lines
+/// say it: [`STEADY_REACHED`], or the failure.
+pub fn reason(failure: Option<&impl Display>) -> String {
+    match failure {
+        None => STEADY_REACHED.to_string(),
+        Some(f) => f.to_string(),
+    }
+}
+
+/// Run metadata written once, when the file is created.
+#[derive(Clone, Debug)]
+pub struct Meta {
+    /// The resolved case as TOML text.
+    pub case_toml: String,
+    /// Program version.
+    pub version: String,
+    /// Name of the closure.
+    pub closure: String,
+    /// Radial cell centres (nr).
+    pub r: Vec<f64>,
+    /// Vertical cell centres (nz).
+    pub z: Vec<f64>,
+    /// Radial faces (nr+1).
+    pub r_faces: Vec<f64>,
+    /// Vertical faces (nz+1).
+    pub z_faces: Vec<f64>,
+}
+
+/// One row of the `/series` datasets.
+#[derive(Clone, Copy, Debug)]
+pub struct SeriesRow {
+    pub time: f64,
+    pub residual: f64,
+    pub mass: f64,
+    pub mean_flow_energy: f64,
+    /// Roll eye position (r*, z*) and angular velocity Omega* there (NaN-free: 0 at rest).
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
+    /// eta_wall - eta_axis at z* = 1, 3, 5 ([`crate::diagnostics::CONTRAST_HEIGHTS`]).
+    pub eta_contrast: [f64; 3],
+}
+
+impl SeriesRow {
+    /// The row's values in the order of [`SERIES_NAMES`].
+    pub fn values(&self) -> [f64; N_SERIES] {
+        [
+            self.time,
+            self.residual,
+            self.mass,
+            self.mean_flow_energy,
+            self.eye_r,
+            self.eye_z,
+            self.omega,
+            self.eta_contrast[0],
+            self.eta_contrast[1],
+            self.eta_contrast[2],
+        ]
+    }
+}
+
+/// How a run ended; stored as attributes of `/steady`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SteadyInfo {
+    pub converged: bool,
+    pub residual: f64,
+    pub time: f64,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    /// Roll eye (r*, z*) and angular velocity Omega* at it.
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
+    /// max |u| / sqrt(T) of the final state.
+    pub max_speed_ratio: f64,
+    /// When Omega* first reached 90% of its steady value, or -1 (no roll, or not
+    /// converged).
+    pub formation_time: f64,
+    /// Why the run stopped: [`STEADY_REACHED`], or the failure ([`reason`]).
+    pub reason: String,
+    /// The grid-error estimate (`run.error_estimate`), when one was made.
+    pub estimate: Option<Estimate>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnostics::FieldSet;
+    use crate::output::testing::{
+        NR, NZ, files_shared, meta, row, run_fields, steady_info, write_run,
+    };
+    use crate::output::writer::steady_arrays;
+    use hdf5::types::VarLenUnicode;
+    use hdf5::{File, H5Type, Location};
+    use ndarray::{Array2, Array3};
+
+    fn attr<T: H5Type>(loc: &Location, name: &str) -> T {
+        loc.attr(name).unwrap().read_scalar().unwrap()
+    }
+
+    fn str_attr(loc: &Location, name: &str) -> String {
+        attr::<VarLenUnicode>(loc, name).as_str().to_string()
+    }
+
+    #[test]
+    fn reason_of_a_run() {
+        assert_eq!(reason(None::<&String>), "steady state reached");
+        assert_eq!(reason(Some(&"step size collapsed")), "step size collapsed");
+    }
+
+    /// A written file holds the layout of the module documentation of [`crate::output`],
+    /// read with plain HDF5 calls.
+    #[test]
+    fn writes_the_layout() {
+        let _files = files_shared();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.h5");
+        write_run(&path);
+        let m = meta(NR, NZ);
+        let [s1, s2, steady] = run_fields();
+
+        let file = File::open(&path).unwrap();
+        assert_eq!(str_attr(&file, "case"), m.case_toml);
+        assert_eq!(str_attr(&file, "version"), "0.1.0");
+        assert_eq!(str_attr(&file, "closure"), "garzo-dufty");
+        assert_eq!(str_attr(&file, "format"), FORMAT_VERSION);
+        assert_eq!(attr::<u8>(&file, "complete"), 1);
+
+        for (name, data) in [
+            ("r", &m.r),
+            ("z", &m.z),
+            ("r_faces", &m.r_faces),
+            ("z_faces", &m.z_faces),
+        ] {
+            let ds = file.dataset(&format!("grid/{name}")).unwrap();
+            assert_eq!(ds.shape(), [data.len()]);
+            assert_eq!(&ds.read_raw::<f64>().unwrap(), data);
+        }
+
+        let rows: Vec<SeriesRow> = (0..3).map(row).collect();
+        for name in SERIES_NAMES {
+            let ds = file.dataset(&format!("series/{name}")).unwrap();
+            assert!(ds.is_chunked() && ds.is_resizable(), "{name}");
+            assert_eq!(ds.space().unwrap().maxdims(), [None], "{name}");
+            let expected: Vec<f64> = rows
+                .iter()
+                .map(|r| match name {
+                    "time" => r.time,
+                    "residual" => r.residual,
+                    "mass" => r.mass,
+                    "mean_flow_energy" => r.mean_flow_energy,
+                    "eye_r" => r.eye_r,
+                    "eye_z" => r.eye_z,
+                    "omega" => r.omega,
+                    "eta_contrast_z1" => r.eta_contrast[0],
+                    "eta_contrast_z3" => r.eta_contrast[1],
+                    "eta_contrast_z5" => r.eta_contrast[2],
+                    other => panic!("series {other} not checked"),
+                })
+                .collect();
+            assert_eq!(ds.read_raw::<f64>().unwrap(), expected, "{name}");
+        }
+
+        let st = file.dataset("snapshots/time").unwrap();
+        assert!(st.is_resizable());
+        assert_eq!(st.read_raw::<f64>().unwrap(), [0.25, 0.75]);
+        for (name, get) in [
+            (
+                "eta",
+                (|f: &FieldSet| f.eta.clone()) as fn(&FieldSet) -> Array2<f64>,
+            ),
+            ("T", |f| f.temperature.clone()),
+            ("u_r", |f| f.u_r.clone()),
+            ("u_z", |f| f.u_z.clone()),
+        ] {
+            let ds = file.dataset(&format!("snapshots/{name}")).unwrap();
+            assert!(ds.is_resizable());
+            assert_eq!(ds.shape(), [2, NZ, NR], "{name}");
+            let a: Array3<f64> = ds.read().unwrap();
+            assert_eq!(a.index_axis(ndarray::Axis(0), 0), get(&s1), "{name}");
+            assert_eq!(a.index_axis(ndarray::Axis(0), 1), get(&s2), "{name}");
+        }
+
+        let g = file.group("steady").unwrap();
+        for (name, arr) in STEADY_FIELDS.into_iter().zip(steady_arrays(&steady)) {
+            let ds = g.dataset(name).unwrap();
+            assert_eq!(ds.shape(), arr.shape(), "{name}");
+            assert_eq!(&ds.read_2d::<f64>().unwrap(), arr, "{name}");
+        }
+        assert_eq!(g.dataset("u_r_faces").unwrap().shape(), [NZ, NR + 1]);
+        assert_eq!(g.dataset("u_z_faces").unwrap().shape(), [NZ + 1, NR]);
+        assert_eq!(attr::<u8>(&g, "converged"), 1);
+        assert_eq!(attr::<f64>(&g, "residual"), 1e-9);
+        assert_eq!(attr::<f64>(&g, "time"), 12.5);
+        assert_eq!(attr::<u64>(&g, "steps"), 1234);
+        assert_eq!(attr::<f64>(&g, "wall_seconds"), 3.25);
+        let e = steady_info().estimate.unwrap();
+        assert_eq!(attr::<f64>(&g, "omega_error"), e.omega_error);
+        assert_eq!(str_attr(&g, "estimate_coarse_grid"), "2x3");
+        assert_eq!(str_attr(&g, "reason"), "steady state reached");
+    }
+}
