@@ -1,5 +1,6 @@
-//! Numbers as text, for everything printed outside the figures (whose axis labels have
-//! their own rules in [`crate::plot`]): [`num`] for what people read (`vibrobed info`).
+//! Numbers as text, for everything printed or tabled outside the figures (whose axis labels
+//! have their own rules in [`crate::plot`]): [`num`] for what people read (`vibrobed info`),
+//! [`csv`] for the cells of the sweep's CSV table.
 
 /// Formats a number compactly, like C's `%g` with 6 significant digits.
 pub fn num(x: f64) -> String {
@@ -30,6 +31,16 @@ pub fn num(x: f64) -> String {
     }
 }
 
+/// A CSV cell: 7 significant digits in exponent form (`2.067214e-2`), every row alike; an
+/// empty cell for a value that is not there (NaN or infinite).
+pub fn csv(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.6e}")
+    } else {
+        String::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -46,5 +57,13 @@ mod tests {
         assert_eq!(num(-2.5e-7), "-2.5e-7");
         assert_eq!(num(-0.00012), "-0.00012");
         assert_eq!(num(f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn csv_cells() {
+        assert_eq!(csv(0.0206721), "2.067210e-2");
+        assert_eq!(csv(10.83591), "1.083591e1");
+        assert_eq!(csv(f64::NAN), "");
+        assert_eq!(csv(f64::INFINITY), "");
     }
 }

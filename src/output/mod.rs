@@ -4,9 +4,10 @@
 //! - [`layout`]: the names of the groups, datasets and attributes below, the chunk sizes,
 //!   and the records written ([`Meta`], [`SeriesRow`], [`SteadyInfo`]);
 //! - [`writer`]: the [`Writer`] of a run file, and [`xdmf`] its ParaView index;
-//! - [`reader`]: the reader of the run files (`run --resume`, `run.initial`,
-//!   `vibrobed info`);
+//! - [`reader`]: the one reader of the files, run files and sweep summaries
+//!   (`run --resume`, `run.initial`, `vibrobed plot`, `vibrobed info`);
 //! - [`info`](mod@info): the text of `vibrobed info FILE`, with [`format`](mod@format) its numbers;
+//! - [`summary`]: the sweep summary (`summary.csv`, `summary.h5`);
 //! - `h5` (private): the HDF5 calls the writer and the reader share, with errors that name
 //!   the file; `crash.rs` tests the crash safety below.
 //!
@@ -79,6 +80,7 @@ mod h5;
 pub mod info;
 pub mod layout;
 pub mod reader;
+pub mod summary;
 #[cfg(test)]
 mod testing;
 pub mod writer;

@@ -1,11 +1,13 @@
 //! The one reader of the output files. A run file ([`OutputFile`]) gives typed data: its
 //! case and metadata, the grid, the series, the snapshots' times, how the run ended
-//! (`/steady`'s attributes as a [`SteadyInfo`]) and the last state to continue from.
-//! `run --resume` and `run.initial` ([`read_last_state`]) and `vibrobed info` read through
-//! it, and every error names the file and what is wrong.
+//! (`/steady`'s attributes as a [`SteadyInfo`]) and the last state to continue from; a
+//! sweep summary gives a [`StoredSummary`]. `run --resume` and `run.initial`
+//! ([`read_last_state`]), `vibrobed plot`, `vibrobed info` and the sweep's summary all read
+//! through it, and every error names the file and what is wrong.
 
 use std::path::{Path, PathBuf};
 
+use hdf5::types::VarLenUnicode;
 use hdf5::{File, Group};
 use ndarray::Array2;
 
@@ -18,6 +20,7 @@ use super::layout::{
     SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS, SteadyInfo,
     TIME, root, steady_attr, steady_shapes,
 };
+use super::summary::{self as names};
 use super::{Context, OutputError, invalid};
 use crate::diagnostics::FieldSet;
 use crate::studies::estimate::Estimate;
@@ -435,6 +438,60 @@ fn parse_toml_scalar(value: &str) -> String {
     }
 }
 
+/// A sweep summary read back (for `vibrobed plot`).
+#[derive(Clone, Debug)]
+pub struct StoredSummary {
+    pub keys: Vec<String>,
+    /// Per key, the values as strings.
+    pub values: Vec<Vec<String>>,
+    pub converged: Vec<bool>,
+    pub omega: Vec<f64>,
+    pub eye_r: Vec<f64>,
+    pub eye_z: Vec<f64>,
+    pub max_speed_ratio: Vec<f64>,
+    /// Each point's output file, as written by the sweep.
+    pub files: Vec<String>,
+}
+
+/// Whether an HDF5 file is a sweep summary.
+pub fn is_summary(path: &Path) -> bool {
+    File::open(path)
+        .ok()
+        .and_then(|f| read_str_attr(&f, path, names::KIND_ATTR).ok())
+        .is_some_and(|k| k == names::KIND)
+}
+
+/// Read a `summary.h5` (its layout: [`crate::output::summary`]).
+pub fn read_summary(path: &Path) -> Result<StoredSummary, OutputError> {
+    let f = open_existing(path)?;
+    let keys: Vec<String> = read_str_attr(&f, path, names::KEYS)?
+        .lines()
+        .map(str::to_string)
+        .collect();
+    let root = f.as_group().ctx(path, || "opening /".into())?;
+    let strings = |group: &Group, name: &str| -> Result<Vec<String>, OutputError> {
+        let v: Vec<VarLenUnicode> = read_1d(&require_dataset(group, path, name)?, path)?;
+        Ok(v.iter().map(|s| s.as_str().to_string()).collect())
+    };
+    let numbers = |name| read_1d::<f64>(&require_dataset(&root, path, name)?, path);
+    let values_group = require_group(&f, path, names::VALUES)?;
+    let values = keys
+        .iter()
+        .map(|k| strings(&values_group, k))
+        .collect::<Result<_, _>>()?;
+    let converged: Vec<u8> = read_1d(&require_dataset(&root, path, names::CONVERGED)?, path)?;
+    Ok(StoredSummary {
+        files: strings(&root, names::FILE)?,
+        max_speed_ratio: numbers(names::MAX_SPEED_RATIO)?,
+        keys,
+        values,
+        converged: converged.iter().map(|&c| c == 1).collect(),
+        omega: numbers(names::OMEGA)?,
+        eye_r: numbers(names::EYE_R)?,
+        eye_z: numbers(names::EYE_Z)?,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -511,6 +568,8 @@ mod tests {
             assert!(matches!(e, OutputError::Open { .. }), "{e:?}");
             assert!(e.to_string().contains("notes.h5"), "{e}");
         }
+        assert!(!is_summary(&text));
+        assert!(read_summary(&text).is_err());
 
         let missing = dir.path().join("missing.h5");
         let e = info(&missing).unwrap_err();
@@ -540,6 +599,8 @@ mod tests {
                 )
             );
         }
+        let e = read_summary(&foreign).unwrap_err();
+        assert!(e.to_string().contains("no root attribute `keys`"), "{e}");
 
         // Ours, damaged: /series/time removed, /grid/r made 2-D.
         let damaged = dir.path().join("damaged.h5");

@@ -1,6 +1,6 @@
 //! `vibrobed plot FILE`: the figures of a run file or of a sweep summary, as PNGs next to
-//! the file. Reads the HDF5 layout of [`crate::output`] and [`crate::studies::sweep`] and hands
-//! plain data to [`crate::plot`].
+//! the file. Reads them through [`crate::output::reader`] and hands plain data to
+//! [`crate::plot`].
 //!
 //! For a run `<stem>.h5`: `<stem>-field.png` (eta with the mean velocity and the eye, as
 //! the paper's Figs 9-10), `<stem>-knudsen.png` (the local Knudsen number), and
@@ -12,16 +12,15 @@
 //! (eta and T on the axis of every converged point, Fig. 3).
 
 use crate::diagnostics::{AT_REST, CONTRAST_HEIGHTS, EMPTY_FRACTION};
-use crate::output::read_last_state;
+use crate::output::reader::{OutputFile, StoredSummary, is_summary, read_summary};
 use crate::plot::{self, FieldMap, Profile, Profiles, Startup, SweepPlot};
-use anyhow::{Context, Result, anyhow, bail};
-use hdf5::types::VarLenUnicode;
+use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
 /// Write the figures of `file`; returns the PNGs written. `radii`: r* of the vertical
 /// profiles (default: the axis cell, mid-radius and the cell at the wall).
 pub fn plot_file(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
-    if crate::studies::sweep::is_summary(file) {
+    if is_summary(file) {
         return plot_summary(file);
     }
     plot_run(file, radii)
@@ -35,57 +34,38 @@ fn png(file: &Path, suffix: &str) -> PathBuf {
     file.with_file_name(format!("{stem}-{suffix}.png"))
 }
 
-fn read_vec(f: &hdf5::File, name: &str) -> Result<Vec<f64>> {
-    f.dataset(name)
-        .and_then(|d| d.read_raw())
-        .with_context(|| format!("reading /{name}"))
-}
-
-fn attr_f64(g: &hdf5::Group, name: &str) -> Option<f64> {
-    g.attr(name).ok().and_then(|a| a.read_scalar().ok())
-}
-
 fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
-    let state = read_last_state(file)?;
-    let f = hdf5::File::open(file).with_context(|| format!("opening {}", file.display()))?;
-    let r = read_vec(&f, "grid/r")?;
-    let z = read_vec(&f, "grid/z")?;
-    let r_faces = read_vec(&f, "grid/r_faces")?;
-    let z_faces = read_vec(&f, "grid/z_faces")?;
+    let f = OutputFile::open(file)?;
+    let state = f.last_state()?;
+    let grid = f.grid()?;
+    let (r, z) = (&grid.r, &grid.z);
     let (radius, height) = (
-        *r_faces
+        *grid
+            .r_faces
             .last()
             .ok_or_else(|| anyhow!("empty /grid/r_faces"))?,
-        *z_faces
+        *grid
+            .z_faces
             .last()
             .ok_or_else(|| anyhow!("empty /grid/z_faces"))?,
     );
-    let name = crate::output::info(file)
+    let name = f
+        .case_name()
         .ok()
-        .and_then(|t| {
-            t.lines()
-                .find_map(|l| l.strip_prefix("case:").map(|s| s.trim().to_string()))
-        })
+        .flatten()
         .unwrap_or_else(|| file.display().to_string());
-    let steady = f.group("steady").ok();
-    let converged = steady
-        .as_ref()
-        .and_then(|g| g.attr("converged").ok())
-        .and_then(|a| a.read_scalar::<u8>().ok())
-        == Some(1);
+    // how the run ended, when /steady says it all
+    let steady = f.steady()?.complete().cloned();
+    let converged = steady.as_ref().is_some_and(|s| s.converged);
     let what = if converged {
         "steady state".to_string()
     } else {
         format!("t* = {:.4e}, not converged", state.time)
     };
-    let roll = steady.as_ref().and_then(|g| {
-        let speed = attr_f64(g, "max_speed_ratio")?;
-        (speed >= AT_REST).then(|| (attr_f64(g, "eye_r"), attr_f64(g, "eye_z")))
-    });
-    let eye = match roll {
-        Some((Some(er), Some(ez))) => Some((er, ez)),
-        _ => None,
-    };
+    let eye = steady
+        .as_ref()
+        .filter(|s| s.max_speed_ratio >= AT_REST)
+        .map(|s| (s.eye_r, s.eye_z));
     let fields = &state.fields;
     let mut written = Vec::new();
 
@@ -107,15 +87,15 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
         &out,
         &FieldMap {
             title: format!("{name}: {what}"),
-            r: &r,
-            z: &z,
+            r,
+            z,
             radius,
             height,
             colour: &fields.eta,
             colour_label: "packing fraction η".into(),
             log_colour: false,
             // a resting bed's residual velocities are noise, not flow
-            velocity: roll.map(|_| (&u_r, &u_z)),
+            velocity: eye.map(|_| (&u_r, &u_z)),
             eye,
         },
     )?;
@@ -126,8 +106,8 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
         &out,
         &FieldMap {
             title: format!("{name}: local Knudsen number"),
-            r: &r,
-            z: &z,
+            r,
+            z,
             radius,
             height,
             colour: &fields.knudsen,
@@ -168,7 +148,7 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
         &out,
         &Profiles {
             title: format!("{name}: vertical profiles, {what}"),
-            z: &z,
+            z,
             curves: columns
                 .iter()
                 .enumerate()
@@ -183,48 +163,40 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
     written.push(out);
 
     // start-up: rows at rest (no roll yet) are gaps, not zeros
-    let time = read_vec(&f, "series/time")?;
+    let series = f.series()?;
+    let time = &series.time;
     if time.len() >= 2 {
-        let at_rest = |k: usize, eye_r: &[f64], omega: &[f64]| eye_r[k] == 0.0 && omega[k] == 0.0;
-        let omega_raw = read_vec(&f, "series/omega")?;
-        let eye_r_raw = read_vec(&f, "series/eye_r")?;
-        let eye_z_raw = read_vec(&f, "series/eye_z")?;
+        let at_rest = |k: usize| series.eye_r[k] == 0.0 && series.omega[k] == 0.0;
         let gap = |v: &[f64]| -> Vec<f64> {
             (0..v.len())
-                .map(|k| {
-                    if at_rest(k, &eye_r_raw, &omega_raw) {
-                        f64::NAN
-                    } else {
-                        v[k]
-                    }
-                })
+                .map(|k| if at_rest(k) { f64::NAN } else { v[k] })
                 .collect()
         };
-        let (omega, eye_r, eye_z) = (gap(&omega_raw), gap(&eye_r_raw), gap(&eye_z_raw));
+        let (omega, eye_r, eye_z) = (gap(&series.omega), gap(&series.eye_r), gap(&series.eye_z));
         if omega.iter().any(|w| w.is_finite()) {
-            let contrasts: Vec<(String, Vec<f64>)> = CONTRAST_HEIGHTS
+            let contrasts: Vec<(String, &[f64])> = CONTRAST_HEIGHTS
                 .iter()
-                .zip(["1", "3", "5"])
-                .map(|(zh, tag)| {
-                    read_vec(&f, &format!("series/eta_contrast_z{tag}"))
-                        .map(|v| (format!("η_wall − η_axis at z* = {zh}"), v))
-                })
-                .collect::<Result<_>>()?;
+                .zip(&series.eta_contrast)
+                .map(|(zh, v)| (format!("η_wall − η_axis at z* = {zh}"), v.as_slice()))
+                .collect();
+            // formation times are counted from the first snapshot (the run's initial state)
+            let start = f
+                .snapshot_times()
+                .ok()
+                .and_then(|t| t.first().copied())
+                .unwrap_or(0.0);
             let formation = steady
                 .as_ref()
-                .and_then(|g| attr_f64(g, "formation_time"))
+                .map(|s| s.formation_time)
                 .filter(|&t| t >= 0.0)
-                .map(|t| t + state_start(&f));
-            let steady_omega = steady
-                .as_ref()
-                .filter(|_| converged)
-                .and_then(|g| attr_f64(g, "omega"));
+                .map(|t| t + start);
+            let steady_omega = steady.as_ref().filter(|_| converged).map(|s| s.omega);
             let out = png(file, "startup");
             plot::startup(
                 &out,
                 &Startup {
                     title: format!("{name}: start-up of the roll"),
-                    time: &time,
+                    time,
                     omega: &omega,
                     eye_r: &eye_r,
                     eye_z: &eye_z,
@@ -232,10 +204,7 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
                     height,
                     formation_time: formation,
                     steady_omega,
-                    extra: contrasts
-                        .iter()
-                        .map(|(l, v)| (l.clone(), v.as_slice()))
-                        .collect(),
+                    extra: contrasts,
                 },
             )?;
             written.push(out);
@@ -244,18 +213,8 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-/// Time of the first snapshot (the run's initial state): formation times are counted from
-/// it.
-fn state_start(f: &hdf5::File) -> f64 {
-    f.dataset("snapshots/time")
-        .ok()
-        .and_then(|d| d.read_slice_1d::<f64, _>(0..1).ok())
-        .and_then(|a| a.first().copied())
-        .unwrap_or(0.0)
-}
-
 fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
-    let s = crate::studies::sweep::read_summary(file)?;
+    let s = read_summary(file)?;
     let Some(first) = s.keys.first() else {
         bail!("{}: a sweep summary without keys", file.display())
     };
@@ -282,12 +241,7 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
             None => groups.push((label, vec![k])),
         }
     }
-    let kind: String = hdf5::File::open(file)
-        .ok()
-        .and_then(|f| f.attr("keys").ok())
-        .and_then(|a| a.read_scalar::<VarLenUnicode>().ok())
-        .map(|k| k.as_str().replace('\n', ", "))
-        .unwrap_or_default();
+    let kind = s.keys.join(", ");
     let mut written = Vec::new();
     for (label, idx) in &groups {
         let pick = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
@@ -347,7 +301,7 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
 /// different N; `None` when the points' files are gone or their grids differ.
 fn summary_profiles(
     file: &Path,
-    s: &crate::studies::sweep::StoredSummary,
+    s: &StoredSummary,
     label: &str,
     idx: &[usize],
     first: &str,
@@ -364,11 +318,12 @@ fn summary_profiles(
             continue;
         };
         let point = dir.join(name);
-        let Ok(state) = read_last_state(&point) else {
+        let Some((state, zz)) = OutputFile::open(&point)
+            .and_then(|f| Ok((f.last_state()?, f.grid()?.z)))
+            .ok()
+        else {
             return Ok(None);
         };
-        let f = hdf5::File::open(&point)?;
-        let zz = read_vec(&f, "grid/z")?;
         if z.as_ref().is_some_and(|z0| *z0 != zz) {
             return Ok(None);
         }

@@ -1,6 +1,7 @@
 //! Parameter sweeps: `vibrobed sweep CASE --vary KEY=V1,V2,...` runs every point of the
 //! product of the varied values, in parallel, one output file per point, and writes a
-//! summary table (CSV and HDF5) that is rewritten, atomically, as each point finishes.
+//! summary table (CSV and HDF5, [`crate::output::summary`]) that is rewritten, atomically,
+//! as each point finishes.
 //!
 //! With `continuation`, the points are chained along the first varied key: each point
 //! starts from the steady state of the one before it in that key's order (the paper's
@@ -8,11 +9,11 @@
 //! predecessor did not converge starts from the case's own initial state.
 
 use crate::model::case::Case;
+use crate::output::summary::write_summary;
+pub use crate::output::summary::{PointResult, csv_text};
 use crate::run::{Method, RunError, RunOptions, run};
 use anyhow::anyhow;
-use hdf5::types::VarLenUnicode;
 use rayon::prelude::*;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::Mutex;
@@ -68,33 +69,6 @@ pub struct Point {
     pub values: Vec<(String, String)>,
     pub case: Case,
     pub file: PathBuf,
-}
-
-/// What one point gave.
-#[derive(Clone, Debug)]
-pub struct PointResult {
-    pub index: usize,
-    pub values: Vec<(String, String)>,
-    pub file: PathBuf,
-    pub converged: bool,
-    /// Steady Omega*, eye and max |u|/sqrt(T); NaN when the run failed before it had a
-    /// state (e.g. its initial column did not converge).
-    pub omega: f64,
-    pub eye_r: f64,
-    pub eye_z: f64,
-    pub max_speed_ratio: f64,
-    /// Roll formation time, or None (no roll, not converged, or started with the roll).
-    pub formation_time: Option<f64>,
-    /// With `run.error_estimate`: the extrapolated Omega* and the estimated error of
-    /// `omega`.
-    pub omega_extrapolated: Option<f64>,
-    pub omega_error: Option<f64>,
-    pub wall_seconds: f64,
-    pub steps: usize,
-    /// The file the point started from (continuation), if any.
-    pub started_from: Option<PathBuf>,
-    /// [`crate::output::STEADY_REACHED`] or why not.
-    pub reason: String,
 }
 
 /// The finished sweep.
@@ -352,230 +326,6 @@ pub fn sweep(case_path: &Path, varies: &[Vary], opts: &SweepOptions) -> Result<S
     })
 }
 
-fn opt(x: Option<f64>) -> f64 {
-    x.unwrap_or(-1.0)
-}
-
-/// The CSV text of a summary.
-pub fn csv_text(keys: &[String], rows: &[PointResult]) -> String {
-    let mut s = String::new();
-    let quote = |x: &str| {
-        if x.contains([',', '"', '\n']) {
-            format!("\"{}\"", x.replace('"', "\"\"").replace('\n', " "))
-        } else {
-            x.to_string()
-        }
-    };
-    let _ = writeln!(
-        s,
-        "{},converged,omega,eye_r,eye_z,max_speed_ratio,formation_time,omega_extrapolated,omega_error,wall_seconds,steps,started_from,file,reason",
-        keys.iter().map(|k| quote(k)).collect::<Vec<_>>().join(",")
-    );
-    let num = |x: f64| {
-        if x.is_finite() {
-            format!("{x:.6e}")
-        } else {
-            String::new()
-        }
-    };
-    for r in rows {
-        let vals: Vec<String> = r.values.iter().map(|(_, v)| quote(v)).collect();
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{:.3},{},{},{},{}",
-            vals.join(","),
-            u8::from(r.converged),
-            num(r.omega),
-            num(r.eye_r),
-            num(r.eye_z),
-            num(r.max_speed_ratio),
-            r.formation_time.map(num).unwrap_or_default(),
-            r.omega_extrapolated.map(num).unwrap_or_default(),
-            r.omega_error.map(num).unwrap_or_default(),
-            r.wall_seconds,
-            r.steps,
-            quote(
-                &r.started_from
-                    .as_ref()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default()
-            ),
-            quote(&r.file.display().to_string()),
-            quote(&r.reason),
-        );
-    }
-    s
-}
-
-/// Write both summary files, each to a temporary name renamed over the old one, so a
-/// reader never sees half a table.
-fn write_summary(
-    keys: &[String],
-    rows: &[PointResult],
-    csv: &Path,
-    h5: &Path,
-) -> anyhow::Result<()> {
-    let tmp = csv.with_extension("csv.tmp");
-    std::fs::write(&tmp, csv_text(keys, rows))
-        .and_then(|_| std::fs::rename(&tmp, csv))
-        .map_err(|e| anyhow!("cannot write {}: {e}", csv.display()))?;
-    let tmp = h5.with_extension("h5.tmp");
-    write_summary_h5(keys, rows, &tmp)
-        .map_err(|e| anyhow!("cannot write {}: {e}", h5.display()))?;
-    std::fs::rename(&tmp, h5).map_err(|e| anyhow!("cannot write {}: {e}", h5.display()))?;
-    Ok(())
-}
-
-/// Layout of `summary.h5`: root attributes `kind = "vibrobed sweep summary"`, `keys`
-/// (the varied keys, one per line) and `points`; under `/values/<key>` each point's value as
-/// a string and, when every value of the key is a number, `/numeric/<key>` (f64); then
-/// `converged` (u8), `omega`, `eye_r`, `eye_z`, `max_speed_ratio`, `formation_time` (-1:
-/// none), `omega_extrapolated` (NaN: no estimate), `omega_error` (-1: no estimate),
-/// `wall_seconds` (f64), `steps` (u64), `file`, `started_from`, `reason` (strings).
-/// Omega*, the eye and max |u|/sqrt(T) are NaN for a point that failed before it had a
-/// state.
-fn write_summary_h5(keys: &[String], rows: &[PointResult], path: &Path) -> anyhow::Result<()> {
-    let f = hdf5::File::create(path)?;
-    let text = |s: &str| VarLenUnicode::from_str(s).map_err(|e| anyhow!("{e}"));
-    f.new_attr::<VarLenUnicode>()
-        .create("kind")?
-        .write_scalar(&text("vibrobed sweep summary")?)?;
-    f.new_attr::<VarLenUnicode>()
-        .create("keys")?
-        .write_scalar(&text(&keys.join("\n"))?)?;
-    f.new_attr::<u64>()
-        .create("points")?
-        .write_scalar(&(rows.len() as u64))?;
-    let values = f.create_group("values")?;
-    let numeric = f.create_group("numeric")?;
-    for (k, key) in keys.iter().enumerate() {
-        let strings: Vec<VarLenUnicode> = rows
-            .iter()
-            .map(|r| text(&r.values[k].1))
-            .collect::<anyhow::Result<_>>()?;
-        values
-            .new_dataset_builder()
-            .with_data(&strings)
-            .create(key.as_str())?;
-        let nums: Option<Vec<f64>> = rows.iter().map(|r| r.values[k].1.parse().ok()).collect();
-        if let Some(nums) = nums {
-            numeric
-                .new_dataset_builder()
-                .with_data(&nums)
-                .create(key.as_str())?;
-        }
-    }
-    let col = |name: &str, v: Vec<f64>| -> anyhow::Result<()> {
-        f.new_dataset_builder().with_data(&v).create(name)?;
-        Ok(())
-    };
-    let conv: Vec<u8> = rows.iter().map(|r| u8::from(r.converged)).collect();
-    f.new_dataset_builder()
-        .with_data(&conv)
-        .create("converged")?;
-    col("omega", rows.iter().map(|r| r.omega).collect())?;
-    col("eye_r", rows.iter().map(|r| r.eye_r).collect())?;
-    col("eye_z", rows.iter().map(|r| r.eye_z).collect())?;
-    col(
-        "max_speed_ratio",
-        rows.iter().map(|r| r.max_speed_ratio).collect(),
-    )?;
-    col(
-        "formation_time",
-        rows.iter().map(|r| opt(r.formation_time)).collect(),
-    )?;
-    col(
-        "omega_extrapolated",
-        rows.iter()
-            .map(|r| r.omega_extrapolated.unwrap_or(f64::NAN))
-            .collect(),
-    )?;
-    col(
-        "omega_error",
-        rows.iter().map(|r| opt(r.omega_error)).collect(),
-    )?;
-    col(
-        "wall_seconds",
-        rows.iter().map(|r| r.wall_seconds).collect(),
-    )?;
-    let steps: Vec<u64> = rows.iter().map(|r| r.steps as u64).collect();
-    f.new_dataset_builder().with_data(&steps).create("steps")?;
-    for (name, get) in [
-        (
-            "file",
-            &(|r: &PointResult| r.file.display().to_string()) as &dyn Fn(&PointResult) -> String,
-        ),
-        ("started_from", &|r: &PointResult| {
-            r.started_from
-                .as_ref()
-                .map(|p| p.display().to_string())
-                .unwrap_or_default()
-        }),
-        ("reason", &|r: &PointResult| r.reason.clone()),
-    ] {
-        let v: Vec<VarLenUnicode> = rows
-            .iter()
-            .map(|r| text(&get(r)))
-            .collect::<anyhow::Result<_>>()?;
-        f.new_dataset_builder().with_data(&v).create(name)?;
-    }
-    f.flush()?;
-    Ok(())
-}
-
-/// A sweep summary read back (for `vibrobed plot`).
-#[derive(Clone, Debug)]
-pub struct StoredSummary {
-    pub keys: Vec<String>,
-    /// Per key, the values as strings.
-    pub values: Vec<Vec<String>>,
-    pub converged: Vec<bool>,
-    pub omega: Vec<f64>,
-    pub eye_r: Vec<f64>,
-    pub eye_z: Vec<f64>,
-    pub max_speed_ratio: Vec<f64>,
-    /// Each point's output file, as written by the sweep.
-    pub files: Vec<String>,
-}
-
-/// Whether an HDF5 file is a sweep summary.
-pub fn is_summary(path: &Path) -> bool {
-    hdf5::File::open(path)
-        .ok()
-        .and_then(|f| f.attr("kind").ok())
-        .and_then(|a| a.read_scalar::<VarLenUnicode>().ok())
-        .is_some_and(|k| k.as_str() == "vibrobed sweep summary")
-}
-
-/// Read a `summary.h5`.
-pub fn read_summary(path: &Path) -> anyhow::Result<StoredSummary> {
-    let f = hdf5::File::open(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    let keys: Vec<String> = f
-        .attr("keys")?
-        .read_scalar::<VarLenUnicode>()?
-        .as_str()
-        .lines()
-        .map(str::to_string)
-        .collect();
-    let mut values = Vec::new();
-    for k in &keys {
-        let v: Vec<VarLenUnicode> = f.dataset(&format!("values/{k}"))?.read_raw()?;
-        values.push(v.iter().map(|s| s.as_str().to_string()).collect());
-    }
-    let conv: Vec<u8> = f.dataset("converged")?.read_raw()?;
-    let files: Vec<VarLenUnicode> = f.dataset("file")?.read_raw()?;
-    Ok(StoredSummary {
-        files: files.iter().map(|s| s.as_str().to_string()).collect(),
-        max_speed_ratio: f.dataset("max_speed_ratio")?.read_raw()?,
-        keys,
-        values,
-        converged: conv.iter().map(|&c| c == 1).collect(),
-        omega: f.dataset("omega")?.read_raw()?,
-        eye_r: f.dataset("eye_r")?.read_raw()?,
-        eye_z: f.dataset("eye_z")?.read_raw()?,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -589,34 +339,5 @@ mod tests {
             let e = bad.parse::<Vary>().unwrap_err();
             assert!(e.contains("--vary"), "{bad}: {e}");
         }
-    }
-
-    #[test]
-    fn csv_quotes_and_leaves_missing_values_empty() {
-        let r = PointResult {
-            index: 0,
-            values: vec![("model.closure".into(), "garzo-dufty".into())],
-            file: "a,b.h5".into(),
-            converged: false,
-            omega: f64::NAN,
-            eye_r: 1.0,
-            eye_z: 2.0,
-            max_speed_ratio: 0.5,
-            formation_time: None,
-            omega_extrapolated: None,
-            omega_error: None,
-            wall_seconds: 1.5,
-            steps: 3,
-            started_from: None,
-            reason: "step size collapsed, \"here\"".into(),
-        };
-        let text = csv_text(&["model.closure".into()], &[r]);
-        let line = text.lines().nth(1).unwrap();
-        assert!(line.starts_with("garzo-dufty,0,,1.000000e0,"), "{line}");
-        assert!(line.contains("\"a,b.h5\""), "{line}");
-        assert!(
-            line.ends_with("\"step size collapsed, \"\"here\"\"\""),
-            "{line}"
-        );
     }
 }
