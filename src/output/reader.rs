@@ -383,59 +383,22 @@ pub fn read_last_state(path: &Path) -> Result<StoredState, OutputError> {
     OutputFile::open(path)?.last_state()
 }
 
-/// The value of the first `name = ...` key in TOML text, preferring the top
-/// level (before any table header). Handles basic and literal strings.
+/// The name of a case from its TOML text: the top-level `name`, or else the `name` of the
+/// first table (in key order) that has one; `None` for text that is not TOML.
 pub fn case_name(toml: &str) -> Option<String> {
-    let mut first_nested = None;
-    let mut top_level = true;
-    for line in toml.lines() {
-        let line = line.trim();
-        if line.starts_with('[') {
-            top_level = false;
-            continue;
-        }
-        let Some(rest) = line.strip_prefix("name") else {
-            continue;
-        };
-        let Some(value) = rest.trim_start().strip_prefix('=') else {
-            continue;
-        };
-        let value = parse_toml_scalar(value.trim());
-        if top_level {
-            return Some(value);
-        }
-        first_nested.get_or_insert(value);
+    let table: toml::Table = toml.parse().ok()?;
+    let text = |v: &toml::Value| match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    if let Some(name) = table.get("name") {
+        return Some(text(name));
     }
-    first_nested
-}
-
-fn parse_toml_scalar(value: &str) -> String {
-    if let Some(rest) = value.strip_prefix('"') {
-        let mut out = String::new();
-        let mut chars = rest.chars();
-        while let Some(c) = chars.next() {
-            match c {
-                '"' => break,
-                '\\' => match chars.next() {
-                    Some('n') => out.push('\n'),
-                    Some('t') => out.push('\t'),
-                    Some(other) => out.push(other),
-                    None => break,
-                },
-                c => out.push(c),
-            }
-        }
-        out
-    } else if let Some(rest) = value.strip_prefix('\'') {
-        rest.split('\'').next().unwrap_or_default().to_string()
-    } else {
-        value
-            .split('#')
-            .next()
-            .unwrap_or_default()
-            .trim()
-            .to_string()
-    }
+    table
+        .values()
+        .filter_map(|v| v.as_table()?.get("name"))
+        .map(text)
+        .next()
 }
 
 /// A sweep summary read back (for `vibrobed plot`).
@@ -646,7 +609,7 @@ mod tests {
             Some("g"),
             "falls back to a table's name"
         );
-        assert_eq!(case_name("name = bare # c\n").as_deref(), Some("bare"));
         assert_eq!(case_name("names = 1\nnr = 3\n"), None);
+        assert_eq!(case_name("name = bare # not TOML\n"), None);
     }
 }
