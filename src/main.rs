@@ -210,10 +210,7 @@ fn failed(e: &RunError) -> ExitCode {
 /// with `--profile`, where the time went).
 fn summary(report: &Report, profile: bool) -> ExitCode {
     let o = &report.outcome;
-    let status = match &o.failure {
-        None => "steady state reached".to_string(),
-        Some(f) => f.to_string(),
-    };
+    let status = vibrobed::output::reason(o.failure.as_ref());
     let r = &report.roll;
     let roll = if r.max_speed_ratio < vibrobed::diagnostics::AT_REST {
         format!(

@@ -14,8 +14,9 @@ use crate::diagnostics::{
 use crate::discretization::balances::Model;
 use crate::discretization::grid::{Dir, Grid};
 use crate::model::case::{Case, Initial};
-use crate::output::{Estimate, Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
+use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
 use crate::solver::march::{Outcome, Settings, Silent, integrate};
+use crate::studies::estimate::Estimate;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
@@ -465,10 +466,7 @@ fn finish(
     reduced: bool,
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
-    let reason = match &outcome.failure {
-        None => "steady state reached".to_string(),
-        Some(f) => f.to_string(),
-    };
+    let reason = crate::output::reason(outcome.failure.as_ref());
     let roll = roll(&model, &outcome.y);
     let residual = reportable(outcome.residual);
     let has_roll = roll.max_speed_ratio >= crate::diagnostics::AT_REST;
