@@ -90,6 +90,21 @@ enum Command {
     },
     /// Print a summary of an output file.
     Info { file: PathBuf },
+    /// Compare two output files: the largest relative difference of every dataset and
+    /// attribute (wall times left out); exit 0 when all are within --tol, 1 otherwise.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Largest relative difference that counts as equal.
+        #[arg(long, default_value_t = 1e-12)]
+        tol: f64,
+        /// Leave out datasets or attributes of this name (repeatable).
+        #[arg(long, value_name = "NAME")]
+        ignore: Vec<String>,
+        /// List every compared entry, not only those above --tol.
+        #[arg(long)]
+        all: bool,
+    },
     /// Grid and tolerance convergence: cost and error of each answer against the
     /// Richardson-extrapolated one; writes output/<case>-convergence.csv and .md.
     Convergence {
@@ -187,6 +202,13 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
+        Command::Diff {
+            a,
+            b,
+            tol,
+            ignore,
+            all,
+        } => diff(&a, &b, tol, &ignore, all),
         Command::Info { file } => match vibrobed::output::info(&file) {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");
@@ -407,5 +429,47 @@ fn sweep(
             }
         }
         Err(e) => failed(&e),
+    }
+}
+
+/// `vibrobed diff`: print the entries above `tol` (or all) and the largest difference.
+fn diff(
+    a: &std::path::Path,
+    b: &std::path::Path,
+    tol: f64,
+    ignore: &[String],
+    all: bool,
+) -> ExitCode {
+    if tol.is_nan() || tol < 0.0 {
+        eprintln!("error: --tol {tol}: must be a number >= 0");
+        return ExitCode::from(2);
+    }
+    let entries = match vibrobed::output::diff::diff(a, b, ignore) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut text = String::new();
+    for e in entries.iter().filter(|e| all || e.relative > tol) {
+        let note = if e.note.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", e.note)
+        };
+        text.push_str(&format!("{:<40} {:.3e}{note}\n", e.path, e.relative));
+    }
+    let worst = vibrobed::output::diff::largest(&entries);
+    let verdict = if worst <= tol { "within" } else { "above" };
+    text.push_str(&format!(
+        "{} entries compared; largest relative difference {worst:.3e}, {verdict} --tol {tol:.1e}\n",
+        entries.len()
+    ));
+    let _ = write!(std::io::stdout(), "{text}");
+    if worst <= tol {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
     }
 }

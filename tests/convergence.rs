@@ -5,7 +5,7 @@
 
 use std::path::Path;
 use vibrobed::model::case::Case;
-use vibrobed::studies::convergence::{Point, study};
+use vibrobed::studies::convergence::{GridRun, study};
 
 /// Cell averages, on an nr x nz grid, of a field on a grid `factor` times finer in each
 /// direction (annular cells: each fine cell weighted by its radius).
@@ -41,7 +41,7 @@ fn l2(a: &[f64], b: &[f64], nr: usize) -> f64 {
 }
 
 /// eta and T of a point, restricted to the nr x nz grid (a multiple of it).
-fn fields_on(p: &Point, nr: usize, nz: usize) -> [Vec<f64>; 2] {
+fn fields_on(p: &GridRun, nr: usize, nz: usize) -> [Vec<f64>; 2] {
     let factor = p.nr / nr;
     assert_eq!(
         (factor * nr, factor * nz),
@@ -85,7 +85,7 @@ fn errors_fall_with_refinement() {
     // its scalars, extrapolated here (not by the study under test) with order 2, and their
     // own error estimate
     let (r1, r2) = (&reference.points[1], &reference.points[0]);
-    let scalars = |p: &Point| [p.eye_r, p.eye_z, p.omega];
+    let scalars = |p: &GridRun| [p.eye_r, p.eye_z, p.omega];
     let exact: [f64; 3] = std::array::from_fn(|q| {
         let (f, c) = (scalars(r1)[q], scalars(r2)[q]);
         f + (f - c) / 3.0

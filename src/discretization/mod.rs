@@ -17,6 +17,64 @@ mod equivalence {
     use crate::model::Physics;
     use crate::model::closure::Closure;
 
+    #[derive(Debug)]
+    struct F;
+    impl super::balances::Forcing for F {
+        fn rate(&self, field: super::grid::Field, r: f64, z: f64) -> f64 {
+            (field as u8 as f64 + 1.0) * (0.3 * r - 0.2 * z).sin()
+        }
+        fn base_heat_in(&self, r: f64) -> f64 {
+            0.1 + 0.01 * r
+        }
+        fn wall_heat_in(&self, z: f64) -> f64 {
+            -0.02 * z
+        }
+        fn top_heat_in(&self, r: f64) -> f64 {
+            0.03 * r
+        }
+    }
+    impl super::balances_old::Forcing for F {
+        fn rate(&self, field: super::grid::Field, r: f64, z: f64) -> f64 {
+            (field as u8 as f64 + 1.0) * (0.3 * r - 0.2 * z).sin()
+        }
+        fn base_heat_in(&self, r: f64) -> f64 {
+            0.1 + 0.01 * r
+        }
+        fn wall_heat_in(&self, z: f64) -> f64 {
+            -0.02 * z
+        }
+        fn top_heat_in(&self, r: f64) -> f64 {
+            0.03 * r
+        }
+    }
+
+    #[test]
+    fn rhs_bitwise_as_before_with_forcing() {
+        let physics = Physics {
+            closure: Closure::GarzoDufty,
+            restitution: 0.9,
+            restitution_base: 0.85,
+            restitution_wall: 0.7,
+            vb: 1.2,
+            flux_factor: 2.0,
+            particles: 30.0,
+        };
+        let new = Model::new(Grid::new(4, 5, 3.0, 6.0), physics.clone())
+            .with_forcing(std::sync::Arc::new(F));
+        let r = new.regularization;
+        let old = Old::new(Grid::new(4, 5, 3.0, 6.0), physics)
+            .with_vacuum_density(r.vacuum)
+            .with_floors(r.inertia, r.flux)
+            .with_forcing(std::sync::Arc::new(F));
+        let y = probe_state(&new);
+        let (mut a, mut b) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+        new.rhs(&y, &mut a);
+        old.rhs(&y, &mut b);
+        for k in 0..y.len() {
+            assert_eq!(a[k].to_bits(), b[k].to_bits(), "unknown {k}");
+        }
+    }
+
     #[test]
     fn rhs_bitwise_as_before() {
         for closure in [Closure::Jenkins, Closure::GarzoDufty] {

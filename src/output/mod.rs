@@ -75,6 +75,7 @@ use std::path::{Path, PathBuf};
 
 #[cfg(test)]
 mod crash;
+pub mod diff;
 pub mod format;
 mod h5;
 pub mod info;

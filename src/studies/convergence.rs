@@ -21,7 +21,7 @@ use std::time::Instant;
 
 /// One run of the study.
 #[derive(Clone, Debug)]
-pub struct Point {
+pub struct GridRun {
     pub nr: usize,
     pub nz: usize,
     pub rtol: f64,
@@ -42,7 +42,7 @@ pub struct Point {
     pub temperature: Vec<f64>,
 }
 
-fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
+fn run_grid(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<GridRun> {
     let sets = [
         format!("grid.nr={nr}"),
         format!("grid.nz={nz}"),
@@ -69,7 +69,7 @@ fn run_point(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<Point> {
         .map(|c| crate::model::closure::packing(model.effective_density(out.y[c])))
         .collect();
     let temperature = out.y[g.cells()..2 * g.cells()].to_vec();
-    Ok(Point {
+    Ok(GridRun {
         nr,
         nz,
         rtol,
@@ -125,7 +125,7 @@ fn l2(a: &[f64], b: &[f64], nr: usize) -> f64 {
 /// The study's result.
 pub struct Study {
     /// The grid runs first (as many as `grids`), then the tolerance runs.
-    pub points: Vec<Point>,
+    pub points: Vec<GridRun>,
     pub grids: usize,
     /// Extrapolated eye_r, eye_z, omega, max_speed and the order used for each.
     pub exact: [f64; 4],
@@ -134,7 +134,7 @@ pub struct Study {
     pub errors: Vec<[f64; 6]>,
 }
 
-fn scalars(p: &Point) -> [f64; 4] {
+fn scalars(p: &GridRun) -> [f64; 4] {
     [p.eye_r, p.eye_z, p.omega, p.max_speed]
 }
 
@@ -167,14 +167,14 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()?;
-    let points: Vec<Point> = pool.install(|| {
+    let points: Vec<GridRun> = pool.install(|| {
         specs
             .par_iter()
             // each on a fresh thread, so that every run's peak heap includes the per-thread
             // buffers (e.g. the 16 MiB matrix-multiply pages) a run in its own process has
             .map(|&(r, z, t)| {
                 std::thread::scope(|s| {
-                    s.spawn(|| run_point(case, r, z, t))
+                    s.spawn(|| run_grid(case, r, z, t))
                         .join()
                         .unwrap_or_else(|_| bail!("the {r}x{z} run panicked"))
                 })

@@ -1,0 +1,177 @@
+//! `vibrobed run --profile` (the per-run profile and its step trace) and `vibrobed diff`
+//! (how far two output files are apart).
+
+use std::process::Command;
+use vibrobed::model::case::Case;
+use vibrobed::run::{initial_state, model_of, settings};
+use vibrobed::solver::march::{Silent, integrate};
+
+fn vibrobed() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+}
+
+const COARSE: [&str; 6] = [
+    "--set",
+    "grid.nr=6",
+    "--set",
+    "grid.nz=12",
+    "--set",
+    "run.error_estimate=false",
+];
+
+/// The number after `label` in `text`, e.g. "LU factorizations 40" or "40 LU".
+fn number_before(text: &str, label: &str) -> usize {
+    let at = text
+        .find(label)
+        .unwrap_or_else(|| panic!("no {label:?} in {text}"));
+    text[..at]
+        .split_whitespace()
+        .last()
+        .and_then(|w| w.trim_start_matches('(').parse().ok())
+        .unwrap_or_else(|| panic!("no number before {label:?} in {text}"))
+}
+
+#[test]
+fn profile_traces_every_step_and_its_counts_agree_with_the_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("p.h5");
+    let out = vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "--profile"])
+        .args(COARSE)
+        .arg("-o")
+        .arg(&file)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let trace: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("profile: step "))
+        .collect();
+    let steps_line = stdout.lines().find(|l| l.contains("  steps ")).unwrap();
+    let steps = number_before(steps_line, "(");
+    assert_eq!(trace.len(), steps, "one trace line per step:\n{stderr}");
+    // the last trace line's LU count, the summary's and the profile line's are one count
+    let last_lus: usize = trace
+        .last()
+        .unwrap()
+        .split_whitespace()
+        .skip_while(|w| *w != "LUs")
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    let profile = stdout.lines().find(|l| l.contains("  profile ")).unwrap();
+    let lus_summary = number_before(steps_line, "LU factorizations");
+    let lus_profile: usize = profile
+        .split("LU factorizations ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(lus_summary, lus_profile, "{steps_line}\n{profile}");
+    assert_eq!(
+        last_lus,
+        lus_summary,
+        "{}\n{steps_line}",
+        trace.last().unwrap()
+    );
+    assert!(lus_summary > 0 && lus_summary <= steps + 1, "{steps_line}");
+}
+
+/// Each run records its own profile: two runs at once on two threads count what each
+/// counts alone (process-wide counters would add them up).
+#[test]
+fn profiles_are_per_run_when_runs_share_the_process() {
+    let sets: Vec<String> = ["grid.nr=4", "grid.nz=8", "run.error_estimate=false"]
+        .map(String::from)
+        .to_vec();
+    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
+    let one = || {
+        let model = model_of(&case);
+        let (y0, t0) = initial_state(&case, &model).unwrap();
+        integrate(&model, y0, t0, &settings(&case), &mut Silent).profile
+    };
+    let alone = one();
+    assert!(alone.factorizations > 0 && alone.jacobians > 0 && alone.solves > 0);
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(one);
+        let b = s.spawn(one);
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    for p in [a, b] {
+        assert_eq!(
+            (p.factorizations, p.jacobians, p.solves, p.rhs_evaluations),
+            (
+                alone.factorizations,
+                alone.jacobians,
+                alone.solves,
+                alone.rhs_evaluations
+            )
+        );
+    }
+}
+
+fn run_to(file: &std::path::Path, extra: &[&str]) {
+    let out = vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "--quiet"])
+        .args(COARSE)
+        .args(extra)
+        .arg("-o")
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn diff_finds_equal_runs_equal_and_names_what_a_change_moved() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        dir.path().join("a.h5"),
+        dir.path().join("b.h5"),
+        dir.path().join("c.h5"),
+    );
+    run_to(&a, &[]);
+    run_to(&b, &[]);
+    run_to(&c, &["--set", "restitution.wall=0.6"]);
+    // the same case twice: equal (wall times left out)
+    let same = vibrobed().arg("diff").arg(&a).arg(&b).output().unwrap();
+    let text = String::from_utf8_lossy(&same.stdout);
+    assert!(same.status.success(), "{text}");
+    assert!(text.contains("within --tol"), "{text}");
+    // another wall restitution: the steady fields and the case text differ, exit 1
+    let moved = vibrobed().arg("diff").arg(&a).arg(&c).output().unwrap();
+    let text = String::from_utf8_lossy(&moved.stdout);
+    assert_eq!(moved.status.code(), Some(1), "{text}");
+    for entry in ["/steady/eta ", "/steady@omega ", "@case "] {
+        assert!(text.contains(entry), "{entry} not listed:\n{text}");
+    }
+    // a large tolerance accepts the fields but not the case text (infinitely different)
+    let loose = vibrobed()
+        .arg("diff")
+        .arg(&a)
+        .arg(&c)
+        .args(["--tol", "10"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&loose.stdout);
+    assert_eq!(loose.status.code(), Some(1), "{text}");
+    assert!(!text.contains("/steady/eta "), "{text}");
+    assert!(text.contains("@case "), "{text}");
+    // no such file: bad input
+    let missing = vibrobed()
+        .arg("diff")
+        .arg(&a)
+        .arg(dir.path().join("nope.h5"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.h5"));
+}
