@@ -84,6 +84,24 @@ impl Dir {
     }
 }
 
+/// A direction known at compile time: code generic over it is compiled once per
+/// direction, with every `match` on the direction folded away (the balances' hot loops).
+pub trait Direction {
+    const DIR: Dir;
+}
+
+/// The radial direction as a type.
+pub struct AlongR;
+/// The axial direction as a type.
+pub struct AlongZ;
+
+impl Direction for AlongR {
+    const DIR: Dir = Dir::R;
+}
+impl Direction for AlongZ {
+    const DIR: Dir = Dir::Z;
+}
+
 /// One value per direction, indexed by [`Dir`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PerDir<T> {
@@ -300,6 +318,31 @@ impl Grid {
             Dir::Z => (1, 0),
         };
         (j0..nz).flat_map(move |j| (i0..nr).map(move |i| (j, i)))
+    }
+
+    /// Call `f(j, i)` for every interior face of direction d, z-major (the loops of the
+    /// balances: nested ranges, which optimize better than the iterator above).
+    #[inline(always)]
+    pub fn for_each_interior_face(&self, d: Dir, mut f: impl FnMut(usize, usize)) {
+        let (j0, i0) = match d {
+            Dir::R => (0, 1),
+            Dir::Z => (1, 0),
+        };
+        for j in j0..self.nz {
+            for i in i0..self.nr {
+                f(j, i);
+            }
+        }
+    }
+
+    /// Call `f(j, i)` for every cell, z-major.
+    #[inline(always)]
+    pub fn for_each_cell(&self, mut f: impl FnMut(usize, usize)) {
+        for j in 0..self.nz {
+            for i in 0..self.nr {
+                f(j, i);
+            }
+        }
     }
 
     /// Every cell, as positions (j, i), z-major.

@@ -14,10 +14,11 @@ pub fn mean<S: Real>(a: S, b: S) -> S {
     (a + b) * 0.5
 }
 
-/// The mean of four values, in the order given (z-major around a corner or a face).
-#[inline]
-pub fn mean4<S: Real>(v: [S; 4]) -> S {
-    (v[0] + v[1] + v[2] + v[3]) * 0.25
+/// The mean of `f` at four places, summed in the order given (z-major around a corner or
+/// a face).
+#[inline(always)]
+pub fn mean4<S: Real, I: Copy>(at: [I; 4], f: impl Fn(I) -> S) -> S {
+    (f(at[0]) + f(at[1]) + f(at[2]) + f(at[3])) * 0.25
 }
 
 /// The arithmetic mean `m` of two positive cell values, capped smoothly at twice the cell

@@ -7,7 +7,7 @@
 
 use super::strain::Strain;
 use super::{Fields, Model};
-use crate::discretization::grid::{Dir, PerDir};
+use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
 use crate::discretization::operators::{mean, mean4};
 use crate::discretization::scalar::Real;
 use crate::model::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
@@ -21,60 +21,71 @@ impl Model {
         tr: &[Transport<S>],
         carried: &[S],
     ) -> PerDir<Vec<S>> {
-        let g = &self.grid;
+        PerDir {
+            r: self.heat_flux::<S, AlongR>(fl, tr, carried),
+            z: self.heat_flux::<S, AlongZ>(fl, tr, carried),
+        }
+    }
+
+    /// [`Model::heat_fluxes`] through the faces of direction `D`.
+    fn heat_flux<S: Real, D: Direction>(
+        &self,
+        fl: &Fields<S>,
+        tr: &[Transport<S>],
+        carried: &[S],
+    ) -> Vec<S> {
+        let (g, d) = (&self.grid, D::DIR);
         let p = &self.physics;
         let forcing = self.forcing.as_ref();
         // n and T on the boundary face at the lower or upper end of line `line` along d
-        let boundary_state = |d: Dir, line: usize, upper: bool| {
+        let boundary_state = |line: usize, upper: bool| {
             let (c0, c1) = g.boundary_cells(d, line, upper);
             (
                 extrapolate_to_face(carried[c0], c1.map(|c| carried[c])),
                 extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c])),
             )
         };
-        PerDir::from_fn(|d| {
-            let mut heat = vec![S::zero(); g.face_slots(d)];
-            for (j, i) in g.interior_faces(d) {
-                let (a, b) = g.cells_beside(d, j, i);
-                let kappa = mean(tr[a].kappa, tr[b].kappa);
-                let mu_e = mean(tr[a].mu_e, tr[b].mu_e);
-                heat[g.face(d, j, i)] =
-                    -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / g.spacing(d);
-            }
-            // the flux into the bed through each end of each line across d: J there is
-            // +inflow at the lower end and -inflow at the upper end
-            for line in 0..g.count(d.other()) {
-                let (lower, upper) = match d {
-                    // axis: nothing crosses it; sidewall: the loss (2.43)
-                    Dir::R => {
-                        let (n, t) = boundary_state(d, line, true);
-                        let z = g.z_centre(line);
-                        let wall = wall_flux_in(n, t, p.restitution_wall, p.flux_factor)
-                            + forcing.map_or(0.0, |f| f.wall_heat_in(z));
-                        (None, wall)
-                    }
-                    // base: the energy input (2.40); top: adiabatic unless forced
-                    Dir::Z => {
-                        let (n, t) = boundary_state(d, line, false);
-                        let r = g.r_centre(line);
-                        let base = base_flux_in(n, t, p.vb, p.restitution_base, p.flux_factor)
-                            + forcing.map_or(0.0, |f| f.base_heat_in(r));
-                        let top = S::cst(forcing.map_or(0.0, |f| f.top_heat_in(r)));
-                        (Some(base), top)
-                    }
-                };
-                let n = g.count(d);
-                let (jl, il, ju, iu) = match d {
-                    Dir::R => (line, 0, line, n),
-                    Dir::Z => (0, line, n, line),
-                };
-                if let Some(lower) = lower {
-                    heat[g.face(d, jl, il)] = lower;
+        let mut heat = vec![S::zero(); g.face_slots(d)];
+        g.for_each_interior_face(d, |j, i| {
+            let (a, b) = g.cells_beside(d, j, i);
+            let kappa = mean(tr[a].kappa, tr[b].kappa);
+            let mu_e = mean(tr[a].mu_e, tr[b].mu_e);
+            heat[g.face(d, j, i)] =
+                -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / g.spacing(d);
+        });
+        // the flux into the bed through each end of each line across d: J there is
+        // +inflow at the lower end and -inflow at the upper end
+        for line in 0..g.count(d.other()) {
+            let (lower, upper) = match d {
+                // axis: nothing crosses it; sidewall: the loss (2.43)
+                Dir::R => {
+                    let (n, t) = boundary_state(line, true);
+                    let z = g.z_centre(line);
+                    let wall = wall_flux_in(n, t, p.restitution_wall, p.flux_factor)
+                        + forcing.map_or(0.0, |f| f.wall_heat_in(z));
+                    (None, wall)
                 }
-                heat[g.face(d, ju, iu)] = -upper;
+                // base: the energy input (2.40); top: adiabatic unless forced
+                Dir::Z => {
+                    let (n, t) = boundary_state(line, false);
+                    let r = g.r_centre(line);
+                    let base = base_flux_in(n, t, p.vb, p.restitution_base, p.flux_factor)
+                        + forcing.map_or(0.0, |f| f.base_heat_in(r));
+                    let top = S::cst(forcing.map_or(0.0, |f| f.top_heat_in(r)));
+                    (Some(base), top)
+                }
+            };
+            let n = g.count(d);
+            let (jl, il, ju, iu) = match d {
+                Dir::R => (line, 0, line, n),
+                Dir::Z => (0, line, n, line),
+            };
+            if let Some(lower) = lower {
+                heat[g.face(d, jl, il)] = lower;
             }
-            heat
-        })
+            heat[g.face(d, ju, iu)] = -upper;
+        }
+        heat
     }
 
     pub(super) fn energy<S: Real>(
@@ -89,9 +100,9 @@ impl Model {
         let g = &self.grid;
         let heat = self.heat_fluxes(fl, tr, carried);
         let convected = self.advective_fluxes(&fl.t, fl);
-        for (j, i) in g.cell_positions() {
+        g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
-            let shear2 = mean4(g.corners_of_cell(j, i).map(|k| e.shear[k].powi(2)));
+            let shear2 = mean4(g.corners_of_cell(j, i), |k| e.shear[k].powi(2));
             let e_e =
                 e.normal.r[c].powi(2) + e.hoop[c].powi(2) + e.normal.z[c].powi(2) + shear2 * 2.0;
             // sigma:E = -P div u + (lambda - 2 mu / 3)(div u)^2 + 2 mu E:E
@@ -103,6 +114,6 @@ impl Model {
             // u . grad T = div(u T) - T div u
             let advection = self.divergence(&convected, j, i) - fl.t[c] * e.div[c];
             dy[g.t_index(j, i)] = (conducted + work - cooling) / (inertial[c] * 1.5) - advection;
-        }
+        });
     }
 }

@@ -16,7 +16,7 @@ mod energy;
 mod momentum;
 mod strain;
 
-use crate::discretization::grid::{Dir, Field, Grid, PerDir};
+use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, Field, Grid, PerDir};
 use crate::discretization::operators::donor_limited;
 use crate::discretization::scalar::Real;
 use crate::model::closure::Transport;
@@ -118,18 +118,25 @@ impl Model {
     pub fn fields<S: Real>(&self, y: &[S]) -> Fields<S> {
         let g = &self.grid;
         let nc = g.cells();
-        let u = PerDir::from_fn(|d| {
-            let mut faces = vec![S::zero(); g.face_slots(d)];
-            for (j, i) in g.interior_faces(d) {
-                faces[g.face(d, j, i)] = y[g.velocity_index(d, j, i)];
-            }
-            faces
-        });
         Fields {
             n: y[..nc].to_vec(),
             t: y[nc..2 * nc].to_vec(),
-            u,
+            u: PerDir {
+                r: self.face_velocities::<S, AlongR>(y),
+                z: self.face_velocities::<S, AlongZ>(y),
+            },
         }
+    }
+
+    /// The velocity of direction `D` on every face of that direction (zero on the
+    /// boundary faces).
+    fn face_velocities<S: Real, D: Direction>(&self, y: &[S]) -> Vec<S> {
+        let (g, d) = (&self.grid, D::DIR);
+        let mut faces = vec![S::zero(); g.face_slots(d)];
+        g.for_each_interior_face(d, |j, i| {
+            faces[g.face(d, j, i)] = y[g.velocity_index(d, j, i)];
+        });
+        faces
     }
 
     /// Divergence of a face-normal flux field at cell (j, i):
@@ -137,7 +144,7 @@ impl Model {
     #[inline]
     fn divergence<S: Real>(&self, flux: &PerDir<Vec<S>>, j: usize, i: usize) -> S {
         let g = &self.grid;
-        let [fr, fz] = Dir::BOTH.map(|d| {
+        let along = |d: Dir| {
             let (ju, iu) = d.up(j, i);
             g.cell_difference(
                 d,
@@ -145,25 +152,31 @@ impl Model {
                 flux[d][g.face(d, j, i)],
                 flux[d][g.face(d, ju, iu)],
             )
-        });
-        fr + fz
+        };
+        along(Dir::R) + along(Dir::Z)
     }
 
     /// Face values of a positive cell field times the normal velocity, on every face (zero
     /// on the boundary faces, where the normal velocity is zero). See [`donor_limited`]:
     /// the arithmetic mean, capped at twice the cell the flow leaves.
     fn advective_fluxes<S: Real>(&self, cell: &[S], fl: &Fields<S>) -> PerDir<Vec<S>> {
-        let g = &self.grid;
-        PerDir::from_fn(|d| {
-            let mut flux = vec![S::zero(); g.face_slots(d)];
-            for (j, i) in g.interior_faces(d) {
-                let k = g.face(d, j, i);
-                let u = fl.u[d][k];
-                let (down, up) = g.cells_beside(d, j, i);
-                flux[k] = donor_limited(cell[down], cell[up], u) * u;
-            }
-            flux
-        })
+        PerDir {
+            r: self.advective_flux::<S, AlongR>(cell, fl),
+            z: self.advective_flux::<S, AlongZ>(cell, fl),
+        }
+    }
+
+    /// [`Model::advective_fluxes`] through the faces of direction `D`.
+    fn advective_flux<S: Real, D: Direction>(&self, cell: &[S], fl: &Fields<S>) -> Vec<S> {
+        let (g, d) = (&self.grid, D::DIR);
+        let mut flux = vec![S::zero(); g.face_slots(d)];
+        g.for_each_interior_face(d, |j, i| {
+            let k = g.face(d, j, i);
+            let u = fl.u[d][k];
+            let (down, up) = g.cells_beside(d, j, i);
+            flux[k] = donor_limited(cell[down], cell[up], u) * u;
+        });
+        flux
     }
 
     /// Closure at every cell.
@@ -190,13 +203,12 @@ impl Model {
 
         // ---- continuity (2.3), conservative ----
         let mass = self.advective_fluxes(&carried, &fl);
-        for (j, i) in g.cell_positions() {
+        g.for_each_cell(|j, i| {
             dy[g.n_index(j, i)] = -self.divergence(&mass, j, i);
-        }
+        });
         // ---- momentum (2.4) on the interior faces of each direction ----
-        for d in Dir::BOTH {
-            self.momentum(d, &fl, &stress, &inertial, dy);
-        }
+        self.momentum::<S, AlongR>(&fl, &stress, &inertial, dy);
+        self.momentum::<S, AlongZ>(&fl, &stress, &inertial, dy);
         // ---- energy (2.5) per particle ----
         self.energy(&fl, &tr, &strain, &carried, &inertial, dy);
         self.add_forcing(dy);
@@ -206,9 +218,9 @@ impl Model {
     pub fn particles(&self, y: &[f64]) -> f64 {
         let g = &self.grid;
         let mut s = 0.0;
-        for (j, i) in g.cell_positions() {
+        g.for_each_cell(|j, i| {
             s += y[g.n_index(j, i)] * g.volume(i);
-        }
+        });
         s * 2.0 * std::f64::consts::PI
     }
 }

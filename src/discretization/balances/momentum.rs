@@ -12,23 +12,24 @@
 
 use super::strain::Stress;
 use super::{Fields, Model};
-use crate::discretization::grid::Dir;
+use crate::discretization::grid::{Dir, Direction};
 use crate::discretization::operators::{mean, mean4};
 use crate::discretization::scalar::Real;
 
 impl Model {
-    pub(super) fn momentum<S: Real>(
+    /// The momentum equation of the velocity component of direction `D`.
+    pub(super) fn momentum<S: Real, D: Direction>(
         &self,
-        d: Dir,
         fl: &Fields<S>,
         stress: &Stress<S>,
         inertial: &[S],
         dy: &mut [S],
     ) {
+        let d = D::DIR;
         let g = &self.grid;
         let t = d.other();
         let u = &fl.u;
-        for (j, i) in g.interior_faces(d) {
+        g.for_each_interior_face(d, |j, i| {
             let (down, up) = g.cells_beside(d, j, i);
             let k = d.along(j, i);
             let normal = g.face_difference(d, k, stress.normal[d][down], stress.normal[d][up]);
@@ -48,33 +49,29 @@ impl Model {
             let n_face = mean(inertial[up], inertial[down]);
 
             // (u . grad) u_d: along d between the neighbouring faces of d (zero on the
-            // boundary faces), across it with a mirror ghost beyond the boundary
+            // boundary faces), across it with a mirror ghost beyond the boundary; `across`
+            // is first the other velocity component at the face, then its term
             let own = u[d][g.face(d, j, i)];
-            let across = mean4(g.faces_around(d, j, i).map(|(a, b)| u[t][g.face(t, a, b)]));
-            let [adv_r, adv_z] = Dir::BOTH.map(|e| {
-                let (velocity, difference) = if e == d {
-                    let (ju, iu) = d.up(j, i);
-                    let (jd, id) = d.down(j, i);
-                    (own, u[d][g.face(d, ju, iu)] - u[d][g.face(d, jd, id)])
-                } else {
-                    let m = e.along(j, i);
-                    let above = if m + 1 < g.count(e) {
-                        let (ju, iu) = e.up(j, i);
-                        u[d][g.face(d, ju, iu)]
-                    } else {
-                        own
-                    };
-                    let below = if m > 0 {
-                        let (jd, id) = e.down(j, i);
-                        u[d][g.face(d, jd, id)]
-                    } else {
-                        own
-                    };
-                    (across, above - below)
-                };
-                velocity * difference / (g.spacing(e) * 2.0)
-            });
-            let advection = adv_r + adv_z;
+            let across = mean4(g.faces_around(d, j, i), |(a, b)| u[t][g.face(t, a, b)]);
+            let (ju, iu) = d.up(j, i);
+            let (jd, id) = d.down(j, i);
+            let along =
+                own * (u[d][g.face(d, ju, iu)] - u[d][g.face(d, jd, id)]) / (g.spacing(d) * 2.0);
+            let m = t.along(j, i);
+            let above = if m + 1 < g.count(t) {
+                let (ja, ia) = t.up(j, i);
+                u[d][g.face(d, ja, ia)]
+            } else {
+                own
+            };
+            let below = if m > 0 {
+                let (jb, ib) = t.down(j, i);
+                u[d][g.face(d, jb, ib)]
+            } else {
+                own
+            };
+            let across = across * (above - below) / (g.spacing(t) * 2.0);
+            let advection = along + across;
             let acceleration = force / n_face;
             // gravity along -z
             let acceleration = if d == Dir::Z {
@@ -83,6 +80,6 @@ impl Model {
                 acceleration
             };
             dy[g.velocity_index(d, j, i)] = acceleration - advection;
-        }
+        });
     }
 }

@@ -7,7 +7,7 @@
 //! mean of the four surrounding cells' viscosity.
 
 use super::{Fields, Model};
-use crate::discretization::grid::{Dir, PerDir};
+use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
 use crate::discretization::operators::{mean, mean4};
 use crate::discretization::scalar::Real;
 use crate::model::closure::Transport;
@@ -42,26 +42,24 @@ impl Model {
         let mut div = vec![S::zero(); nc];
         let mut normal = PerDir::from_fn(|_| vec![S::zero(); nc]);
         let mut hoop = vec![S::zero(); nc];
-        for (j, i) in g.cell_positions() {
+        g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
             div[c] = self.divergence(u, j, i);
-            for d in Dir::BOTH {
-                let (ju, iu) = d.up(j, i);
-                normal[d][c] = (u[d][g.face(d, ju, iu)] - u[d][g.face(d, j, i)]) / g.spacing(d);
-            }
             let (out, inn) = (u.r[g.face(Dir::R, j, i + 1)], u.r[g.face(Dir::R, j, i)]);
             hoop[c] = mean(out, inn) / g.r_centre(i);
-        }
+        });
+        self.normal_rate::<S, AlongR>(&u.r, &mut normal.r);
+        self.normal_rate::<S, AlongZ>(&u.z, &mut normal.z);
         let mut shear = vec![S::zero(); g.corner_slots()];
         for j in 1..g.nz {
             for i in 1..g.nr {
                 // du_r/dz + du_z/dr: each component differenced across the other direction
-                let [a, b] = Dir::BOTH.map(|d| {
+                let across = |d: Dir| {
                     let t = d.other();
                     let (jd, id) = t.down(j, i);
                     (u[d][g.face(d, j, i)] - u[d][g.face(d, jd, id)]) / g.spacing(t)
-                });
-                shear[g.corner(j, i)] = (a + b) * 0.5;
+                };
+                shear[g.corner(j, i)] = (across(Dir::R) + across(Dir::Z)) * 0.5;
             }
         }
         Strain {
@@ -72,6 +70,16 @@ impl Model {
         }
     }
 
+    /// The normal rate of strain du_d/dx_d of direction `D` at every cell, from the face
+    /// velocities `u` of that direction.
+    fn normal_rate<S: Real, D: Direction>(&self, u: &[S], rate: &mut [S]) {
+        let (g, d) = (&self.grid, D::DIR);
+        g.for_each_cell(|j, i| {
+            let (ju, iu) = d.up(j, i);
+            rate[g.cell(j, i)] = (u[g.face(d, ju, iu)] - u[g.face(d, j, i)]) / g.spacing(d);
+        });
+    }
+
     pub(super) fn stress<S: Real>(&self, tr: &[Transport<S>], e: &Strain<S>) -> Stress<S> {
         let g = &self.grid;
         let nc = g.cells();
@@ -79,7 +87,7 @@ impl Model {
         for j in 1..g.nz {
             for i in 1..g.nr {
                 let k = g.corner(j, i);
-                let mu = mean4(g.cells_around_corner(j, i).map(|c| tr[c].mu));
+                let mu = mean4(g.cells_around_corner(j, i), |c| tr[c].mu);
                 shear[k] = mu * e.shear[k] * 2.0;
             }
         }
