@@ -14,11 +14,15 @@
 //!   the balances and their exact sparse Jacobian;
 //! - [`solver`]: how f(y) = 0 is reached: the BDF march (diffsol), Newton, the sparse LU,
 //!   the steady-state measure and the run's profile;
-//! - [`diagnostics`]: what a state means: the roll, its eye and Omega*, the Knudsen number;
+//! - [`diagnostics`]: what a state means: the roll, its eye and Omega*, the Knudsen number,
+//!   the Richardson estimate of their grid error;
 //! - [`output`]: the HDF5 file and its XDMF index, written and read back;
 //! - [`run`]: one case end to end (start, march, output, progress);
-//! - [`studies`]: many runs: sweeps, grid convergence, the error estimate;
-//! - [`plot`]: PNG figures of the files.
+//! - [`plot`]: PNG figures of the files;
+//! - [`studies`]: many runs: sweeps and grid convergence.
+//!
+//! [`scalar`] is the number type everything from the closures to the balances is written
+//! over (f64, or dual numbers for the Jacobian); [`memory`] counts heap bytes.
 
 pub mod diagnostics;
 pub mod discretization;
@@ -27,5 +31,6 @@ pub mod model;
 pub mod output;
 pub mod plot;
 pub mod run;
+pub mod scalar;
 pub mod solver;
 pub mod studies;

@@ -24,11 +24,11 @@ use std::sync::Arc;
 use std::time::Instant;
 use vibrobed::discretization::balances::{Forcing, Model};
 use vibrobed::discretization::grid::{Field, Grid};
-use vibrobed::discretization::scalar::Real;
 use vibrobed::model::Physics;
 use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
+use vibrobed::scalar::Real;
 use vibrobed::solver::march::{Settings, Silent, integrate};
 
 // ---------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 //! Diagnostics of a state, defined once: cell-centred fields, the Stokes stream function of
 //! the mass flux, the roll's eye and sense, the mean-flow energy and max |u| / sqrt(T).
 
+pub mod estimate;
 mod fields;
 mod roll;
 

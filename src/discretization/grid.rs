@@ -14,7 +14,7 @@
 //! balances ask the grid for spacings and metric factors ([`Grid::spacing`],
 //! [`Grid::face_metric`], [`Grid::centre_metric`]) instead of using dr and dz themselves.
 
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 
 /// Which field an unknown belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

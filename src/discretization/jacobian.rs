@@ -9,7 +9,7 @@
 
 use crate::discretization::balances::Model;
 use crate::discretization::grid::Field;
-use crate::discretization::scalar::{Dual, Real};
+use crate::scalar::{Dual, Real};
 
 /// How far (in cells/faces) an unknown influences the right-hand side.
 pub const REACH: usize = 3;

@@ -4,4 +4,3 @@ pub mod balances;
 pub mod grid;
 pub mod jacobian;
 pub mod operators;
-pub mod scalar;

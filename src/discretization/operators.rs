@@ -6,7 +6,7 @@
 //! [`Grid::cell_difference`]: crate::discretization::grid::Grid::cell_difference
 //! [`Grid::face_difference`]: crate::discretization::grid::Grid::face_difference
 
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 
 /// The mean of two neighbours: a face value from its two cells.
 #[inline]

@@ -5,8 +5,8 @@
 //! -F sqrt(2/pi) n g0 (1 - ew) T^(3/2). F = `model.boundary_flux_factor` (1 by default:
 //! kinetic theory for a flat wall; 2 is the paper's OCR text read literally, see docs/model.md#boundary-fluxes).
 
-use crate::discretization::scalar::Real;
 use crate::model::closure::{contact_value, packing};
+use crate::scalar::Real;
 use std::f64::consts::PI;
 
 /// Value of a positive cell field on the boundary face next to cell `a0`, from the two

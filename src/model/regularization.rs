@@ -15,7 +15,7 @@
 //! Each is (n + sqrt(n^2 + 4 eps^2)) / 2 at its own eps: n where n >> eps, eps where
 //! |n| << eps, ~eps^2 / |n| where n << -eps.
 
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 
 /// The inertia floor, relative to the bed's mean density.
 pub const INERTIA_FRACTION: f64 = 1e-6;

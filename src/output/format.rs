@@ -1,5 +1,5 @@
 //! Numbers as text, for everything printed or tabled outside the figures (whose axis labels
-//! have their own rules in [`crate::plot`]): [`num`] for what people read (`vibrobed info`),
+//! have their own rules in the plot module): [`num`] for what people read (`vibrobed info`),
 //! [`csv`] for the cells of the sweep's CSV table.
 
 /// Formats a number compactly, like C's `%g` with 6 significant digits.
@@ -39,6 +39,19 @@ pub fn csv(x: f64) -> String {
     } else {
         String::new()
     }
+}
+
+/// File-name-safe form of a value.
+pub fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_' | '+') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

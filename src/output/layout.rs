@@ -3,7 +3,7 @@
 
 use std::fmt::Display;
 
-use crate::studies::estimate::Estimate;
+use crate::diagnostics::estimate::Estimate;
 
 /// Version of the file layout described in the module documentation of [`crate::output`].
 pub const FORMAT_VERSION: &str = "2";

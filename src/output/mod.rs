@@ -54,7 +54,7 @@
 //!   with `run.error_estimate` also `estimate_coarse_grid` (string, e.g. `"5x18"`),
 //!   `eye_r_extrapolated`, `eye_z_extrapolated`, `omega_extrapolated`,
 //!   `eye_r_error`, `eye_z_error`, `omega_error` (f64: Richardson values and
-//!   estimated absolute errors, see [`Estimate`](crate::studies::estimate::Estimate)), and last `reason` (string: why
+//!   estimated absolute errors, see [`Estimate`](crate::diagnostics::estimate::Estimate)), and last `reason` (string: why
 //!   the run stopped, `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
 //!   overwritten), so `/steady` is complete only when all its attributes are

@@ -23,7 +23,7 @@ use super::layout::{
 use super::summary::{self as names};
 use super::{Context, OutputError, invalid};
 use crate::diagnostics::FieldSet;
-use crate::studies::estimate::Estimate;
+use crate::diagnostics::estimate::Estimate;
 
 /// An open run file, its grid checked.
 pub struct OutputFile {

@@ -1,4 +1,4 @@
-//! The summary of a sweep ([`crate::studies::sweep`]): one row per point, as `summary.csv`
+//! The summary of a sweep (`vibrobed sweep`): one row per point, as `summary.csv`
 //! and `summary.h5`, both rewritten (atomically) as each point finishes.
 //!
 //! Layout of `summary.h5`: root attributes `kind = "vibrobed sweep summary"`, `keys`

@@ -7,7 +7,7 @@ use ndarray::Array2;
 
 use super::{Meta, SeriesRow, SteadyInfo, Writer};
 use crate::diagnostics::FieldSet;
-use crate::studies::estimate::Estimate;
+use crate::diagnostics::estimate::Estimate;
 
 pub const NR: usize = 4;
 pub const NZ: usize = 3;

@@ -260,9 +260,9 @@ fn plot_summary(file: &Path) -> Result<Vec<PathBuf>> {
         let (x, omega, eye_r, eye_z) = (pick(&x_all), pick(&s.omega), eye(&s.eye_r), eye(&s.eye_z));
         let converged: Vec<bool> = idx.iter().map(|&k| s.converged[k]).collect();
         let suffix = if label.is_empty() {
-            crate::studies::sweep::slug(first)
+            crate::output::format::slug(first)
         } else {
-            crate::studies::sweep::slug(&format!("{first}-{label}"))
+            crate::output::format::slug(&format!("{first}-{label}"))
         };
         let out = png(file, &suffix);
         // a sweep without any roll (e.g. columns with an elastic wall) has only profiles
@@ -336,9 +336,9 @@ fn summary_profiles(
     }
     let Some(z) = z else { return Ok(None) };
     let suffix = if label.is_empty() {
-        format!("{}-axis-profiles", crate::studies::sweep::slug(first))
+        format!("{}-axis-profiles", crate::output::format::slug(first))
     } else {
-        crate::studies::sweep::slug(&format!("{first}-{label}-axis-profiles"))
+        crate::output::format::slug(&format!("{first}-{label}-axis-profiles"))
     };
     let out = png(file, &suffix);
     plot::profiles(

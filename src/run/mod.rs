@@ -7,6 +7,7 @@ mod observer;
 pub use observer::INTERRUPT;
 use observer::{Interruptible, RunObserver, progress_bar};
 
+use crate::diagnostics::estimate::Estimate;
 use crate::diagnostics::{
     CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
     roll_drift,
@@ -16,7 +17,6 @@ use crate::discretization::grid::{Dir, Grid};
 use crate::model::case::{Case, Initial};
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
 use crate::solver::march::{Outcome, Settings, Silent, integrate};
-use crate::studies::estimate::Estimate;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 

@@ -8,12 +8,12 @@
 //! with the finest two grids restricted to it (cell averages of the nested finer cells),
 //! extrapolated with order 2.
 
+use crate::diagnostics::estimate::{ORDER, richardson};
 use crate::diagnostics::{max_speed_ratio, roll};
 use crate::discretization::balances::Model;
 use crate::model::case::Case;
 use crate::run::{initial_state, model_of, settings};
 use crate::solver::march::{Silent, integrate};
-use crate::studies::estimate::{ORDER, richardson};
 use anyhow::{Result, bail};
 use rayon::prelude::*;
 use std::fmt::Write;

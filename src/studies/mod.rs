@@ -2,5 +2,4 @@
 //! extrapolation they and the error estimate of a run share.
 
 pub mod convergence;
-pub mod estimate;
 pub mod sweep;

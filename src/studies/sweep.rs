@@ -86,18 +86,7 @@ impl Summary {
     }
 }
 
-/// File-name-safe form of a value.
-pub fn slug(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_' | '+') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
+pub use crate::output::format::slug;
 
 /// Default sweep directory: `output/<case name>-sweep`.
 pub fn default_dir(case: &Case) -> PathBuf {

@@ -9,9 +9,9 @@ use super::strain::Strain;
 use super::{Fields, Model};
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
 use crate::discretization::operators::{mean, mean4};
-use crate::discretization::scalar::Real;
 use crate::model::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
 use crate::model::closure::Transport;
+use crate::scalar::Real;
 
 impl Model {
     /// The heat flux J along +d through every face of each direction.

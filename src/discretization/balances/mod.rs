@@ -18,9 +18,9 @@ mod strain;
 
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, Field, Grid, PerDir};
 use crate::discretization::operators::donor_limited;
-use crate::discretization::scalar::Real;
 use crate::model::closure::Transport;
 use crate::model::{Physics, Regularization};
+use crate::scalar::Real;
 use std::sync::Arc;
 
 /// Extra, state-independent terms for verification by manufactured solutions: a rate added

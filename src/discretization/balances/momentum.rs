@@ -14,7 +14,7 @@ use super::strain::Stress;
 use super::{Fields, Model};
 use crate::discretization::grid::{Dir, Direction};
 use crate::discretization::operators::{mean, mean4};
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 
 impl Model {
     /// The momentum equation of the velocity component of direction `D`.

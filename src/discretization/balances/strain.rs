@@ -9,8 +9,8 @@
 use super::{Fields, Model};
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
 use crate::discretization::operators::{mean, mean4};
-use crate::discretization::scalar::Real;
 use crate::model::closure::Transport;
+use crate::scalar::Real;
 
 /// Rates of strain.
 pub(super) struct Strain<S> {

@@ -17,7 +17,7 @@
 //! at e = 1 together with every other inelastic correction.
 
 use super::{Transport, contact_value, dln_contact_value, packing};
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 use std::f64::consts::PI;
 
 /// Restitution-only constants of the closure.

@@ -1,7 +1,7 @@
 //! Jenkins closure, paper (2.10)-(2.16). Here G = eta g0 and P is the pressure (2.39).
 
 use super::{Transport, compressibility, contact_value, packing, pressure};
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 use std::f64::consts::PI;
 
 /// Transport coefficients of Jenkins' closure; mu_e = 0 and no div-u cooling.

@@ -9,7 +9,7 @@ pub mod jenkins;
 #[cfg(test)]
 mod tests_point;
 
-use crate::discretization::scalar::Real;
+use crate::scalar::Real;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

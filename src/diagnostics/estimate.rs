@@ -1,9 +1,7 @@
 //! Richardson extrapolation, the one implementation: the grid-error estimate of a run
 //! (`run.error_estimate`, [`Estimate`]) and the extrapolated answers of the convergence
-//! study ([`crate::studies::convergence`]) both use [`richardson`].
-//!
-//! This module depends on nothing else in the crate, so the output file's record of a run
-//! ([`crate::output::SteadyInfo`]) can hold an [`Estimate`].
+//! study (`vibrobed convergence`) both use [`richardson`]; the output file's record of a
+//! run holds an [`Estimate`].
 
 /// The discretization's order of accuracy: the order the error estimate assumes.
 pub const ORDER: f64 = 2.0;
