@@ -152,6 +152,22 @@ fn rows(dir: &Path) -> Vec<Row> {
             words: &["run.steady_tol", "inf"],
         },
         Row {
+            what: "negative snapshots per decade",
+            case: good(),
+            args: set("run.snapshots_per_decade=-1"),
+            words: &[
+                "run.snapshots_per_decade",
+                "-1",
+                "0 (no log-spaced snapshots) to 100",
+            ],
+        },
+        Row {
+            what: "too many snapshots per decade",
+            case: good(),
+            args: set("run.snapshots_per_decade=1000"),
+            words: &["run.snapshots_per_decade", "1000", "to 100"],
+        },
+        Row {
             what: "both drives",
             case: good(),
             args: set("drive.amplitude_mm=1.1"),

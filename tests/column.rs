@@ -13,6 +13,7 @@ use vibrobed::model::Physics;
 use vibrobed::model::closure::Closure;
 use vibrobed::run::initial;
 use vibrobed::solver::march::{Settings, Silent, integrate};
+use vibrobed::solver::schedule::SnapshotSchedule;
 
 const PARTICLES: f64 = 700.0;
 const RADIUS: f64 = 14.5;
@@ -41,7 +42,7 @@ fn settings(steady_tol: f64) -> Settings {
     Settings {
         t_end: 1e10,
         steady_tol,
-        snapshot_every: 1e12,
+        snapshots: SnapshotSchedule::uniform(1e12),
         rtol: 1e-6,
         max_steps: 100_000,
     }

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 #[path = "common/h5.rs"]
 mod h5;
 use h5::{attr, read};
+use vibrobed::solver::schedule::SnapshotSchedule;
 
 const CASE: &str = "cases/paper-vb1.14.toml";
 const SETS: [&str; 4] = ["--set", "grid.nr=16", "--set", "grid.nz=32"];
@@ -149,6 +150,16 @@ fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
         time.windows(2).all(|w| w[1] > w[0]),
         "series time increases across the resume"
     );
+    // the resumed run continued the snapshot schedule of the interrupted one (the case's
+    // defaults, counted from its start at t = 0): every snapshot is on it
+    let schedule = SnapshotSchedule::new(10.0, 10).starting_at(0.0);
+    for t in read(&file, "snapshots/time") {
+        assert_eq!(
+            schedule.last_until(t),
+            t,
+            "snapshot at t = {t} is off the schedule"
+        );
+    }
     for field in ["steady/eta", "steady/T", "steady/u_z"] {
         let (a, b) = (read(&file, field), read(&reference, field));
         let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));

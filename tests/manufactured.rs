@@ -30,6 +30,7 @@ use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
 use vibrobed::solver::march::{Settings, Silent, integrate};
+use vibrobed::solver::schedule::SnapshotSchedule;
 
 // ---------------------------------------------------------------------------------------
 // Nested forward-mode dual numbers: D<f64> carries one derivative, D<D<f64>> two.
@@ -605,7 +606,7 @@ fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
     let settings = Settings {
         t_end: 1e8,
         steady_tol: 1e-11,
-        snapshot_every: 1e12,
+        snapshots: SnapshotSchedule::uniform(1e12),
         rtol: 1e-7,
         max_steps: 100_000,
     };

@@ -11,6 +11,10 @@ use std::path::Path;
 /// Random close packing: the most a bed can hold on average.
 pub const RANDOM_CLOSE_PACKING: f64 = 0.64;
 
+/// The most log-spaced snapshots per decade a case may ask for (`run.snapshots_per_decade`):
+/// more would write a snapshot per step of the start-up.
+pub const MAX_SNAPSHOTS_PER_DECADE: i64 = 100;
+
 /// A user-facing error in a case: it names the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
@@ -164,6 +168,11 @@ pub struct RunSection {
     /// grow longer than this, one snapshot per step is written.
     #[serde(default = "default_snapshot_every")]
     pub snapshot_every: f64,
+    /// Log-spaced snapshots per decade of time through the start-up (default 10), from
+    /// t* = 0.1 after the start until they are `snapshot_every` apart; 0: none, every
+    /// `snapshot_every` from the start ([`crate::solver::schedule`]).
+    #[serde(default = "default_snapshots_per_decade")]
+    pub snapshots_per_decade: i64,
     /// `column` (default), `rest`, or the path of an earlier output file.
     #[serde(default = "default_initial")]
     pub initial: String,
@@ -202,6 +211,9 @@ fn default_steady_tol() -> f64 {
 fn default_snapshot_every() -> f64 {
     10.0
 }
+fn default_snapshots_per_decade() -> i64 {
+    crate::solver::schedule::PER_DECADE.into()
+}
 fn default_initial() -> String {
     "column".into()
 }
@@ -215,6 +227,7 @@ impl Default for RunSection {
             t_end: default_t_end(),
             steady_tol: default_steady_tol(),
             snapshot_every: default_snapshot_every(),
+            snapshots_per_decade: default_snapshots_per_decade(),
             initial: default_initial(),
             rtol: default_rtol(),
             reduce: true,
@@ -380,6 +393,15 @@ impl Case {
         finite_positive("run.t_end", r.t_end)?;
         finite_positive("run.steady_tol", r.steady_tol)?;
         finite_positive("run.snapshot_every", r.snapshot_every)?;
+        if !(0..=MAX_SNAPSHOTS_PER_DECADE).contains(&r.snapshots_per_decade) {
+            return Err(invalid(
+                "run.snapshots_per_decade",
+                r.snapshots_per_decade,
+                &format!(
+                    "an integer from 0 (no log-spaced snapshots) to {MAX_SNAPSHOTS_PER_DECADE}"
+                ),
+            ));
+        }
         if !(r.rtol.is_finite() && r.rtol > 0.0 && r.rtol < 0.1) {
             return Err(invalid("run.rtol", r.rtol, "a number in (0, 0.1)"));
         }

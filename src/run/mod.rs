@@ -16,6 +16,7 @@ use crate::discretization::grid::{Dir, Grid};
 use crate::model::case::{Case, Initial};
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
 use crate::solver::march::{Outcome, Settings, Silent, integrate};
+use crate::solver::schedule::SnapshotSchedule;
 use crate::studies::estimate::Estimate;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::{Path, PathBuf};
@@ -111,7 +112,10 @@ pub fn settings(case: &Case) -> Settings {
     Settings {
         t_end: case.run.t_end,
         steady_tol: case.run.steady_tol,
-        snapshot_every: case.run.snapshot_every,
+        snapshots: SnapshotSchedule::new(
+            case.run.snapshot_every,
+            case.run.snapshots_per_decade as u32,
+        ),
         rtol: case.run.rtol,
         max_steps: case.run.max_steps as usize,
     }
@@ -399,6 +403,11 @@ fn march(
         .then(|| initial::uniform_column(&y0, &model.grid))
         .flatten();
     let reduced = column.is_some();
+    let mut settings = settings(case);
+    // a resumed run continues the schedule of the run it resumes, counted from its start
+    if resumed {
+        settings.snapshots.origin = writer.first_snapshot_time();
+    }
     let mut outcome = {
         let mut obs = RunObserver {
             model: &model,
@@ -413,11 +422,11 @@ fn march(
         match column {
             Some(c) => {
                 let col_model = initial::column_model(&model);
-                let mut out = integrate(&col_model, c, t0, &settings(case), &mut obs);
+                let mut out = integrate(&col_model, c, t0, &settings, &mut obs);
                 out.y = initial::broadcast_column(&out.y, &model.grid);
                 out
             }
-            None => integrate(&model, y0, t0, &settings(case), &mut obs),
+            None => integrate(&model, y0, t0, &settings, &mut obs),
         }
     };
     bar.finish_and_clear();

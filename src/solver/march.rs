@@ -8,6 +8,7 @@
 use crate::discretization::balances::Model;
 use crate::solver::linear_solver::SupernodalLu;
 use crate::solver::profile::{Profile, Recorder};
+use crate::solver::schedule::SnapshotSchedule;
 use crate::solver::steady::{MAX_PACKING, check_state, fastest};
 use crate::solver::system::{M, OdeSystem, slice};
 use diffsol::{OdeBuilder, OdeSolverMethod};
@@ -23,7 +24,8 @@ pub const NEWTON_TOLERANCE: f64 = 1e-3;
 pub struct Settings {
     pub t_end: f64,
     pub steady_tol: f64,
-    pub snapshot_every: f64,
+    /// When snapshots are written (its origin, if unset, is the start of the integration).
+    pub snapshots: SnapshotSchedule,
     pub rtol: f64,
     /// Most steps before the run stops as failed.
     pub max_steps: usize,
@@ -200,7 +202,8 @@ pub fn integrate(
     let mut dy = vec![0.0; y0.len()];
     model.rhs(&y0, &mut dy);
     let mut residual = model.scaled_residual(&y0, &dy);
-    let mut next_snapshot = t0;
+    let schedule = settings.snapshots.starting_at(t0);
+    let mut next_snapshot = schedule.next_after(t0);
     let mut steps = 0;
     let initial = if observer.snapshot_initial_state() {
         observer.snapshot(t0, &y0)
@@ -210,7 +213,6 @@ pub fn integrate(
     if let Err(e) = initial {
         return fail(y0, t0, residual, Failure::Observer(e.to_string()));
     }
-    next_snapshot += settings.snapshot_every;
     // every exit of the time loop: the state to report, its time and residual, and why
     let (y_end, t_end, residual, failure) = loop {
         if residual < settings.steady_tol {
@@ -246,11 +248,10 @@ pub fn integrate(
         if let Some(f) = check_state(model, &y, time) {
             break (y_now, t_now, residual, Some(f));
         }
-        // snapshots every `snapshot_every`; once a step spans several snapshot times, only
-        // the last of them is written (the states in between are interpolants of one step)
+        // snapshots on the schedule; once a step spans several snapshot times, only the
+        // last of them is written (the states in between are interpolants of one step)
         if next_snapshot <= time {
-            let passed = ((time - next_snapshot) / settings.snapshot_every).floor();
-            let ts = next_snapshot + passed * settings.snapshot_every;
+            let ts = schedule.last_until(time);
             let ys = match solver.interpolate(ts) {
                 Ok(v) => slice(&v).to_vec(),
                 Err(_) => y.clone(),
@@ -258,7 +259,7 @@ pub fn integrate(
             if let Err(e) = observer.snapshot(ts, &ys) {
                 break (y, time, residual, Some(Failure::Observer(e.to_string())));
             }
-            next_snapshot = ts + settings.snapshot_every;
+            next_snapshot = schedule.next_after(ts);
         }
         model.rhs(&y, &mut dy);
         let new_residual = model.scaled_residual(&y, &dy);

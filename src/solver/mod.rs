@@ -4,5 +4,6 @@ pub mod linear_solver;
 pub mod march;
 pub mod newton;
 pub mod profile;
+pub mod schedule;
 pub mod steady;
 pub mod system;
