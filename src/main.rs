@@ -56,15 +56,25 @@ enum Command {
         /// (Jacobians, LU factorizations, triangular solves, output).
         #[arg(long)]
         profile: bool,
+        /// A continuation step: start from FILE's steady state if FILE holds a converged
+        /// run, else from the case's own run.initial (as a sweep's point whose predecessor
+        /// did not converge). The lines of `sweep --continuation --plan` use it.
+        #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+        continue_from: Option<PathBuf>,
     },
     /// Run a case over a product of parameter values, in parallel: one HDF5 file per point
     /// and a summary table (summary.csv, summary.h5) in output/<case>-sweep/.
     Sweep {
         /// The case file (TOML).
-        case: PathBuf,
+        #[arg(required_unless_present = "collect")]
+        case: Option<PathBuf>,
         /// A key and its values, e.g. --vary restitution.wall=1.0,0.9,0.8 (repeatable: the
         /// product of all is run; the first key varies fastest).
-        #[arg(long, value_name = "KEY=V1,V2,...", required = true)]
+        #[arg(
+            long,
+            value_name = "KEY=V1,V2,...",
+            required_unless_present = "collect"
+        )]
         vary: Vec<vibrobed::studies::sweep::Vary>,
         /// Points run at once (each run is single-threaded).
         #[arg(long, default_value_t = 1)]
@@ -74,8 +84,15 @@ enum Command {
         #[arg(long)]
         continuation: bool,
         /// Directory of the point files and the summary (default output/<case>-sweep).
-        #[arg(short, long)]
+        #[arg(short, long, conflicts_with = "plan")]
         output: Option<PathBuf>,
+        /// Do not run: write the points to DIR as a plan for a scheduler (a case file per
+        /// point, jobs.txt for GNU parallel, slurm.sh for a Slurm job array).
+        #[arg(long, value_name = "DIR", conflicts_with = "jobs")]
+        plan: Option<PathBuf>,
+        /// Build DIR/summary.csv and summary.h5 from the point files of the plan in DIR.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["case", "vary", "continuation", "output", "plan", "jobs", "sets"])]
+        collect: Option<PathBuf>,
         #[command(flatten)]
         common: CaseOptions,
     },
@@ -125,6 +142,7 @@ fn main() -> ExitCode {
             common,
             method,
             profile,
+            continue_from,
         } => {
             // Ctrl-C: finish the current step, write the state, mark the file not converged
             let _ = ctrlc::set_handler(|| {
@@ -140,7 +158,16 @@ fn main() -> ExitCode {
                     },
                 ),
                 (Some(case), None) => {
-                    let case = Case::load(&case, &common.sets)?;
+                    let mut case = Case::load(&case, &common.sets)?;
+                    if let Some(from) = &continue_from
+                        && !vibrobed::studies::sweep::continue_from(&mut case, from)
+                    {
+                        eprintln!(
+                            "note: --continue-from {}: no converged run there; starting from run.initial = {}",
+                            from.display(),
+                            case.run.initial
+                        );
+                    }
                     let output = output.unwrap_or_else(|| default_output(&case));
                     run(
                         &case,
@@ -173,8 +200,23 @@ fn main() -> ExitCode {
             jobs,
             continuation,
             output,
+            plan,
+            collect,
             common,
-        } => sweep(&case, &vary, jobs, continuation, output, common),
+        } => match (case, collect) {
+            (_, Some(dir)) => {
+                let result = vibrobed::studies::sweep::collect(&dir);
+                sweep_summary(result)
+            }
+            (Some(case), None) => {
+                let target = match plan {
+                    Some(dir) => Target::Plan(dir),
+                    None => Target::Run { output, jobs },
+                };
+                sweep(&case, &vary, target, continuation, common)
+            }
+            (None, None) => unreachable!("clap requires CASE or --collect"),
+        },
         Command::Plot { file, radii } => match vibrobed::plot::figures::plot_file(&file, &radii) {
             Ok(written) => {
                 for w in written {
@@ -365,13 +407,23 @@ fn convergence(
     ExitCode::SUCCESS
 }
 
-/// `vibrobed sweep`: run the points and print the summary table.
+/// What `vibrobed sweep` does with its points.
+enum Target {
+    /// Run them, `jobs` at a time, into `output` (default output/<case>-sweep).
+    Run {
+        output: Option<PathBuf>,
+        jobs: usize,
+    },
+    /// Write them as a plan into the directory.
+    Plan(PathBuf),
+}
+
+/// `vibrobed sweep`: run the points and print the summary table, or write their plan.
 fn sweep(
     case_path: &std::path::Path,
     vary: &[vibrobed::studies::sweep::Vary],
-    jobs: usize,
+    target: Target,
     continuation: bool,
-    output: Option<PathBuf>,
     common: CaseOptions,
 ) -> ExitCode {
     let _ = ctrlc::set_handler(|| {
@@ -381,15 +433,48 @@ fn sweep(
         Ok(c) => c,
         Err(e) => return failed(&e.into()),
     };
+    let (dir, jobs) = match &target {
+        Target::Run { output, jobs } => (
+            output
+                .clone()
+                .unwrap_or_else(|| vibrobed::studies::sweep::default_dir(&case)),
+            *jobs,
+        ),
+        Target::Plan(dir) => (dir.clone(), 1),
+    };
     let opts = vibrobed::studies::sweep::SweepOptions {
-        dir: output.unwrap_or_else(|| vibrobed::studies::sweep::default_dir(&case)),
+        dir,
         jobs,
         continuation,
         force: common.force,
         sets: common.sets,
         quiet: common.quiet,
     };
-    match vibrobed::studies::sweep::sweep(case_path, vary, &opts) {
+    if let Target::Plan(_) = target {
+        return match vibrobed::studies::sweep::write_plan(case_path, vary, &opts) {
+            Ok(plan) => {
+                let _ = writeln!(
+                    std::io::stdout(),
+                    "planned {} points as {} jobs in {}\n  GNU parallel: parallel < {}\n  Slurm:        sbatch {}\n  then:         vibrobed sweep --collect {}",
+                    plan.points,
+                    plan.jobs,
+                    plan.dir.display(),
+                    plan.jobs_file.display(),
+                    plan.slurm_file.display(),
+                    plan.dir.display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => failed(&e),
+        };
+    }
+    sweep_summary(vibrobed::studies::sweep::sweep(case_path, vary, &opts))
+}
+
+/// Print a sweep's (or a collected plan's) table and where it was written; exit 0 when every
+/// point reached steady state.
+fn sweep_summary(result: Result<vibrobed::studies::sweep::Summary, RunError>) -> ExitCode {
+    match result {
         Ok(summary) => {
             let text = vibrobed::studies::sweep::csv_text(&summary.keys, &summary.results);
             let converged = summary.results.iter().filter(|r| r.converged).count();
