@@ -96,14 +96,19 @@ enum Command {
         #[command(flatten)]
         common: CaseOptions,
     },
-    /// Write the figures of a run file (field map, Knudsen map, profiles, start-up) or of a
-    /// sweep summary (Omega* and the eye against the varied key) as PNGs beside it.
+    /// Write the figures of a run file (field map, Knudsen map, profiles, start-up; with
+    /// --movie an animated GIF of its snapshots) or of a sweep summary (Omega* and the eye
+    /// against the varied key) as PNGs beside it.
     Plot {
         /// A run's HDF5 file, or a sweep's summary.h5.
         file: PathBuf,
         /// Radii r* of the vertical profiles (default: axis, mid-radius, wall).
         #[arg(long = "r", value_delimiter = ',', value_name = "R1,R2,...")]
         radii: Vec<f64>,
+        /// Also write <stem>-movie.gif: the packing fraction and mean velocity of every
+        /// snapshot, with the time and the eye's path so far.
+        #[arg(long)]
+        movie: bool,
     },
     /// Print a summary of an output file.
     Info { file: PathBuf },
@@ -217,18 +222,34 @@ fn main() -> ExitCode {
             }
             (None, None) => unreachable!("clap requires CASE or --collect"),
         },
-        Command::Plot { file, radii } => match vibrobed::plot::figures::plot_file(&file, &radii) {
-            Ok(written) => {
-                for w in written {
-                    let _ = writeln!(std::io::stdout(), "written: {}", w.display());
+        Command::Plot { file, radii, movie } => {
+            use vibrobed::plot::figures::{plot_file, plot_movie};
+            if movie && vibrobed::output::reader::is_summary(&file) {
+                eprintln!(
+                    "error: --movie: {} is a sweep summary, which has no snapshots; a movie is of a run's file",
+                    file.display()
+                );
+                return ExitCode::from(2);
+            }
+            let written = plot_file(&file, &radii).and_then(|mut w| {
+                if movie {
+                    w.push(plot_movie(&file)?);
                 }
-                ExitCode::SUCCESS
+                Ok(w)
+            });
+            match written {
+                Ok(written) => {
+                    for w in written {
+                        let _ = writeln!(std::io::stdout(), "written: {}", w.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(1)
+                }
             }
-            Err(e) => {
-                eprintln!("error: {e:#}");
-                ExitCode::from(1)
-            }
-        },
+        }
         Command::Info { file } => match vibrobed::output::info(&file) {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");

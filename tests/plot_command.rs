@@ -1,5 +1,6 @@
 //! `vibrobed plot`: the figures of a run and of a sweep summary are written beside the
-//! file as PNGs (the drawing itself is tested in `src/plot/`).
+//! file as PNGs, and `--movie` a run's snapshots as an animated GIF (the drawing itself is
+//! tested in `src/plot/`).
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -36,6 +37,38 @@ fn run_and_sweep_figures() {
         let png = dir.path().join(format!("bed-{suffix}.png"));
         assert!(is_png(&png), "{}", png.display());
     }
+    assert!(!dir.path().join("bed-movie.gif").exists());
+
+    // --movie: a frame per snapshot, each with its own time in the title band
+    let out = vibrobed(&["plot", f, "--movie"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let gif = dir.path().join("bed-movie.gif");
+    let frames = gif_frames(&gif);
+    let snapshots = hdf5::File::open(&file)
+        .unwrap()
+        .dataset("snapshots/time")
+        .unwrap()
+        .size();
+    assert!(snapshots > 20, "{snapshots} snapshots");
+    assert_eq!(frames.len(), snapshots);
+    let title_band = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        (0..50)
+            .flat_map(|y| (0..a.width()).map(move |x| (x, y)))
+            .filter(|&(x, y)| a.get_pixel(x, y) != b.get_pixel(x, y))
+            .count()
+    };
+    for (k, w) in frames.windows(2).enumerate() {
+        assert!(
+            title_band(&w[0], &w[1]) > 20,
+            "frames {k} and {} have one time",
+            k + 1
+        );
+    }
+    assert_ne!(frames[1], frames[frames.len() - 1]);
 
     let sweep = dir.path().join("sweep");
     let mut args = vec![
@@ -57,6 +90,24 @@ fn run_and_sweep_figures() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(is_png(&sweep.join("summary-restitution.wall.png")));
+    let out = vibrobed(&["plot", summary.to_str().unwrap(), "--movie"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--movie") && err.contains("summary"), "{err}");
+}
+
+/// The frames of an animated GIF, composited.
+fn gif_frames(path: &Path) -> Vec<image::RgbaImage> {
+    use image::AnimationDecoder;
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    image::codecs::gif::GifDecoder::new(file)
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap()
+        .into_iter()
+        .map(|f| f.into_buffer())
+        .collect()
 }
 
 #[test]

@@ -343,28 +343,37 @@ impl OutputFile {
                 format!("no state to continue from: {why_not_steady} and no snapshots"),
             ));
         };
+        Ok(state(self.snapshot(k - 1)?, time))
+    }
+
+    /// The fields of snapshot `k` (0-based, below the length of [`Self::snapshot_times`]).
+    /// A snapshot does not store the pressure or the face velocities: `pressure`,
+    /// `u_r_faces` (nz, nr+1) and `u_z_faces` (nz+1, nr) are arrays of zeros.
+    pub fn snapshot(&self, k: usize) -> Result<FieldSet, OutputError> {
+        let (path, nr, nz) = (&*self.path, self.nr, self.nz);
         let snapshots = require_group(&self.file, path, SNAPSHOTS)?;
         let mut arrays = Vec::with_capacity(SNAPSHOT_FIELDS.len());
         for name in SNAPSHOT_FIELDS {
             let ds = require_dataset(&snapshots, path, name)?;
             let shape = dataset_shape(&ds, path, 3)?;
-            if shape[0] < k || shape[1] != nz || shape[2] != nr {
+            if shape[0] <= k || shape[1] != nz || shape[2] != nr {
                 return Err(invalid(
                     path,
                     format!(
-                        "{} has shape {shape:?}, expected at least [{k}, {nz}, {nr}]",
-                        ds.name()
+                        "{} has shape {shape:?}, expected at least [{}, {nz}, {nr}]",
+                        ds.name(),
+                        k + 1
                     ),
                 ));
             }
-            let arr = ds.read_slice_2d::<f64, _>((k - 1, .., ..)).ctx(path, || {
-                format!("reading snapshot {} of {}", k - 1, ds.name())
-            })?;
+            let arr = ds
+                .read_slice_2d::<f64, _>((k, .., ..))
+                .ctx(path, || format!("reading snapshot {k} of {}", ds.name()))?;
             arrays.push(arr);
         }
         let mut it = arrays.into_iter();
         let mut next = || it.next().unwrap_or_default();
-        let fields = FieldSet {
+        Ok(FieldSet {
             eta: next(),
             temperature: next(),
             u_r: next(),
@@ -373,8 +382,7 @@ impl OutputFile {
             pressure: Array2::zeros((nz, nr)),
             u_r_faces: Array2::zeros((nz, nr + 1)),
             u_z_faces: Array2::zeros((nz + 1, nr)),
-        };
-        Ok(state(fields, time))
+        })
     }
 }
 

@@ -104,17 +104,21 @@ pub(super) fn input_error(path: &Path, what: impl Into<String>) -> PlotError {
     }
 }
 
-/// The temporary file a PNG is drawn to: in the same directory (so the rename is atomic),
-/// hidden, unique to this process and call, and ending in `.png` (plotters picks the format
-/// from the extension).
+/// The temporary file an image is drawn to: in the same directory (so the rename is
+/// atomic), hidden, unique to this process and call, and ending in the image's extension
+/// (plotters picks the format from it).
 fn temp_path(path: &Path) -> PathBuf {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "plot".into());
+    let ext = path
+        .extension()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let call = CALLS.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".{stem}.{}-{call}.tmp.png", std::process::id()))
+    path.with_file_name(format!(".{stem}.{}-{call}.tmp.{ext}", std::process::id()))
 }
 
 /// Draws a `size` PNG with `draw` to a temporary file and renames it to `path`.
@@ -123,24 +127,50 @@ pub(super) fn render<T>(
     size: (u32, u32),
     draw: impl FnOnce(&Area) -> DrawResult<T>,
 ) -> Result<T, PlotError> {
-    let is_png = path
+    write_image(path, "png", |tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        let out = draw(&root)?;
+        root.present()?;
+        Ok(out)
+    })
+}
+
+/// Draws a `size` image on white into `buffer` (RGB, 3 bytes a pixel) with `draw`.
+pub(super) fn render_rgb<T>(
+    buffer: &mut [u8],
+    size: (u32, u32),
+    draw: impl FnOnce(&Area) -> DrawResult<T>,
+) -> DrawResult<T> {
+    let root = BitMapBackend::with_buffer(buffer, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let out = draw(&root)?;
+    root.present()?;
+    Ok(out)
+}
+
+/// Writes the image `path`, whose name must end in `.ext`, with `write` to a temporary file
+/// renamed to `path` when it succeeds (removed when it fails).
+pub(super) fn write_image<T>(
+    path: &Path,
+    ext: &str,
+    write: impl FnOnce(&Path) -> DrawResult<T>,
+) -> Result<T, PlotError> {
+    let named = path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    if !is_png {
-        return Err(input_error(path, "the file name must end in .png"));
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    if !named {
+        return Err(input_error(
+            path,
+            format!("the file name must end in .{ext}"),
+        ));
     }
     ensure_font().map_err(|message| PlotError::Draw {
         path: path.to_path_buf(),
         message,
     })?;
     let tmp = temp_path(path);
-    let drawn = (|| -> DrawResult<T> {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE)?;
-        let out = draw(&root)?;
-        root.present()?;
-        Ok(out)
-    })();
+    let drawn = write(&tmp);
     match drawn {
         Ok(out) => std::fs::rename(&tmp, path).map(|()| out).map_err(|source| {
             let _ = std::fs::remove_file(&tmp);

@@ -11,7 +11,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::axis::{Axis, Num, extent, fmt_num};
 use super::canvas::{
     Area, DrawResult, LABEL_SIZE, MISSING, PlotError, check_box, draw_colour_bar, draw_frame,
-    draw_title, font, in_box, input_error, mesh, render, viridis, within,
+    draw_title, font, in_box, input_error, mesh, render, segments, viridis, within,
 };
 
 /// Speeds at or below this (in sqrt(g d)) everywhere count as a quiescent bed: a field map then
@@ -42,12 +42,15 @@ pub struct FieldMap<'a> {
     pub velocity: Option<(&'a Array2<f64>, &'a Array2<f64>)>,
     /// Optional eye of the roll (r*, z*), marked and labelled. A non-finite eye is not drawn.
     pub eye: Option<(f64, f64)>,
+    /// The eye's path (r*, z*), drawn as a line (e.g. up to the eye of a movie's frame);
+    /// empty: none. A non-finite point breaks the line.
+    pub eye_path: &'a [(f64, f64)],
 }
 
 /// Where a field map's parts lie, in pixels (for tests).
 #[derive(Clone, Debug)]
 #[cfg_attr(not(test), allow(dead_code))]
-struct FieldLayout {
+pub(super) struct FieldLayout {
     size: (u32, u32),
     /// Plot area: x range and y range.
     plot: (Range<i32>, Range<i32>),
@@ -100,6 +103,27 @@ pub fn field_map(path: &Path, m: &FieldMap) -> Result<(), PlotError> {
 }
 
 fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
+    let s = scales(path, m)?;
+    render(path, map_size(m, s.note), |root| draw_on(root, m, &s))
+}
+
+/// What a field map's drawing needs beyond its data, found by [`scales`] from the data
+/// (a movie sets some of it for all its frames alike).
+pub(super) struct Scales {
+    pub(super) title: String,
+    pub(super) colour_axis: Axis,
+    /// The largest speed, with velocity.
+    max_speed: Option<f64>,
+    no_flow: bool,
+    eye: Option<(f64, f64)>,
+    /// The pixel speed drawn as the longest arrow; `None`: this map's own largest.
+    pub(super) arrow_pixel_speed: Option<f64>,
+    /// Room for the arrows' note under the plot.
+    pub(super) note: bool,
+}
+
+/// Checks a field map's data and finds its scales.
+pub(super) fn scales(path: &Path, m: &FieldMap) -> Result<Scales, PlotError> {
     let (nz, nr) = m.colour.dim();
     if nr == 0 || nz == 0 {
         return Err(input_error(
@@ -181,20 +205,90 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
     } else {
         m.title.clone()
     };
+    Ok(Scales {
+        title,
+        colour_axis,
+        max_speed,
+        no_flow,
+        eye,
+        arrow_pixel_speed: None,
+        note: max_speed.is_some() && !no_flow,
+    })
+}
 
+const FM_NOTE: u32 = 26;
+
+/// The image size of a field map of `m`'s box, with room for the arrows' note or not.
+pub(super) fn map_size(m: &FieldMap, note: bool) -> (u32, u32) {
+    let (_, ph) = field_plot_size(m.radius, m.height);
+    let note_h = if note { FM_NOTE } else { 0 };
+    (FM_WIDTH, FM_TITLE + ph + FM_BOTTOM + note_h + FM_MARGIN)
+}
+
+/// Where the arrows go: pixels per unit of r and z, the smallest cell in pixels, and the
+/// stride between arrows in cells.
+struct ArrowGrid {
+    sx: f64,
+    sy: f64,
+    cell_px: f64,
+    stride: usize,
+}
+
+impl ArrowGrid {
+    fn of(m: &FieldMap) -> Self {
+        let (pw, ph) = field_plot_size(m.radius, m.height);
+        let sx = f64::from(pw) / m.radius;
+        let sy = f64::from(ph) / m.height;
+        let min_gap = |f: &[f64], s: f64| {
+            f.windows(2)
+                .map(|w| (w[1] - w[0]) * s)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let rf = cell_faces(m.r, 0.0, m.radius);
+        let zf = cell_faces(m.z, 0.0, m.height);
+        let cell_px = min_gap(&rf, sx).min(min_gap(&zf, sy));
+        // At most one arrow per ~18 px, so that fine grids stay readable.
+        let stride = ((18.0 / cell_px).ceil() as usize).max(1);
+        ArrowGrid {
+            sx,
+            sy,
+            cell_px,
+            stride,
+        }
+    }
+
+    /// The largest pixel speed of the cells that get arrows (0 without velocity).
+    pub(super) fn largest(&self, m: &FieldMap) -> f64 {
+        let Some((ur, uz)) = m.velocity else {
+            return 0.0;
+        };
+        let (nz, nr) = m.colour.dim();
+        let stride = self.stride;
+        (0..nz)
+            .step_by(stride)
+            .flat_map(|j| (0..nr).step_by(stride).map(move |i| (i, j)))
+            .map(|(i, j)| (ur[[j, i]] * self.sx).hypot(uz[[j, i]] * self.sy))
+            .filter(|p| p.is_finite())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The pixel speed of the longest arrow of a map of `m`: its own largest.
+pub(super) fn largest_pixel_speed(m: &FieldMap) -> f64 {
+    ArrowGrid::of(m).largest(m)
+}
+
+/// Draws the field map `m` with its scales `s` on `root`, of [`map_size`].
+pub(super) fn draw_on(root: &Area, m: &FieldMap, s: &Scales) -> DrawResult<FieldLayout> {
+    let (nz, nr) = m.colour.dim();
+    let (title, colour_axis, eye, no_flow) = (&s.title, s.colour_axis, s.eye, s.no_flow);
     let (pw, ph) = field_plot_size(m.radius, m.height);
-    let note_h = if max_speed.is_some() && !no_flow {
-        26
-    } else {
-        0
-    };
-    let height = FM_TITLE + ph + FM_BOTTOM + note_h + FM_MARGIN;
+    let note_h = if s.note { FM_NOTE } else { 0 };
     let used = FM_LEFT + pw + FM_BAR_GAP + FM_BAR_WIDTH + FM_BAR_LABELS;
     let x0 = (FM_WIDTH.saturating_sub(used) / 2).max(FM_MARGIN) as i32;
-    let size = (FM_WIDTH, height);
-
-    render(path, size, |root| {
-        draw_title(root, &title)?;
+    let size = map_size(m, s.note);
+    {
+        draw_title(root, title)?;
 
         // The map.
         let area = root
@@ -232,26 +326,12 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
 
         // Arrows.
         let mut arrows = 0;
-        if let (Some((ur, uz)), Some(vmax)) = (m.velocity, max_speed)
+        if let (Some((ur, uz)), Some(vmax)) = (m.velocity, s.max_speed)
             && !no_flow
         {
-            let sx = f64::from(pw) / m.radius;
-            let sy = f64::from(ph) / m.height;
-            let min_gap = |f: &[f64], s: f64| {
-                f.windows(2)
-                    .map(|w| (w[1] - w[0]) * s)
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let cell_px = min_gap(&rf, sx).min(min_gap(&zf, sy));
-            // At most one arrow per ~18 px, so that fine grids stay readable.
-            let stride = ((18.0 / cell_px).ceil() as usize).max(1);
-            let pixel_speed = |i: usize, j: usize| (ur[[j, i]] * sx).hypot(uz[[j, i]] * sy);
-            let pmax = (0..nz)
-                .step_by(stride)
-                .flat_map(|j| (0..nr).step_by(stride).map(move |i| (i, j)))
-                .map(|(i, j)| pixel_speed(i, j))
-                .filter(|p| p.is_finite())
-                .fold(0.0, f64::max);
+            let grid = ArrowGrid::of(m);
+            let (sx, sy, cell_px, stride) = (grid.sx, grid.sy, grid.cell_px, grid.stride);
+            let pmax = s.arrow_pixel_speed.unwrap_or_else(|| grid.largest(m));
             let longest = 0.9 * cell_px * stride as f64;
             for j in (stride / 2..nz).step_by(stride) {
                 for i in (stride / 2..nr).step_by(stride) {
@@ -283,6 +363,18 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
                     py.end + (FM_BOTTOM + note_h) as i32 - 2,
                 ),
             )?;
+        }
+
+        // The eye's path, under its marker.
+        let on_path = |&(r, z): &(f64, f64)| in_box((r, z), m.radius, m.height).then_some((r, z));
+        for run in segments(m.eye_path.iter().map(on_path)) {
+            let pixels: Vec<(i32, i32)> = run.iter().map(|p| chart.backend_coord(p)).collect();
+            for (colour, width) in [(BLACK, 4), (WHITE, 2)] {
+                root.draw(&PathElement::new(
+                    pixels.clone(),
+                    colour.stroke_width(width),
+                ))?;
+            }
         }
 
         // Eye.
@@ -339,7 +431,7 @@ fn draw_field_map(path: &Path, m: &FieldMap) -> Result<FieldLayout, PlotError> {
             arrows,
             colour_axis,
         })
-    })
+    }
 }
 
 /// An arrow of pixel length `len` centred at `centre`, pointing along the unit vector `dir`.

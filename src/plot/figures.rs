@@ -6,15 +6,19 @@
 //! the paper's Figs 9-10), `<stem>-knudsen.png` (the local Knudsen number), and
 //! `<stem>-profiles.png` (eta and T against z* at chosen radii, Figs 4-7) of the final
 //! state (`/steady`, or the last snapshot of an unfinished run), and `<stem>-startup.png`
-//! (Omega*(t), the eye's path and eta_wall - eta_axis at z* = 1, 3, 5). For a sweep
+//! (Omega*(t), the eye's path and eta_wall - eta_axis at z* = 1, 3, 5); with `--movie` also
+//! `<stem>-movie.gif` ([`plot_movie`]). For a sweep
 //! `summary.h5`, per combination of the other keys: `summary-<key>....png` (Omega* and the
 //! eye against the first varied key, Figs 13 and 15) and `summary-<key>...-axis-profiles.png`
 //! (eta and T on the axis of every converged point, Fig. 3).
 
+use super::axis::{Num, fmt_num};
+use crate::diagnostics::FieldSet;
 use crate::diagnostics::{AT_REST, CONTRAST_HEIGHTS, EMPTY_FRACTION};
-use crate::output::reader::{OutputFile, StoredSummary, is_summary, read_summary};
+use crate::output::reader::{OutputFile, StoredGrid, StoredSummary, is_summary, read_summary};
 use crate::plot::{self, FieldMap, Profile, Profiles, Startup, SweepPlot};
 use anyhow::{Result, anyhow, bail};
+use ndarray::Array2;
 use std::path::{Path, PathBuf};
 
 /// Write the figures of `file`; returns the PNGs written. `radii`: r* of the vertical
@@ -27,11 +31,112 @@ pub fn plot_file(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
 }
 
 fn png(file: &Path, suffix: &str) -> PathBuf {
-    let stem = file
-        .file_stem()
+    file.with_file_name(format!("{}-{suffix}.png", stem_of(file)))
+}
+
+/// The velocity (u_r, u_z) of `fields` without the near-empty top: the velocity of a cell
+/// that holds (almost) nothing is not a flow (it carries no mass), and would set the
+/// arrows' scale.
+fn flowing(fields: &FieldSet) -> (Array2<f64>, Array2<f64>) {
+    let densest = fields.eta.iter().cloned().fold(0.0, f64::max);
+    let only_flow = |u: &Array2<f64>| {
+        let mut u = u.clone();
+        u.zip_mut_with(&fields.eta, |u, &e| {
+            if e < EMPTY_FRACTION * densest {
+                *u = 0.0;
+            }
+        });
+        u
+    };
+    (only_flow(&fields.u_r), only_flow(&fields.u_z))
+}
+
+/// The box of a file: its radius and height, the last faces of its grid.
+fn box_of(file: &Path, grid: &StoredGrid) -> Result<(f64, f64)> {
+    let last = |v: &[f64], name: &str| {
+        v.last()
+            .copied()
+            .ok_or_else(|| anyhow!("{}: empty /grid/{name}", file.display()))
+    };
+    Ok((
+        last(&grid.r_faces, "r_faces")?,
+        last(&grid.z_faces, "z_faces")?,
+    ))
+}
+
+/// The case's name, or else the file's.
+fn name_of(f: &OutputFile, file: &Path) -> String {
+    f.case_name()
+        .ok()
+        .flatten()
+        .unwrap_or_else(|| file.display().to_string())
+}
+
+/// `vibrobed plot FILE --movie`: `<stem>-movie.gif`, the packing fraction and the mean
+/// velocity of every snapshot of a run file (one frame each, their time in the title), with
+/// the eye's path up to the frame's time (from the series; none while the bed is at rest).
+pub fn plot_movie(file: &Path) -> Result<PathBuf> {
+    if is_summary(file) {
+        bail!(
+            "{}: a sweep summary has no snapshots; --movie is of a run's file",
+            file.display()
+        );
+    }
+    let f = OutputFile::open(file)?;
+    let grid = f.grid()?;
+    let (radius, height) = box_of(file, &grid)?;
+    let name = name_of(&f, file);
+    let times = f.snapshot_times()?;
+    if times.is_empty() {
+        bail!("{}: no snapshots to make a movie of", file.display());
+    }
+    let snapshots = (0..times.len())
+        .map(|k| f.snapshot(k))
+        .collect::<Result<Vec<_>, _>>()?;
+    let velocities: Vec<_> = snapshots.iter().map(flowing).collect();
+    let series = f.series()?;
+    let eye: Vec<(f64, f64)> = (0..series.rows())
+        .map(|k| {
+            let at_rest = series.eye_r[k] == 0.0 && series.omega[k] == 0.0;
+            if at_rest {
+                (f64::NAN, f64::NAN)
+            } else {
+                (series.eye_r[k], series.eye_z[k])
+            }
+        })
+        .collect();
+    let frames: Vec<FieldMap> = times
+        .iter()
+        .zip(&snapshots)
+        .zip(&velocities)
+        .map(|((&t, s), (u_r, u_z))| {
+            // the rows up to the snapshot's time (a snapshot is interpolated within a step)
+            let rows = series.time.partition_point(|&ts| ts <= t);
+            let path = &eye[..rows];
+            FieldMap {
+                title: format!("{name}: t* = {}", fmt_num(t, Num::Value)),
+                r: &grid.r,
+                z: &grid.z,
+                radius,
+                height,
+                colour: &s.eta,
+                colour_label: "packing fraction η".into(),
+                log_colour: false,
+                velocity: Some((u_r, u_z)),
+                eye: path.last().copied().filter(|(r, _)| r.is_finite()),
+                eye_path: path,
+            }
+        })
+        .collect();
+    let out = file.with_file_name(format!("{}-movie.gif", stem_of(file)));
+    plot::movie(&out, &frames)?;
+    Ok(out)
+}
+
+fn stem_of(file: &Path) -> String {
+    file.file_stem()
         .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
-    file.with_file_name(format!("{stem}-{suffix}.png"))
+        .unwrap_or_default()
 }
 
 fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
@@ -39,21 +144,8 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
     let state = f.last_state()?;
     let grid = f.grid()?;
     let (r, z) = (&grid.r, &grid.z);
-    let (radius, height) = (
-        *grid
-            .r_faces
-            .last()
-            .ok_or_else(|| anyhow!("empty /grid/r_faces"))?,
-        *grid
-            .z_faces
-            .last()
-            .ok_or_else(|| anyhow!("empty /grid/z_faces"))?,
-    );
-    let name = f
-        .case_name()
-        .ok()
-        .flatten()
-        .unwrap_or_else(|| file.display().to_string());
+    let (radius, height) = box_of(file, &grid)?;
+    let name = name_of(&f, file);
     // how the run ended, when /steady says it all
     let steady = f.steady()?.complete().cloned();
     let converged = steady.as_ref().is_some_and(|s| s.converged);
@@ -69,19 +161,7 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
     let fields = &state.fields;
     let mut written = Vec::new();
 
-    // no arrows in the near-empty top: the velocity of a cell that holds (almost) nothing
-    // is not a flow (it carries no mass), and would set the arrows' scale
-    let densest = fields.eta.iter().cloned().fold(0.0, f64::max);
-    let flowing = |u: &ndarray::Array2<f64>| {
-        let mut u = u.clone();
-        u.zip_mut_with(&fields.eta, |u, &e| {
-            if e < EMPTY_FRACTION * densest {
-                *u = 0.0;
-            }
-        });
-        u
-    };
-    let (u_r, u_z) = (flowing(&fields.u_r), flowing(&fields.u_z));
+    let (u_r, u_z) = flowing(fields);
     let out = png(file, "field");
     plot::field_map(
         &out,
@@ -97,6 +177,7 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
             // a resting bed's residual velocities are noise, not flow
             velocity: eye.map(|_| (&u_r, &u_z)),
             eye,
+            eye_path: &[],
         },
     )?;
     written.push(out);
@@ -115,6 +196,7 @@ fn plot_run(file: &Path, radii: &[f64]) -> Result<Vec<PathBuf>> {
             log_colour: true,
             velocity: None,
             eye,
+            eye_path: &[],
         },
     )?;
     written.push(out);

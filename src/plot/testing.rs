@@ -96,5 +96,6 @@ pub(super) fn map<'a>(b: &'a Bed, colour: &'a Array2<f64>, title: &str) -> Field
         log_colour: false,
         velocity: None,
         eye: None,
+        eye_path: &[],
     }
 }
