@@ -33,12 +33,17 @@ fn ok(out: &Output) {
     );
 }
 
-/// GNU parallel on the PATH (not the other `parallel`, of moreutils).
+/// GNU parallel on the PATH (not the other `parallel`, of moreutils); if not, the test
+/// says it skips.
 fn gnu_parallel() -> bool {
-    Command::new("parallel")
+    let found = Command::new("parallel")
         .arg("--version")
         .output()
-        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains("GNU parallel"))
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains("GNU parallel"));
+    if !found {
+        eprintln!("SKIPPED: GNU parallel is not installed (apt-get install parallel)");
+    }
+    found
 }
 
 /// Run `lines` of a plan's jobs with GNU parallel, two at a time.
@@ -118,7 +123,6 @@ fn collect(dir: &Path) -> Output {
 #[test]
 fn a_plan_run_by_gnu_parallel_and_slurm_collects_to_the_sweeps_table() {
     if !gnu_parallel() {
-        eprintln!("SKIPPED: GNU parallel is not installed (apt-get install parallel)");
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -183,7 +187,6 @@ fn a_plan_run_by_gnu_parallel_and_slurm_collects_to_the_sweeps_table() {
 #[test]
 fn continuation_chains_are_one_job_each_and_collect_like_the_sweep() {
     if !gnu_parallel() {
-        eprintln!("SKIPPED: GNU parallel is not installed (apt-get install parallel)");
         return;
     }
     let tmp = tempfile::tempdir().unwrap();

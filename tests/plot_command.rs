@@ -5,6 +5,9 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+#[path = "common/gif.rs"]
+mod gif;
+
 fn vibrobed(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vibrobed"))
         .args(args)
@@ -47,7 +50,7 @@ fn run_and_sweep_figures() {
         String::from_utf8_lossy(&out.stderr)
     );
     let gif = dir.path().join("bed-movie.gif");
-    let frames = gif_frames(&gif);
+    let frames = gif::frames(&gif);
     let snapshots = hdf5::File::open(&file)
         .unwrap()
         .dataset("snapshots/time")
@@ -55,18 +58,9 @@ fn run_and_sweep_figures() {
         .size();
     assert!(snapshots > 20, "{snapshots} snapshots");
     assert_eq!(frames.len(), snapshots);
-    let title_band = |a: &image::RgbaImage, b: &image::RgbaImage| {
-        (0..50)
-            .flat_map(|y| (0..a.width()).map(move |x| (x, y)))
-            .filter(|&(x, y)| a.get_pixel(x, y) != b.get_pixel(x, y))
-            .count()
-    };
     for (k, w) in frames.windows(2).enumerate() {
-        assert!(
-            title_band(&w[0], &w[1]) > 20,
-            "frames {k} and {} have one time",
-            k + 1
-        );
+        let title_band = gif::differing(&w[0], &w[1], 0..w[0].width(), 0..50);
+        assert!(title_band > 20, "frames {k} and {} have one time", k + 1);
     }
     assert_ne!(frames[1], frames[frames.len() - 1]);
 
@@ -94,20 +88,6 @@ fn run_and_sweep_figures() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("--movie") && err.contains("summary"), "{err}");
-}
-
-/// The frames of an animated GIF, composited.
-fn gif_frames(path: &Path) -> Vec<image::RgbaImage> {
-    use image::AnimationDecoder;
-    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
-    image::codecs::gif::GifDecoder::new(file)
-        .unwrap()
-        .into_frames()
-        .collect_frames()
-        .unwrap()
-        .into_iter()
-        .map(|f| f.into_buffer())
-        .collect()
 }
 
 #[test]

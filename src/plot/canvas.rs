@@ -128,11 +128,7 @@ pub(super) fn render<T>(
     draw: impl FnOnce(&Area) -> DrawResult<T>,
 ) -> Result<T, PlotError> {
     write_image(path, "png", |tmp| {
-        let root = BitMapBackend::new(tmp, size).into_drawing_area();
-        root.fill(&WHITE)?;
-        let out = draw(&root)?;
-        root.present()?;
-        Ok(out)
+        paint(BitMapBackend::new(tmp, size).into_drawing_area(), draw)
     })
 }
 
@@ -142,7 +138,14 @@ pub(super) fn render_rgb<T>(
     size: (u32, u32),
     draw: impl FnOnce(&Area) -> DrawResult<T>,
 ) -> DrawResult<T> {
-    let root = BitMapBackend::with_buffer(buffer, size).into_drawing_area();
+    paint(
+        BitMapBackend::with_buffer(buffer, size).into_drawing_area(),
+        draw,
+    )
+}
+
+/// White, then `draw`, then out to the backend.
+fn paint<T>(root: Area, draw: impl FnOnce(&Area) -> DrawResult<T>) -> DrawResult<T> {
     root.fill(&WHITE)?;
     let out = draw(&root)?;
     root.present()?;

@@ -196,36 +196,14 @@ pub fn movie(path: &Path, frames: &[FieldMap]) -> Result<(), PlotError> {
 }
 
 #[cfg(test)]
+#[path = "../../tests/common/gif.rs"]
+mod decoded;
+
+#[cfg(test)]
 mod tests {
     use super::super::testing::{Out, bed, field, map};
+    use super::decoded::{differing, frames as decode};
     use super::*;
-    use image::AnimationDecoder;
-    use image::codecs::gif::GifDecoder;
-
-    /// The frames of a GIF as composited RGBA images.
-    fn decode(path: &Path) -> Vec<image::RgbaImage> {
-        let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
-        GifDecoder::new(file)
-            .unwrap()
-            .into_frames()
-            .collect_frames()
-            .unwrap()
-            .into_iter()
-            .map(|f| f.into_buffer())
-            .collect()
-    }
-
-    /// Pixels that differ between two images in columns `cols` and rows `rows`.
-    fn differing(
-        a: &image::RgbaImage,
-        b: &image::RgbaImage,
-        cols: std::ops::Range<u32>,
-        rows: std::ops::Range<u32>,
-    ) -> usize {
-        rows.flat_map(|y| cols.clone().map(move |x| (x, y)))
-            .filter(|&(x, y)| a.get_pixel(x, y) != b.get_pixel(x, y))
-            .count()
-    }
 
     #[test]
     fn frames_are_the_maps_in_order_on_one_colour_scale_with_their_own_titles() {
