@@ -1,6 +1,14 @@
 //! The XDMF index beside a run file (`X.xdmf` beside `X.h5`), rewritten by the
 //! [`crate::output::Writer`] after every snapshot and after `/steady`, so ParaView opens the
 //! snapshots as a time series on the r-z grid, and `/steady` as a grid of its own.
+//!
+//! Each grid carries the cell-centred fields as scalars and the velocity as a vector `u`
+//! = (u_r, u_z, 0): x is r and y is z on the 2-D rectilinear mesh. Its third component is
+//! written as `0 * u_r + 0`, a positive zero of the same shape. A snapshot's field is a
+//! hyperslab of the (k, nz, nr) dataset whose own dimensions are `nz nr`: with `1 nz nr`,
+//! VTK's reader (ParaView's "Xdmf Reader") took k x nz x nr values for the nz x nr cells.
+//! `tests/readers.rs` reads every field of the index with VTK and compares it with the HDF5
+//! file.
 
 use std::path::{Path, PathBuf};
 
@@ -20,9 +28,45 @@ pub struct Index<'a> {
     pub has_steady: bool,
 }
 
+/// The name of the velocity vector in the index (from the datasets `u_r` and `u_z`).
+pub const VELOCITY: &str = "u";
+
 /// Path of the XDMF index of the HDF5 file `h5`.
 pub fn path_of(h5: &Path) -> PathBuf {
     h5.with_extension("xdmf")
+}
+
+/// An HDF5 dataset of the given dimensions (`"nz nr"`, ...).
+fn hdf(dims: &str, h5: &str, dataset: &str) -> String {
+    format!(
+        "<DataItem Dimensions=\"{dims}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/{dataset}</DataItem>\n"
+    )
+}
+
+/// Snapshot `k` (of `k_all`) of the field `name`: an nz x nr hyperslab of its (k, nz, nr)
+/// dataset.
+fn slab(h5: &str, name: &str, k: usize, k_all: usize, nz: usize, nr: usize) -> String {
+    format!(
+        "<DataItem ItemType=\"HyperSlab\" Dimensions=\"{nz} {nr}\" Type=\"HyperSlab\">\n<DataItem Dimensions=\"3 3\" Format=\"XML\">{k} 0 0 1 1 1 1 {nz} {nr}</DataItem>\n{}</DataItem>\n",
+        hdf(
+            &format!("{k_all} {nz} {nr}"),
+            h5,
+            &format!("{SNAPSHOTS}/{name}")
+        )
+    )
+}
+
+fn scalar(name: &str, item: &str) -> String {
+    format!(
+        "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n{item}</Attribute>\n"
+    )
+}
+
+/// The vector (x, y, 0) of the items `x` and `y` (each nz x nr): XDMF's `,` interlaces.
+fn vector(name: &str, x: &str, y: &str, nz: usize, nr: usize) -> String {
+    format!(
+        "<Attribute Name=\"{name}\" AttributeType=\"Vector\" Center=\"Cell\">\n<DataItem ItemType=\"Function\" Function=\"JOIN($0, $1, (0 * $0 + 0))\" Dimensions=\"{nz} {nr} 3\">\n{x}{y}</DataItem>\n</Attribute>\n"
+    )
 }
 
 /// The index's text; `h5` is the HDF5 file's name, which the index refers to relative to
@@ -33,11 +77,11 @@ pub fn text(h5: &str, index: &Index) -> String {
         "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n",
     );
     let geometry = format!(
-        "<Topology TopologyType=\"2DRectMesh\" Dimensions=\"{} {}\"/>\n<Geometry GeometryType=\"VXVY\">\n<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/{GRID}/{GRID_R_FACES}</DataItem>\n<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/{GRID}/{GRID_Z_FACES}</DataItem>\n</Geometry>\n",
+        "<Topology TopologyType=\"2DRectMesh\" Dimensions=\"{} {}\"/>\n<Geometry GeometryType=\"VXVY\">\n{}{}</Geometry>\n",
         nz + 1,
         nr + 1,
-        nr + 1,
-        nz + 1
+        hdf(&(nr + 1).to_string(), h5, &format!("{GRID}/{GRID_R_FACES}")),
+        hdf(&(nz + 1).to_string(), h5, &format!("{GRID}/{GRID_Z_FACES}")),
     );
     x.push_str(&format!(
         "<Grid Name=\"{SNAPSHOTS}\" GridType=\"Collection\" CollectionType=\"Temporal\">\n"
@@ -47,11 +91,11 @@ pub fn text(h5: &str, index: &Index) -> String {
         x.push_str(&format!(
             "<Grid Name=\"snapshot {k}\" GridType=\"Uniform\">\n<Time Value=\"{t:e}\"/>\n{geometry}"
         ));
+        let field = |name| slab(h5, name, k, k_all, nz, nr);
         for name in SNAPSHOT_FIELDS {
-            x.push_str(&format!(
-                "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 {nz} {nr}\" Type=\"HyperSlab\">\n<DataItem Dimensions=\"3 3\" Format=\"XML\">{k} 0 0 1 1 1 1 {nz} {nr}</DataItem>\n<DataItem Dimensions=\"{k_all} {nz} {nr}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/{SNAPSHOTS}/{name}</DataItem>\n</DataItem>\n</Attribute>\n"
-            ));
+            x.push_str(&scalar(name, &field(name)));
         }
+        x.push_str(&vector(VELOCITY, &field("u_r"), &field("u_z"), nz, nr));
         x.push_str("</Grid>\n");
     }
     x.push_str("</Grid>\n");
@@ -59,16 +103,16 @@ pub fn text(h5: &str, index: &Index) -> String {
         x.push_str(&format!(
             "<Grid Name=\"{STEADY}\" GridType=\"Uniform\">\n{geometry}"
         ));
+        let field = |name| hdf(&format!("{nz} {nr}"), h5, &format!("{STEADY}/{name}"));
         // the cell-centred fields (the face velocities are on other grids)
         let cells = STEADY_FIELDS
             .into_iter()
             .zip(steady_shapes(nz, nr))
             .filter(|&(_, shape)| shape == (nz, nr));
         for (name, _) in cells {
-            x.push_str(&format!(
-                "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Cell\">\n<DataItem Dimensions=\"{nz} {nr}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:/{STEADY}/{name}</DataItem>\n</Attribute>\n"
-            ));
+            x.push_str(&scalar(name, &field(name)));
         }
+        x.push_str(&vector(VELOCITY, &field("u_r"), &field("u_z"), nz, nr));
         x.push_str("</Grid>\n");
     }
     x.push_str("</Domain>\n</Xdmf>\n");
@@ -97,8 +141,9 @@ pub fn write(h5: &Path, index: &Index) -> Result<(), OutputError> {
 mod tests {
     use super::*;
 
-    /// The text, byte for byte, as the writer wrote it before the index had a module of its
-    /// own (`xdmf_golden.xdmf`).
+    /// The text, byte for byte (`xdmf_golden.xdmf`): a snapshot's hyperslabs `nz nr`, and the
+    /// vector `u` on both grids. Any change to it is to be checked with VTK
+    /// (`tests/readers.rs`).
     #[test]
     fn text_of_two_snapshots_and_steady() {
         let index = Index {
