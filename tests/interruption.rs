@@ -113,7 +113,7 @@ fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
 
     let file = dir.path().join("interrupted.h5");
     let mut child = start(&file, &tight);
-    // interrupt half way (the file is locked by the writer, so it cannot be polled)
+    // interrupt half way
     std::thread::sleep(full / 2);
     let pid = child.id().to_string();
     assert!(

@@ -1,13 +1,19 @@
 //! HDF5 access with errors that name the file and what is wrong: what the
 //! [`Writer`](super::Writer) and the [`reader`](super::reader) share.
 
+use std::ffi::CString;
 use std::path::Path;
 use std::str::FromStr;
+use std::time::{Duration, Instant};
 
 use hdf5::types::{VarLenAscii, VarLenUnicode};
-use hdf5::{Dataset, File, Group, H5Type, Location};
+use hdf5::{Dataset, File, Group, H5Type, Location, OpenMode};
+use hdf5_sys::h5::hbool_t;
+use hdf5_sys::h5f::{H5F_ACC_RDWR, H5Fclose, H5Fopen};
+use hdf5_sys::h5p::H5Pset;
 use ndarray::Array2;
 
+use super::claim::{Claim, Taken};
 use super::layout::GRID;
 use super::{Context, OutputError, invalid, not_vibrobed};
 
@@ -33,18 +39,84 @@ pub(super) fn open_existing(path: &Path) -> Result<File, OutputError> {
             });
         }
     }
-    File::open(path).map_err(|source| {
-        let hint = if source.to_string().contains("lock") {
-            "; is a run still writing it? Set HDF5_USE_FILE_LOCKING=FALSE to read it anyway"
+    // SWMR read: a file that a run is writing, or that a killed run left in SWMR mode,
+    // opens only so; plain read for a file that SWMR cannot read. A run that is finishing
+    // (writing /steady) holds the file for a moment: wait for it. A run killed while it
+    // finished left its marks and no claim: clear them, once.
+    let deadline = Instant::now() + FINISHING;
+    let mut cleared = false;
+    loop {
+        // without HDF5's file lock, which the writer does not take either (its claim
+        // keeps other writers out), and which an open file's readers must match
+        let mut builder = File::with_options();
+        builder.with_fapl(|p| p.file_locking(false));
+        let opened = builder
+            .open_as(path, OpenMode::ReadSWMR)
+            .or_else(|_| builder.open(path));
+        let source = match opened {
+            Ok(file) => return Ok(file),
+            Err(source) => source,
+        };
+        let text = source.to_string();
+        let busy = text.contains("already open for write");
+        if busy && !cleared && matches!(Claim::take(path), Ok(Taken::Claim(_))) {
+            cleared = true;
+            if clear_status_flags(path).is_ok() {
+                continue;
+            }
+        }
+        if busy && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+            continue;
+        }
+        let hint = if busy {
+            "; is another program writing it? A writer that died leaves it so: `h5clear -s` \
+             (HDF5's tools) clears its marks"
         } else {
             ""
         };
-        OutputError::Open {
+        return Err(OutputError::Open {
             path: path.to_path_buf(),
             source,
             hint: hint.to_string(),
+        });
+    }
+}
+
+/// How long a reader waits for a run to finish writing `/steady` and close its file.
+const FINISHING: Duration = Duration::from_secs(3);
+
+/// Clears the status flags that a writer that did not close the file (a killed run) left
+/// in its superblock, as HDF5's `h5clear -s` does, so that it opens again. Only for a file
+/// whose [`Claim`] no writer holds; HDF5's file lock keeps out any other program that has
+/// the file open for writing.
+pub(super) fn clear_status_flags(path: &Path) -> Result<(), OutputError> {
+    let fapl = hdf5::plist::FileAccess::build()
+        .libver_v110()
+        .finish()
+        .ctx(path, || "building a file access property list".into())?;
+    let name = path
+        .to_str()
+        .and_then(|p| CString::new(p).ok())
+        .ok_or_else(|| invalid(path, "the path cannot be passed to HDF5"))?;
+    let opened = hdf5::sync::sync(|| unsafe {
+        // the library's own name for what h5clear sets (H5F_ACS_CLEAR_STATUS_FLAGS_NAME)
+        let mut clear: hbool_t = 1 as hbool_t;
+        let property = c"clear_status_flags";
+        if H5Pset(fapl.id(), property.as_ptr(), (&raw mut clear).cast()) < 0 {
+            return false;
         }
-    })
+        let id = H5Fopen(name.as_ptr(), H5F_ACC_RDWR, fapl.id());
+        id >= 0 && H5Fclose(id) >= 0
+    });
+    if opened {
+        Ok(())
+    } else {
+        Err(invalid(
+            path,
+            "cannot clear the marks of the writer that left it open (try `h5clear -s`)",
+        ))
+    }
 }
 
 pub(super) fn require_group(file: &File, path: &Path, name: &str) -> Result<Group, OutputError> {

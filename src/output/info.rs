@@ -157,7 +157,7 @@ mod tests {
             "file:        {}
 case:        test \"bed\"
 closure:     garzo-dufty
-version:     0.1.0 (file format 2)
+version:     0.1.0 (file format 3)
 complete:    yes
 grid:        nr x nz = 4 x 3
 series:      3 rows, t = 0 .. 1

@@ -6,7 +6,7 @@ use std::fmt::Display;
 use crate::studies::estimate::Estimate;
 
 /// Version of the file layout described in the module documentation of [`crate::output`].
-pub const FORMAT_VERSION: &str = "2";
+pub const FORMAT_VERSION: &str = "3";
 
 /// Root attributes.
 pub mod root {
@@ -136,6 +136,68 @@ pub fn estimate_values(e: &Estimate) -> [f64; 6] {
         e.eye_r_error,
         e.eye_z_error,
         e.omega_error,
+    ]
+}
+
+/// The CF attributes (`units`, `long_name`) of the dataset `name` of the group `group`. The
+/// units are the dimensionless ones of the model: lengths in particle diameters d, time in
+/// sqrt(d/g), velocities in sqrt(g d), T in m g d (m a particle's mass), P in m g / d^2, and
+/// "1" for pure numbers (eta, Kn, N). `None` for a dataset the layout does not have.
+pub fn cf(group: &str, name: &str) -> Option<(&'static str, &'static str)> {
+    const LENGTH: &str = "d";
+    const TIME_UNIT: &str = "sqrt(d/g)";
+    const RATE: &str = "sqrt(g/d)";
+    const VELOCITY: &str = "sqrt(g d)";
+    Some(match (group, name) {
+        (GRID, GRID_R) => (LENGTH, "radius of the cell centres"),
+        (GRID, GRID_Z) => (LENGTH, "height of the cell centres"),
+        (GRID, GRID_R_FACES) => (LENGTH, "radius of the radial cell faces"),
+        (GRID, GRID_Z_FACES) => (LENGTH, "height of the vertical cell faces"),
+        (SERIES | SNAPSHOTS, TIME) => (TIME_UNIT, "time"),
+        (SERIES, "residual") => (
+            RATE,
+            "scaled residual: root mean square of dy/dt over each unknown's scale",
+        ),
+        (SERIES, "mass") => ("1", "number of particles N"),
+        (SERIES, "mean_flow_energy") => ("m g d", "kinetic energy of the mean flow"),
+        (SERIES, "eye_r") => (LENGTH, "radius of the roll's eye"),
+        (SERIES, "eye_z") => (LENGTH, "height of the roll's eye"),
+        (SERIES, "omega") => (
+            RATE,
+            "Omega*, half the azimuthal vorticity at the roll's eye",
+        ),
+        (SERIES, "eta_contrast_z1") => ("1", "eta at the wall minus eta on the axis at z* = 1"),
+        (SERIES, "eta_contrast_z3") => ("1", "eta at the wall minus eta on the axis at z* = 3"),
+        (SERIES, "eta_contrast_z5") => ("1", "eta at the wall minus eta on the axis at z* = 5"),
+        (SNAPSHOTS | STEADY, "eta") => ("1", "packing fraction eta = pi n / 6"),
+        (SNAPSHOTS | STEADY, "T") => ("m g d", "granular temperature"),
+        (SNAPSHOTS | STEADY, "u_r") => (VELOCITY, "radial mean velocity at the cell centres"),
+        (SNAPSHOTS | STEADY, "u_z") => (VELOCITY, "vertical mean velocity at the cell centres"),
+        (SNAPSHOTS | STEADY, "Kn") => ("1", "local Knudsen number"),
+        (STEADY, "P") => ("m g/d^2", "pressure"),
+        (STEADY, "u_r_faces") => (VELOCITY, "radial mean velocity on the radial cell faces"),
+        (STEADY, "u_z_faces") => (
+            VELOCITY,
+            "vertical mean velocity on the vertical cell faces",
+        ),
+        _ => return None,
+    })
+}
+
+/// The dimension scales (datasets of `/grid`) of the dimensions (z, r) of a `/steady`
+/// field of shape `shape` on an nr x nz grid: faces where the shape says so.
+pub fn steady_scales(shape: (usize, usize), nz: usize, nr: usize) -> [&'static str; 2] {
+    [
+        if shape.0 == nz + 1 {
+            GRID_Z_FACES
+        } else {
+            GRID_Z
+        },
+        if shape.1 == nr + 1 {
+            GRID_R_FACES
+        } else {
+            GRID_R
+        },
     ]
 }
 
@@ -347,5 +409,26 @@ mod tests {
         assert_eq!(attr::<f64>(&g, "omega_error"), e.omega_error);
         assert_eq!(str_attr(&g, "estimate_coarse_grid"), "2x3");
         assert_eq!(str_attr(&g, "reason"), "steady state reached");
+
+        // coordinates: every array has units and a long name; the scales are marked, and
+        // the groups link to the scales of /grid
+        let has = |loc: &Location, name: &str| loc.attr_names().unwrap().iter().any(|n| n == name);
+        for group in [GRID, SERIES, SNAPSHOTS, STEADY] {
+            let g = file.group(group).unwrap();
+            for name in g.member_names().unwrap() {
+                let ds = g.dataset(&name).unwrap();
+                let (units, long_name) = cf(group, &name)
+                    .or_else(|| cf(GRID, &name))
+                    .unwrap_or_else(|| panic!("/{group}/{name} has no CF attributes"));
+                assert_eq!(str_attr(&ds, "units"), units, "/{group}/{name}");
+                assert_eq!(str_attr(&ds, "long_name"), long_name, "/{group}/{name}");
+                let scale = [GRID_R, GRID_Z, GRID_R_FACES, GRID_Z_FACES, TIME].contains(&&*name);
+                assert_eq!(has(&ds, "CLASS"), scale, "/{group}/{name}");
+                assert_eq!(has(&ds, "DIMENSION_LIST"), !scale, "/{group}/{name}");
+            }
+        }
+        let linked = |path: &str| file.dataset(path).unwrap().read_raw::<f64>().unwrap();
+        assert_eq!(linked("snapshots/r"), m.r);
+        assert_eq!(linked("steady/z_faces"), m.z_faces);
     }
 }

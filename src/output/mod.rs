@@ -60,19 +60,48 @@
 //!   overwritten), so `/steady` is complete only when all its attributes are
 //!   present; [`read_last_state`] ignores an incomplete `/steady`.
 //!
-//! # Crash safety
+//! # Coordinates (format 3)
 //!
-//! Every public write method ends with `H5Fflush`. A process killed between
-//! two writes (even with SIGKILL) leaves a file holding every row and snapshot
-//! written before. The file uses the default (earliest) HDF5 format, which
-//! has no "file is open" superblock flag, so such a file reopens without
-//! `h5clear`. A kill *during* a flush can in principle still damage the
-//! file: plain HDF5 (without SWMR) does not order its metadata writes.
+//! For netCDF readers (`xarray.open_dataset(path, group="steady", engine="h5netcdf")`):
+//! `/grid/r`, `/grid/z`, `/grid/r_faces`, `/grid/z_faces`, `/series/time` and
+//! `/snapshots/time` are HDF5 dimension scales, attached to every dimension of every array
+//! (a `/series` column on `time`; a snapshot field on (`time`, `z`, `r`); a `/steady` field
+//! on (`z` or `z_faces`, `r` or `r_faces`)). `/snapshots/r`, `/snapshots/z` and
+//! `/steady/r`, `/steady/z`, `/steady/r_faces`, `/steady/z_faces` are hard links to the
+//! scales of `/grid` (the same datasets under a second name), since netCDF looks for a
+//! dimension in the array's own group or its parents. Every array has the CF attributes
+//! `units` and `long_name` ([`layout::cf`]). Nothing of format 2 changed name or meaning.
 //!
-//! HDF5 1.10+ locks files: while a run is writing, other processes cannot
+//! # Crash safety, and reading a file while its run writes it (SWMR)
+//!
+//! Every public write method ends with `H5Fflush`. A process killed between two writes
+//! (even with SIGKILL) leaves a file holding every row and snapshot written before.
+//!
+//! The file has the latest HDF5 format (libver bounds from v1.10), and the writer creates
+//! every group, dataset and attribute of the time loop first and then starts HDF5's
+//! single-writer/multiple-reader mode (SWMR): from there it only appends, and HDF5 orders
+//! its metadata writes so that a reader that opens the file with SWMR read (`vibrobed
+//! info`, `vibrobed plot`, h5py's `swmr=True`) sees a consistent file while the run writes
+//! it, the series and the snapshots growing as they are flushed.
+//! [`Writer::write_steady`] and [`Writer::finish`] end SWMR mode (close the file and open
+//! it again) to create `/steady` and set the attributes; readers that open the file in
+//! that moment wait for it ([`reader`]).
+//!
+//! The latest format marks a file open for writing in its superblock. A run killed during
+//! SWMR writing leaves that mark: SWMR readers still open the file, plain readers (h5py
+//! without `swmr=True`, ParaView) refuse it until `vibrobed run --resume` finishes it or
+//! `h5clear -s` clears the mark. A run killed while it wrote `/steady` leaves a mark that
+//! SWMR readers refuse too; the reader here clears it (after checking that no writer holds
+//! the file's claim, below), so such a file reads like any killed run's.
+//!
+//! HDF5's own file lock is not used: a writer in SWMR mode gives it up. Instead a writer
+//! holds a claim on its file (an open-file-description lock, `claim.rs`), so a second
+//! `vibrobed run -o` the same file (even with `--force`) or a `--resume` of a run that is
+//! still going is refused with "a run is still writing it".
 
 use std::path::{Path, PathBuf};
 
+mod claim;
 #[cfg(test)]
 mod crash;
 pub mod format;
@@ -80,6 +109,7 @@ mod h5;
 pub mod info;
 pub mod layout;
 pub mod reader;
+mod scales;
 pub mod summary;
 #[cfg(test)]
 mod testing;

@@ -478,7 +478,7 @@ mod tests {
         assert_eq!(f.case_name().unwrap().as_deref(), Some("test \"bed\""));
         assert_eq!(f.closure().unwrap(), "garzo-dufty");
         assert_eq!(f.version().unwrap(), "0.1.0");
-        assert_eq!(f.format().unwrap().as_deref(), Some("2"));
+        assert_eq!(f.format().unwrap().as_deref(), Some("3"));
         assert!(f.complete().unwrap());
         let grid = f.grid().unwrap();
         assert_eq!(

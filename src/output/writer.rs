@@ -1,35 +1,82 @@
-//! The incremental [`Writer`] of a run file (layout and crash safety: [`crate::output`]).
+//! The incremental [`Writer`] of a run file (layout, crash safety and SWMR:
+//! [`crate::output`]).
 
 use std::path::{Path, PathBuf};
 
-use hdf5::{Dataset, File};
+use hdf5::{Dataset, File, FileBuilder, Group};
 use ndarray::Array2;
 
-use super::h5::{check_shape, varlen, write_scalar_attr, write_string_attr};
+use super::claim::{Claim, Taken};
+use super::h5::{check_shape, clear_status_flags, varlen, write_scalar_attr, write_string_attr};
 use super::layout::{
     self, ESTIMATE_ATTRS, FORMAT_VERSION, GRID, GRID_R, GRID_R_FACES, GRID_Z, GRID_Z_FACES, Meta,
     N_SERIES, N_SNAPSHOT, SERIES, SERIES_CHUNK, SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOT_TIME_CHUNK,
     SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS, SeriesRow, SteadyInfo, TIME, root, steady_attr,
-    steady_shapes,
+    steady_scales, steady_shapes,
 };
+use super::scales::{attach, describe, set_scale};
 use super::{Context, OutputError, invalid, not_vibrobed, xdmf};
 use crate::diagnostics::FieldSet;
+
+/// The datasets a run appends to.
+struct Appended {
+    series: [Dataset; N_SERIES],
+    snapshot_time: Dataset,
+    snapshot_fields: [Dataset; N_SNAPSHOT],
+}
+
+impl Appended {
+    fn open(file: &File, path: &Path) -> Result<Appended, OutputError> {
+        let open = |group: &str, name: &str| -> Result<Dataset, OutputError> {
+            file.dataset(&format!("{group}/{name}"))
+                .map_err(|_| not_vibrobed(path, format!("no /{group}/{name}")))
+        };
+        let all = |group, names: &[&str]| -> Result<Vec<Dataset>, OutputError> {
+            names.iter().map(|name| open(group, name)).collect()
+        };
+        Ok(Appended {
+            series: all(SERIES, &SERIES_NAMES)?
+                .try_into()
+                .expect("one dataset per series name"),
+            snapshot_time: open(SNAPSHOTS, TIME)?,
+            snapshot_fields: all(SNAPSHOTS, &SNAPSHOT_FIELDS)?
+                .try_into()
+                .expect("one dataset per snapshot field"),
+        })
+    }
+}
+
+/// An open file and the datasets a run appends to.
+struct Open {
+    file: File,
+    data: Appended,
+}
+
+impl Open {
+    fn new(file: File, path: &Path) -> Result<Open, OutputError> {
+        let data = Appended::open(&file, path)?;
+        Ok(Open { file, data })
+    }
+}
 
 /// Incremental writer of one output file (see the module documentation of
 /// [`crate::output`]).
 pub struct Writer {
     path: PathBuf,
-    file: File,
+    /// The open file and its datasets; `None` only inside [`Writer::end_swmr`].
+    open: Option<Open>,
     nr: usize,
     nz: usize,
-    series: [Dataset; N_SERIES],
     n_series: usize,
-    snapshot_time: Dataset,
-    snapshot_fields: [Dataset; N_SNAPSHOT],
     /// Times of the snapshots written so far: their number, and the XDMF index.
     snapshot_times: Vec<f64>,
     /// Whether /steady has been written (for the XDMF index).
     has_steady: bool,
+    /// Whether the file is in SWMR write mode: readers may open it (SWMR read) while the
+    /// run appends. Ended before `/steady` is written.
+    swmr: bool,
+    /// No other writer takes the file while this one lives.
+    _claim: Claim,
 }
 
 fn set_complete(file: &File, path: &Path, value: u8) -> Result<(), OutputError> {
@@ -38,6 +85,23 @@ fn set_complete(file: &File, path: &Path, value: u8) -> Result<(), OutputError> 
         .ctx(path, || {
             format!("setting attribute {} = {value}", root::COMPLETE)
         })
+}
+
+/// Opening a file of this format: the latest file format (SWMR needs it), and no HDF5 file
+/// lock, which a writer in SWMR mode gives up anyway (the [`Claim`] keeps other writers
+/// out).
+fn latest_format() -> FileBuilder {
+    let mut b = File::with_options();
+    b.with_fapl(|p| p.libver_v110().file_locking(false));
+    b
+}
+
+/// Claims the file, or says that a run is writing it.
+fn claim(path: &Path) -> Result<Claim, OutputError> {
+    match Claim::take(path)? {
+        Taken::Claim(c) => Ok(c),
+        Taken::Held => Err(invalid(path, "a run is still writing it")),
+    }
 }
 
 /// Refuses a path that [`Writer::create`] cannot or may not create, naming what is wrong.
@@ -83,11 +147,50 @@ fn check_new_path(path: &Path, force: bool) -> Result<(), OutputError> {
     Ok(())
 }
 
+/// A new 1-D or (k, ...) dataset extendable along its first axis, NaN where a crash left a
+/// hole, with its CF attributes.
+fn extendable(
+    group: &Group,
+    path: &Path,
+    name: &str,
+    chunk: &[usize],
+    rest: &[usize],
+) -> Result<Dataset, OutputError> {
+    let shape: Vec<hdf5::Extent> = std::iter::once(hdf5::Extent::resizable(0))
+        .chain(rest.iter().map(|&n| n.into()))
+        .collect();
+    let group_name = group.name();
+    let ds = group
+        .new_dataset::<f64>()
+        .chunk(chunk)
+        .fill_value(f64::NAN)
+        .shape(shape)
+        .create(name)
+        .ctx(path, || format!("creating {group_name}/{name}"))?;
+    describe(&ds, path, group_name.trim_start_matches('/'), name)?;
+    Ok(ds)
+}
+
+/// Hard links in `group` to the scales `names` of `/grid` that it lacks, so that netCDF
+/// readers find the dimensions of the group's arrays in the group itself.
+fn link_scales(group: &Group, path: &Path, names: &[&str]) -> Result<(), OutputError> {
+    for name in names {
+        if !group.link_exists(name) {
+            group
+                .link_hard(&format!("/{GRID}/{name}"), name)
+                .ctx(path, || {
+                    format!("linking {}/{name} to /{GRID}/{name}", group.name())
+                })?;
+        }
+    }
+    Ok(())
+}
+
 impl Writer {
-    /// Creates the file. Refuses an existing path unless `force`; the parent
-    /// directory must exist (error otherwise, naming it). Writes the root
-    /// attributes (`complete = 0`) and `/grid`, creates the empty extendable
-    /// datasets, and flushes.
+    /// Creates the file. Refuses an existing path unless `force`, and a file that a run is
+    /// writing even then; the parent directory must exist (error otherwise, naming it).
+    /// Writes the root attributes (`complete = 0`) and `/grid`, creates the empty
+    /// extendable datasets with their dimension scales, flushes, and starts SWMR write mode.
     pub fn create(path: &Path, force: bool, meta: &Meta) -> Result<Writer, OutputError> {
         let nr = meta.r.len();
         let nz = meta.z.len();
@@ -123,12 +226,22 @@ impl Writer {
         }
         check_new_path(path, force)?;
 
-        let file = if force {
-            File::create(path)
+        // An existing file is claimed before it is truncated; a new one once it exists.
+        let existing = if force && path.exists() {
+            Some(claim(path)?)
         } else {
-            File::create_excl(path)
+            None
+        };
+        let file = if force {
+            latest_format().create(path)
+        } else {
+            latest_format().create_excl(path)
         }
         .ctx(path, || "creating the file".into())?;
+        let claim = match existing {
+            Some(c) => c,
+            None => claim(path)?,
+        };
 
         for (name, s) in strings {
             write_string_attr(&file, path, name, s)?;
@@ -145,71 +258,86 @@ impl Writer {
             (GRID_R_FACES, &meta.r_faces),
             (GRID_Z_FACES, &meta.z_faces),
         ] {
-            grid.new_dataset_builder()
+            let ds = grid
+                .new_dataset_builder()
                 .with_data(data.as_slice())
                 .create(name)
                 .ctx(path, || format!("writing /{GRID}/{name}"))?;
+            set_scale(&ds, path, name)?;
+            describe(&ds, path, GRID, name)?;
         }
+        let scale = |name: &str| {
+            grid.dataset(name)
+                .ctx(path, || format!("opening /{GRID}/{name}"))
+        };
+        let (r, z) = (scale(GRID_R)?, scale(GRID_Z)?);
 
         let series_group = file
             .create_group(SERIES)
             .ctx(path, || format!("creating /{SERIES}"))?;
-        // extendable along the first axis, NaN where a crash left a hole
-        let extendable = |group: &hdf5::Group, name: &str, chunk: &[usize], rest: &[usize]| {
-            let shape: Vec<hdf5::Extent> = std::iter::once(hdf5::Extent::resizable(0))
-                .chain(rest.iter().map(|&n| n.into()))
-                .collect();
-            group
-                .new_dataset::<f64>()
-                .chunk(chunk)
-                .fill_value(f64::NAN)
-                .shape(shape)
-                .create(name)
-                .ctx(path, || format!("creating {}/{name}", group.name()))
-        };
         let series: Vec<Dataset> = SERIES_NAMES
             .iter()
-            .map(|name| extendable(&series_group, name, &[SERIES_CHUNK], &[]))
+            .map(|name| extendable(&series_group, path, name, &[SERIES_CHUNK], &[]))
             .collect::<Result<_, _>>()?;
+        set_scale(&series[0], path, TIME)?;
+        for ds in &series[1..] {
+            attach(ds, path, &[&series[0]])?;
+        }
+
         let snapshots = file
             .create_group(SNAPSHOTS)
             .ctx(path, || format!("creating /{SNAPSHOTS}"))?;
-        let snapshot_time = extendable(&snapshots, TIME, &[SNAPSHOT_TIME_CHUNK], &[])?;
+        let snapshot_time = extendable(&snapshots, path, TIME, &[SNAPSHOT_TIME_CHUNK], &[])?;
+        set_scale(&snapshot_time, path, TIME)?;
+        link_scales(&snapshots, path, &[GRID_Z, GRID_R])?;
         let snapshot_fields: Vec<Dataset> = SNAPSHOT_FIELDS
             .iter()
-            .map(|name| extendable(&snapshots, name, &[1, nz, nr], &[nz, nr]))
+            .map(|name| extendable(&snapshots, path, name, &[1, nz, nr], &[nz, nr]))
             .collect::<Result<_, _>>()?;
+        for ds in &snapshot_fields {
+            attach(ds, path, &[&snapshot_time, &z, &r])?;
+        }
+        drop((series, snapshot_fields, snapshot_time, r, z, grid));
 
-        let writer = Writer {
+        let mut writer = Writer {
             path: path.to_path_buf(),
-            file,
+            open: Some(Open::new(file, path)?),
             nr,
             nz,
-            series: series
-                .try_into()
-                .expect("one dataset per series name was created"),
             n_series: 0,
-            snapshot_time,
-            snapshot_fields: snapshot_fields
-                .try_into()
-                .expect("one dataset per snapshot field was created"),
             snapshot_times: Vec::new(),
             has_steady: false,
+            swmr: false,
+            _claim: claim,
         };
         writer.flush()?;
+        writer.start_swmr()?;
         Ok(writer)
     }
 
     /// Reopens an existing output file to continue its run (`vibrobed run --resume`):
     /// series and snapshots are appended after the rows already there, `complete` is set
-    /// back to 0 until [`Writer::finish`].
+    /// back to 0 until [`Writer::finish`]. Refuses a file that a run is still writing; a
+    /// killed run's file (its SWMR flags still set) is taken over.
     pub fn open_append(path: &Path) -> Result<Writer, OutputError> {
         if !path.is_file() {
             return Err(OutputError::NotFound {
                 path: path.to_path_buf(),
             });
         }
-        let file = File::open_rw(path).ctx(path, || "opening for appending".into())?;
+        let claim = claim(path)?;
+        let file = match latest_format().open_rw(path) {
+            // the claim is ours, so no run is writing the file: the marks are a killed run's
+            Err(e) if e.to_string().contains("already open for write") => {
+                clear_status_flags(path)?;
+                latest_format().open_rw(path)
+            }
+            opened => opened,
+        }
+        .ctx(path, || "opening for appending".into())?;
+        // files of format 1 and 2 have the earliest file format, which SWMR cannot use
+        let swmr_able =
+            super::h5::read_str_attr(&file, path, root::FORMAT).is_ok_and(|f| f == FORMAT_VERSION);
         let grid = file
             .group(GRID)
             .map_err(|_| not_vibrobed(path, format!("no /{GRID}")))?;
@@ -223,48 +351,87 @@ impl Writer {
                 .unwrap_or(0))
         };
         let (nr, nz) = (len(GRID_R)?, len(GRID_Z)?);
-        let open = |group: &str, name: &str| -> Result<Dataset, OutputError> {
-            file.dataset(&format!("{group}/{name}"))
-                .map_err(|_| not_vibrobed(path, format!("no /{group}/{name}")))
-        };
-        let series: [Dataset; N_SERIES] = SERIES_NAMES
-            .iter()
-            .map(|name| open(SERIES, name))
-            .collect::<Result<Vec<_>, _>>()?
-            .try_into()
-            .expect("one dataset per series name");
+        drop(grid);
+        let open = Open::new(file, path)?;
         // a kill during an append can leave one dataset a row longer: keep the common rows
-        let n_series = series.iter().map(|d| d.shape()[0]).min().unwrap_or(0);
-        let snapshot_time = open(SNAPSHOTS, TIME)?;
-        let snapshot_times: Vec<f64> = snapshot_time
+        let n_series = open
+            .data
+            .series
+            .iter()
+            .map(|d| d.shape()[0])
+            .min()
+            .unwrap_or(0);
+        let snapshot_times: Vec<f64> = open
+            .data
+            .snapshot_time
             .read_raw()
             .ctx(path, || format!("reading /{SNAPSHOTS}/{TIME}"))?;
-        let has_steady = file.group(STEADY).is_ok();
-        let snapshot_fields: [Dataset; N_SNAPSHOT] = SNAPSHOT_FIELDS
-            .iter()
-            .map(|name| open(SNAPSHOTS, name))
-            .collect::<Result<Vec<_>, _>>()?
-            .try_into()
-            .expect("one dataset per snapshot field");
-        let w = Writer {
+        let has_steady = open.file.link_exists(STEADY);
+        let mut w = Writer {
             path: path.to_path_buf(),
-            file,
+            open: Some(open),
             nr,
             nz,
-            series,
             n_series,
-            snapshot_time,
-            snapshot_fields,
             snapshot_times,
             has_steady,
+            swmr: false,
+            _claim: claim,
         };
-        set_complete(&w.file, path, 0)?;
+        set_complete(w.file(), path, 0)?;
         w.flush()?;
+        if swmr_able {
+            w.start_swmr()?;
+        }
         Ok(w)
     }
 
+    /// Starts SWMR write mode: from here on nothing is created in the file, only appended.
+    fn start_swmr(&mut self) -> Result<(), OutputError> {
+        self.file()
+            .start_swmr()
+            .ctx(&self.path, || "starting SWMR write mode".into())?;
+        self.swmr = true;
+        Ok(())
+    }
+
+    /// Ends SWMR write mode, to create `/steady` and set attributes: closes the file and
+    /// opens it again for writing. Readers cannot open the file from here until it is
+    /// closed (they wait: [`crate::output::reader`]).
+    fn end_swmr(&mut self) -> Result<(), OutputError> {
+        if !self.swmr {
+            return Ok(());
+        }
+        let path = self.path.as_path();
+        if let Some(Open { file, data }) = self.open.take() {
+            drop(data);
+            file.close()
+                .ctx(path, || "closing the file after SWMR writing".into())?;
+        }
+        let file = latest_format()
+            .open_rw(path)
+            .ctx(path, || "opening the file again after SWMR writing".into())?;
+        self.open = Some(Open::new(file, path)?);
+        self.swmr = false;
+        Ok(())
+    }
+
+    fn file(&self) -> &File {
+        &self.handles().file
+    }
+
+    fn data(&self) -> &Appended {
+        &self.handles().data
+    }
+
+    fn handles(&self) -> &Open {
+        self.open
+            .as_ref()
+            .expect("the file is open outside Writer::end_swmr")
+    }
+
     fn flush(&self) -> Result<(), OutputError> {
-        self.file
+        self.file()
             .flush()
             .ctx(&self.path, || "flushing the file".into())
     }
@@ -274,11 +441,17 @@ impl Writer {
         let i = self.n_series;
         // Resize all first so the lengths stay equal; if a write fails the
         // next append resizes to the same length and overwrites this row.
-        for (ds, name) in self.series.iter().zip(SERIES_NAMES) {
+        for (ds, name) in self.data().series.iter().zip(SERIES_NAMES) {
             ds.resize(i + 1)
                 .ctx(&self.path, || format!("extending /{SERIES}/{name}"))?;
         }
-        for ((ds, name), v) in self.series.iter().zip(SERIES_NAMES).zip(row.values()) {
+        for ((ds, name), v) in self
+            .data()
+            .series
+            .iter()
+            .zip(SERIES_NAMES)
+            .zip(row.values())
+        {
             ds.write_slice(&[v][..], i..i + 1).ctx(&self.path, || {
                 format!("writing row {i} of /{SERIES}/{name}")
             })?;
@@ -303,7 +476,13 @@ impl Writer {
             check_shape(&self.path, &format!("snapshot field {name}"), arr, shape)?;
         }
         let k = self.snapshot_times.len();
-        for ((ds, name), arr) in self.snapshot_fields.iter().zip(SNAPSHOT_FIELDS).zip(arrays) {
+        for ((ds, name), arr) in self
+            .data()
+            .snapshot_fields
+            .iter()
+            .zip(SNAPSHOT_FIELDS)
+            .zip(arrays)
+        {
             ds.resize((k + 1, self.nz, self.nr))
                 .ctx(&self.path, || format!("extending /{SNAPSHOTS}/{name}"))?;
             ds.write_slice(&arr.as_standard_layout(), (k, .., ..))
@@ -312,10 +491,12 @@ impl Writer {
                 })?;
         }
         self.flush()?;
-        self.snapshot_time
+        self.data()
+            .snapshot_time
             .resize(k + 1)
             .ctx(&self.path, || format!("extending /{SNAPSHOTS}/{TIME}"))?;
-        self.snapshot_time
+        self.data()
+            .snapshot_time
             .write_slice(&[time][..], k..k + 1)
             .ctx(&self.path, || {
                 format!("writing entry {k} of /{SNAPSHOTS}/{TIME}")
@@ -342,7 +523,8 @@ impl Writer {
     }
 
     /// Writes (or overwrites, if called twice) the `/steady` group and its
-    /// attributes, then flushes.
+    /// attributes, then flushes. Ends SWMR write mode first: `/steady`, its links to the
+    /// scales of `/grid` and its attributes are created in a file no reader holds open.
     pub fn write_steady(
         &mut self,
         fields: &FieldSet,
@@ -354,12 +536,12 @@ impl Writer {
         for ((arr, name), shape) in arrays.iter().zip(STEADY_FIELDS).zip(shapes) {
             check_shape(&self.path, &format!("steady field {name}"), arr, shape)?;
         }
-        let path = self.path.as_path();
-        let reason = varlen(path, "steady reason", &info.reason)?;
+        let reason = varlen(&self.path, "steady reason", &info.reason)?;
+        self.end_swmr()?;
+        let (path, file) = (self.path.as_path(), self.file());
 
-        let group = if self.file.link_exists(STEADY) {
-            let g = self
-                .file
+        let group = if file.link_exists(STEADY) {
+            let g = file
                 .group(STEADY)
                 .ctx(path, || format!("opening /{STEADY}"))?;
             // Mark /steady incomplete while it is being overwritten.
@@ -375,12 +557,29 @@ impl Writer {
             self.flush()?;
             g
         } else {
-            self.file
-                .create_group(STEADY)
+            file.create_group(STEADY)
                 .ctx(path, || format!("creating /{STEADY}"))?
         };
+        // files of format 1 and 2 have no scales
+        let scaled = file
+            .dataset(&format!("{GRID}/{GRID_R}"))
+            .ctx(path, || format!("opening /{GRID}/{GRID_R}"))?
+            .attr_names()
+            .is_ok_and(|names| names.iter().any(|n| n == "CLASS"));
+        if scaled {
+            link_scales(&group, path, &[GRID_R, GRID_Z, GRID_R_FACES, GRID_Z_FACES])?;
+        }
+        let scales_of = |shape| -> Result<Vec<Dataset>, OutputError> {
+            steady_scales(shape, nz, nr)
+                .into_iter()
+                .map(|name| {
+                    file.dataset(&format!("{GRID}/{name}"))
+                        .ctx(path, || format!("opening /{GRID}/{name}"))
+                })
+                .collect()
+        };
 
-        for (arr, name) in arrays.iter().zip(STEADY_FIELDS) {
+        for ((arr, name), shape) in arrays.iter().zip(STEADY_FIELDS).zip(shapes) {
             let view = arr.as_standard_layout();
             let existing = if group.link_exists(name) {
                 let ds = group
@@ -398,14 +597,22 @@ impl Writer {
                 None
             };
             match existing {
-                Some(ds) => ds.write(&view),
-                None => group
-                    .new_dataset_builder()
-                    .with_data(&view)
-                    .create(name)
-                    .map(|_| ()),
+                Some(ds) => ds
+                    .write(&view)
+                    .ctx(path, || format!("writing /{STEADY}/{name}"))?,
+                None => {
+                    let ds = group
+                        .new_dataset_builder()
+                        .with_data(&view)
+                        .create(name)
+                        .ctx(path, || format!("writing /{STEADY}/{name}"))?;
+                    if scaled {
+                        let scales = scales_of(shape)?;
+                        attach(&ds, path, &scales.iter().collect::<Vec<_>>())?;
+                        describe(&ds, path, STEADY, name)?;
+                    }
+                }
             }
-            .ctx(path, || format!("writing /{STEADY}/{name}"))?;
         }
 
         use steady_attr as a;
@@ -433,19 +640,13 @@ impl Writer {
         self.write_xdmf()
     }
 
-    /// Sets the root attribute `complete = 1`, flushes and closes the file.
-    pub fn finish(self) -> Result<(), OutputError> {
-        let Writer {
-            path,
-            file,
-            series,
-            snapshot_time,
-            snapshot_fields,
-            ..
-        } = self;
-        drop(series);
-        drop(snapshot_time);
-        drop(snapshot_fields);
+    /// Sets the root attribute `complete = 1` (after ending SWMR write mode), flushes and
+    /// closes the file.
+    pub fn finish(mut self) -> Result<(), OutputError> {
+        self.end_swmr()?;
+        let Writer { path, open, .. } = self;
+        let Open { file, data } = open.expect("the file is open outside Writer::end_swmr");
+        drop(data);
         set_complete(&file, &path, 1)?;
         file.flush().ctx(&path, || "flushing the file".into())?;
         file.close().ctx(&path, || "closing the file".into())
@@ -458,7 +659,7 @@ impl Writer {
             .iter()
             .position(|n| *n == name)
             .ok_or_else(|| invalid(&self.path, format!("no series named {name}")))?;
-        self.series[k]
+        self.data().series[k]
             .read_slice_1d::<f64, _>(0..self.n_series)
             .map(|a| a.to_vec())
             .ctx(&self.path, || format!("reading /{SERIES}/{name}"))

@@ -6,20 +6,20 @@
 
 use std::path::Path;
 
+/// Opens a run file read-only. SWMR read, as a reader must for a file that a run is
+/// writing or that a killed run left (the files are in the latest HDF5 format).
+fn open(file: &Path) -> hdf5::File {
+    hdf5::File::open_as(file, hdf5::OpenMode::ReadSWMR).unwrap()
+}
+
 /// A whole f64 dataset, e.g. `"series/omega"`.
 pub fn read(file: &Path, name: &str) -> Vec<f64> {
-    hdf5::File::open(file)
-        .unwrap()
-        .dataset(name)
-        .unwrap()
-        .read_raw()
-        .unwrap()
+    open(file).dataset(name).unwrap().read_raw().unwrap()
 }
 
 /// A scalar f64 attribute of a group, e.g. `("steady", "omega")`.
 pub fn attr(file: &Path, group: &str, name: &str) -> f64 {
-    hdf5::File::open(file)
-        .unwrap()
+    open(file)
         .group(group)
         .unwrap()
         .attr(name)
@@ -30,8 +30,7 @@ pub fn attr(file: &Path, group: &str, name: &str) -> f64 {
 
 /// A scalar string attribute of a group, e.g. `("steady", "reason")`.
 pub fn attr_str(file: &Path, group: &str, name: &str) -> String {
-    hdf5::File::open(file)
-        .unwrap()
+    open(file)
         .group(group)
         .unwrap()
         .attr(name)
