@@ -88,8 +88,13 @@ enum Command {
         #[arg(long = "r", value_delimiter = ',', value_name = "R1,R2,...")]
         radii: Vec<f64>,
     },
-    /// Print a summary of an output file.
-    Info { file: PathBuf },
+    /// Print a summary of an output file (also while its run writes it).
+    Info {
+        file: PathBuf,
+        /// The same facts as one JSON object, for scripts.
+        #[arg(long)]
+        json: bool,
+    },
     /// Grid and tolerance convergence: cost and error of each answer against the
     /// Richardson-extrapolated one; writes output/<case>-convergence.csv and .md.
     Convergence {
@@ -187,7 +192,11 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
-        Command::Info { file } => match vibrobed::output::info(&file) {
+        Command::Info { file, json } => match if json {
+            vibrobed::output::info_json(&file).map(|j| j + "\n")
+        } else {
+            vibrobed::output::info(&file)
+        } {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");
                 ExitCode::SUCCESS

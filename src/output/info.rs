@@ -1,103 +1,286 @@
-//! The text of `vibrobed info FILE`: a readable summary of a run file, read through
-//! [`OutputFile`].
+//! `vibrobed info FILE`: the facts of a run file, read through [`OutputFile`] into one
+//! record ([`Info`]), printed as readable text ([`info`]) or as one JSON object for
+//! scripts ([`info_json`], `--json`).
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
+
+use serde::Serialize;
 
 use super::format::num;
 use super::layout::SERIES_NAMES;
 use super::reader::{OutputFile, StoredSteady};
 use super::{OutputError, SteadyInfo};
 
-/// What `vibrobed info FILE` prints: a readable multi-line summary of a file.
-pub fn info(path: &Path) -> Result<String, OutputError> {
-    let file = OutputFile::open(path)?;
-    let (nr, nz) = file.dims();
-    let case = file.case_name()?;
-    let closure = file.closure()?;
-    let version = file.version()?;
-    let format = file.format()?.unwrap_or_else(|| "unknown".into());
-    let complete = file.complete()?;
+/// The facts `vibrobed info` gives about a file. In JSON, a value the file does not have
+/// (no rows, no formation time, no drift, no estimate) is `null`, as is a NaN.
+#[derive(Clone, Debug, Serialize)]
+pub struct Info {
+    pub file: String,
+    /// The case's name (`None`: the case attribute names none).
+    pub case: Option<String>,
+    pub closure: String,
+    /// The program version that wrote the file.
+    pub version: String,
+    /// The layout version (`None`: the file does not say).
+    pub format: Option<String>,
+    /// Whether the run finished writing the file.
+    pub complete: bool,
+    pub grid: Grid,
+    pub series: SeriesFacts,
+    pub snapshots: Snapshots,
+    pub steady: Steady,
+}
 
-    let mut out = String::new();
-    let w = &mut out;
-    // Writing to a String cannot fail.
-    let _ = writeln!(w, "file:        {}", path.display());
-    let _ = writeln!(
-        w,
-        "case:        {}",
-        case.unwrap_or_else(|| "(no name in the case attribute)".into())
-    );
-    let _ = writeln!(w, "closure:     {closure}");
-    let _ = writeln!(w, "version:     {version} (file format {format})");
-    let _ = writeln!(
-        w,
-        "complete:    {}",
-        if complete {
+#[derive(Clone, Debug, Serialize)]
+pub struct Grid {
+    pub nr: usize,
+    pub nz: usize,
+}
+
+/// `/series`: the rows every column has, their first and last time and the last residual.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeriesFacts {
+    pub rows: usize,
+    pub t_first: Option<f64>,
+    pub t_last: Option<f64>,
+    pub residual_last: Option<f64>,
+    /// Each column's stored length, when they differ (a run killed while appending a row).
+    pub lengths: Option<BTreeMap<&'static str, usize>>,
+}
+
+/// `/snapshots`: how many complete ones, and their first and last time.
+#[derive(Clone, Debug, Serialize)]
+pub struct Snapshots {
+    pub count: usize,
+    pub t_first: Option<f64>,
+    pub t_last: Option<f64>,
+}
+
+/// `/steady`, as far as the file has it.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "state", rename_all = "lowercase")]
+pub enum Steady {
+    /// No `/steady`: the run is going, or was killed.
+    None,
+    /// `/steady` lacks these attributes: the run died while writing it.
+    Incomplete { missing: Vec<&'static str> },
+    /// How the run ended.
+    Complete(Ended),
+}
+
+/// A complete `/steady`: its attributes ([`SteadyInfo`]), with the drift of a run that did
+/// not converge.
+#[derive(Clone, Debug, Serialize)]
+pub struct Ended {
+    pub converged: bool,
+    pub reason: String,
+    pub residual: f64,
+    pub time: f64,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub eye_r: f64,
+    pub eye_z: f64,
+    pub omega: f64,
+    pub max_speed_ratio: f64,
+    /// When Omega* first reached 90% of its steady value (`None`: not defined).
+    pub formation_time: Option<f64>,
+    /// How still Omega* was over the last half of a run that did not converge.
+    pub drift: Option<Drift>,
+    /// The grid error estimate, when the run made one.
+    pub estimate: Option<Estimate>,
+}
+
+/// The largest relative change of Omega* from its last value, from time `from` on.
+#[derive(Clone, Debug, Serialize)]
+pub struct Drift {
+    pub from: f64,
+    pub relative: f64,
+}
+
+/// The grid error estimate ([`crate::studies::estimate::Estimate`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct Estimate {
+    /// The coarse grid, e.g. `"5x18"`.
+    pub coarse_grid: String,
+    pub eye_r_extrapolated: f64,
+    pub eye_z_extrapolated: f64,
+    pub omega_extrapolated: f64,
+    pub eye_r_error: f64,
+    pub eye_z_error: f64,
+    pub omega_error: f64,
+}
+
+impl Info {
+    /// Reads the facts of the file at `path`.
+    pub fn read(path: &Path) -> Result<Info, OutputError> {
+        let file = OutputFile::open(path)?;
+        let (nr, nz) = file.dims();
+        let series = file.series()?;
+        let rows = series.rows();
+        let snapshots = file.snapshot_times()?;
+        let steady = match file.steady()? {
+            StoredSteady::Absent => Steady::None,
+            StoredSteady::Incomplete { missing } => Steady::Incomplete { missing },
+            StoredSteady::Complete(s) => Steady::Complete(ended(&s, &series.time, &series.omega)),
+        };
+        Ok(Info {
+            file: path.display().to_string(),
+            case: file.case_name()?,
+            closure: file.closure()?,
+            version: file.version()?,
+            format: file.format()?,
+            complete: file.complete()?,
+            grid: Grid { nr, nz },
+            series: SeriesFacts {
+                rows,
+                t_first: series.time.first().copied(),
+                t_last: series.time.last().copied(),
+                residual_last: series.residual.last().copied(),
+                lengths: series
+                    .lengths
+                    .iter()
+                    .any(|&n| n != rows)
+                    .then(|| SERIES_NAMES.into_iter().zip(series.lengths).collect()),
+            },
+            snapshots: Snapshots {
+                count: snapshots.len(),
+                t_first: snapshots.first().copied(),
+                t_last: snapshots.last().copied(),
+            },
+            steady,
+        })
+    }
+
+    /// The readable multi-line text of `vibrobed info`.
+    pub fn text(&self) -> String {
+        let mut out = String::new();
+        let w = &mut out;
+        // Writing to a String cannot fail.
+        let _ = writeln!(w, "file:        {}", self.file);
+        let case = self
+            .case
+            .as_deref()
+            .unwrap_or("(no name in the case attribute)");
+        let _ = writeln!(w, "case:        {case}");
+        let _ = writeln!(w, "closure:     {}", self.closure);
+        let format = self.format.as_deref().unwrap_or("unknown");
+        let _ = writeln!(w, "version:     {} (file format {format})", self.version);
+        let complete = if self.complete {
             "yes"
         } else {
             "no (still running, or stopped without finishing)"
-        }
-    );
-    let _ = writeln!(w, "grid:        nr x nz = {nr} x {nz}");
-
-    let series = file.series()?;
-    let rows = series.rows();
-    if let (Some(t0), Some(t1), Some(residual)) = (
-        series.time.first(),
-        series.time.last(),
-        series.residual.last(),
-    ) {
+        };
+        let _ = writeln!(w, "complete:    {complete}");
         let _ = writeln!(
             w,
-            "series:      {rows} rows, t = {} .. {}",
-            num(*t0),
-            num(*t1)
+            "grid:        nr x nz = {} x {}",
+            self.grid.nr, self.grid.nz
         );
-        let _ = writeln!(w, "residual:    {} (last row)", num(*residual));
-    } else {
-        let _ = writeln!(w, "series:      0 rows");
-    }
-    if series.lengths.iter().any(|&n| n != rows) {
-        let detail: Vec<String> = SERIES_NAMES
-            .iter()
-            .zip(series.lengths)
-            .map(|(name, n)| format!("{name} {n}"))
-            .collect();
-        let _ = writeln!(
-            w,
-            "warning:     series lengths differ ({})",
-            detail.join(", ")
-        );
-    }
 
-    let snapshots = file.snapshot_times()?;
-    if let (Some(t0), Some(t1)) = (snapshots.first(), snapshots.last()) {
-        let k = snapshots.len();
-        let _ = writeln!(w, "snapshots:   {k}, t = {} .. {}", num(*t0), num(*t1));
-    } else {
-        let _ = writeln!(w, "snapshots:   0");
-    }
-
-    match file.steady()? {
-        StoredSteady::Absent => {
-            let _ = writeln!(w, "steady:      none");
-        }
-        StoredSteady::Incomplete { missing } => {
+        let s = &self.series;
+        if let (Some(t0), Some(t1), Some(residual)) = (s.t_first, s.t_last, s.residual_last) {
             let _ = writeln!(
                 w,
-                "steady:      incomplete (missing attributes: {})",
-                missing.join(", ")
+                "series:      {} rows, t = {} .. {}",
+                s.rows,
+                num(t0),
+                num(t1)
+            );
+            let _ = writeln!(w, "residual:    {} (last row)", num(residual));
+        } else {
+            let _ = writeln!(w, "series:      0 rows");
+        }
+        if let Some(lengths) = &s.lengths {
+            let detail: Vec<String> = lengths
+                .iter()
+                .map(|(name, n)| format!("{name} {n}"))
+                .collect();
+            let _ = writeln!(
+                w,
+                "warning:     series lengths differ ({})",
+                detail.join(", ")
             );
         }
-        StoredSteady::Complete(s) => steady(w, &s, &series.time, &series.omega),
+
+        let k = &self.snapshots;
+        if let (Some(t0), Some(t1)) = (k.t_first, k.t_last) {
+            let _ = writeln!(
+                w,
+                "snapshots:   {}, t = {} .. {}",
+                k.count,
+                num(t0),
+                num(t1)
+            );
+        } else {
+            let _ = writeln!(w, "snapshots:   0");
+        }
+
+        match &self.steady {
+            Steady::None => {
+                let _ = writeln!(w, "steady:      none");
+            }
+            Steady::Incomplete { missing } => {
+                let _ = writeln!(
+                    w,
+                    "steady:      incomplete (missing attributes: {})",
+                    missing.join(", ")
+                );
+            }
+            Steady::Complete(e) => ended_text(w, e),
+        }
+        out
     }
-    Ok(out)
 }
 
-/// The lines of a complete `/steady`; `time` and `omega` are the series, for the drift of a
-/// run that did not converge.
-fn steady(w: &mut String, s: &SteadyInfo, time: &[f64], omega: &[f64]) {
+/// What `vibrobed info FILE` prints: a readable multi-line summary of a file.
+pub fn info(path: &Path) -> Result<String, OutputError> {
+    Ok(Info::read(path)?.text())
+}
+
+/// What `vibrobed info FILE --json` prints: the same facts as one JSON object ([`Info`]).
+pub fn info_json(path: &Path) -> Result<String, OutputError> {
+    let info = Info::read(path)?;
+    // a record of strings, numbers and options always serializes
+    Ok(serde_json::to_string_pretty(&info).unwrap_or_default())
+}
+
+/// A complete `/steady`; `time` and `omega` are the series, for the drift of a run that did
+/// not converge.
+fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
+    let drift = if s.converged {
+        None
+    } else {
+        crate::diagnostics::roll_drift(time, omega)
+    };
+    Ended {
+        converged: s.converged,
+        reason: s.reason.clone(),
+        residual: s.residual,
+        time: s.time,
+        steps: s.steps,
+        wall_seconds: s.wall_seconds,
+        eye_r: s.eye_r,
+        eye_z: s.eye_z,
+        omega: s.omega,
+        max_speed_ratio: s.max_speed_ratio,
+        formation_time: (s.formation_time >= 0.0).then_some(s.formation_time),
+        drift: drift.map(|(from, relative)| Drift { from, relative }),
+        estimate: s.estimate.as_ref().map(|e| Estimate {
+            coarse_grid: format!("{}x{}", e.coarse.0, e.coarse.1),
+            eye_r_extrapolated: e.eye_r,
+            eye_z_extrapolated: e.eye_z,
+            omega_extrapolated: e.omega,
+            eye_r_error: e.eye_r_error,
+            eye_z_error: e.eye_z_error,
+            omega_error: e.omega_error,
+        }),
+    }
+}
+
+/// The lines of a complete `/steady`.
+fn ended_text(w: &mut String, s: &Ended) {
     let _ = writeln!(w, "steady:");
     let _ = writeln!(
         w,
@@ -117,17 +300,15 @@ fn steady(w: &mut String, s: &SteadyInfo, time: &[f64], omega: &[f64]) {
         num(s.eye_z),
         num(s.omega)
     );
-    if s.formation_time >= 0.0 {
-        let _ = writeln!(w, "  formation:    t* = {}", num(s.formation_time));
+    if let Some(t) = s.formation_time {
+        let _ = writeln!(w, "  formation:    t* = {}", num(t));
     }
-    if !s.converged
-        && let Some((from, drift)) = crate::diagnostics::roll_drift(time, omega)
-    {
+    if let Some(d) = &s.drift {
         let _ = writeln!(
             w,
             "  drift:        Omega* within {} (relative) of its last value from t = {}",
-            num(drift),
-            num(from)
+            num(d.relative),
+            num(d.from)
         );
     }
     if let Some(e) = &s.estimate {
@@ -135,7 +316,7 @@ fn steady(w: &mut String, s: &SteadyInfo, time: &[f64], omega: &[f64]) {
             w,
             "  estimate:     Omega* +- {} (extrapolated {})",
             num(e.omega_error),
-            num(e.omega)
+            num(e.omega_extrapolated)
         );
     }
 }

@@ -6,7 +6,8 @@
 //! - [`writer`]: the [`Writer`] of a run file, and [`xdmf`] its ParaView index;
 //! - [`reader`]: the one reader of the files, run files and sweep summaries
 //!   (`run --resume`, `run.initial`, `vibrobed plot`, `vibrobed info`);
-//! - [`info`](mod@info): the text of `vibrobed info FILE`, with [`format`](mod@format) its numbers;
+//! - [`info`](mod@info): `vibrobed info FILE` (text, or JSON with `--json`), with
+//!   [`format`](mod@format) its numbers;
 //! - [`summary`]: the sweep summary (`summary.csv`, `summary.h5`);
 //! - `h5` (private): the HDF5 calls the writer and the reader share, with errors that name
 //!   the file; `crash.rs` tests the crash safety below.
@@ -116,7 +117,7 @@ mod testing;
 pub mod writer;
 pub mod xdmf;
 
-pub use info::info;
+pub use info::{info, info_json};
 pub use layout::{FORMAT_VERSION, Meta, STEADY_REACHED, SeriesRow, SteadyInfo, reason};
 pub use reader::{OutputFile, StoredState, read_last_state};
 pub use writer::Writer;

@@ -1,0 +1,182 @@
+//! `vibrobed info FILE --json`: one JSON object whose facts are the file's, read here
+//! straight from the HDF5 file (attributes and datasets), for a converged run with the
+//! grid error estimate and for one stopped by its step budget (with the drift).
+
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+
+#[path = "common/h5.rs"]
+mod h5;
+use h5::{attr, attr_str, read};
+
+const CASE: &str = "cases/paper-vb1.14.toml";
+const SMALL: [&str; 4] = ["--set", "grid.nr=6", "--set", "grid.nz=12"];
+
+fn vibrobed() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+}
+
+fn run(file: &Path, extra: &[&str]) {
+    let out = vibrobed()
+        .args(["run", CASE, "-q", "-o"])
+        .arg(file)
+        .args(SMALL)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(file.exists(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn info_json(file: &Path) -> Value {
+    let out = vibrobed()
+        .arg("info")
+        .arg(file)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    assert!(v.is_object());
+    v
+}
+
+fn f64_of(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is not a number: {v}"))
+}
+
+/// The facts every file has: the root attributes, the grid, the series and snapshots.
+fn check_common(file: &Path, v: &Value) {
+    assert_eq!(v["file"], file.display().to_string());
+    let case = attr_str(file, "/", "case");
+    let name: toml::Table = case.parse().unwrap();
+    assert_eq!(v["case"], name["name"].as_str().unwrap());
+    assert_eq!(v["closure"], attr_str(file, "/", "closure"));
+    assert_eq!(v["version"], attr_str(file, "/", "version"));
+    assert_eq!(v["format"], attr_str(file, "/", "format"));
+    assert_eq!(v["complete"], attr(file, "/", "complete") == 1.0);
+    assert_eq!(v["grid"]["nr"], read(file, "grid/r").len());
+    assert_eq!(v["grid"]["nz"], read(file, "grid/z").len());
+    let time = read(file, "series/time");
+    let s = &v["series"];
+    assert_eq!(s["rows"], time.len());
+    assert_eq!(f64_of(s, "t_first"), time[0]);
+    assert_eq!(f64_of(s, "t_last"), *time.last().unwrap());
+    assert_eq!(
+        f64_of(s, "residual_last"),
+        *read(file, "series/residual").last().unwrap()
+    );
+    assert!(s["lengths"].is_null());
+    let snapshots = read(file, "snapshots/time");
+    let k = &v["snapshots"];
+    assert_eq!(k["count"], snapshots.len());
+    assert_eq!(f64_of(k, "t_first"), snapshots[0]);
+    assert_eq!(f64_of(k, "t_last"), *snapshots.last().unwrap());
+}
+
+/// `/steady`'s attributes.
+fn check_steady(file: &Path, steady: &Value) {
+    assert_eq!(steady["state"], "complete");
+    assert_eq!(
+        steady["converged"],
+        attr(file, "steady", "converged") == 1.0
+    );
+    assert_eq!(steady["reason"], attr_str(file, "steady", "reason"));
+    assert_eq!(steady["steps"], attr(file, "steady", "steps") as u64);
+    for key in [
+        "residual",
+        "time",
+        "wall_seconds",
+        "eye_r",
+        "eye_z",
+        "omega",
+        "max_speed_ratio",
+    ] {
+        assert_eq!(f64_of(steady, key), attr(file, "steady", key), "{key}");
+    }
+    let formation = attr(file, "steady", "formation_time");
+    if formation >= 0.0 {
+        assert_eq!(f64_of(steady, "formation_time"), formation);
+    } else {
+        assert!(steady["formation_time"].is_null());
+    }
+}
+
+#[test]
+fn converged_run_with_its_error_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("estimate.h5");
+    run(&file, &[]);
+    let v = info_json(&file);
+    check_common(&file, &v);
+    let steady = &v["steady"];
+    check_steady(&file, steady);
+    assert_eq!(steady["converged"], true);
+    assert!(steady["drift"].is_null());
+    let e = &steady["estimate"];
+    assert_eq!(
+        e["coarse_grid"],
+        attr_str(&file, "steady", "estimate_coarse_grid")
+    );
+    assert_eq!(e["coarse_grid"], "3x6");
+    for key in [
+        "eye_r_extrapolated",
+        "eye_z_extrapolated",
+        "omega_extrapolated",
+        "eye_r_error",
+        "eye_z_error",
+        "omega_error",
+    ] {
+        assert_eq!(f64_of(e, key), attr(&file, "steady", key), "{key}");
+    }
+}
+
+#[test]
+fn run_out_of_steps_with_its_drift() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("short.h5");
+    let budget = [
+        "--set",
+        "run.error_estimate=false",
+        "--set",
+        "run.max_steps=100",
+        "--set",
+        "run.initial=rest",
+    ];
+    run(&file, &budget);
+    let v = info_json(&file);
+    check_common(&file, &v);
+    let steady = &v["steady"];
+    check_steady(&file, steady);
+    assert_eq!(steady["converged"], false);
+    assert!(steady["estimate"].is_null());
+    // the drift, recomputed from the series: over rows with t >= (t_first + t_last) / 2,
+    // the largest |Omega* / Omega*_last - 1|
+    let (time, omega) = (read(&file, "series/time"), read(&file, "series/omega"));
+    let from = 0.5 * (time[0] + time.last().unwrap());
+    let last = *omega.last().unwrap();
+    let drift = time
+        .iter()
+        .zip(&omega)
+        .filter(|(t, _)| **t >= from)
+        .map(|(_, w)| ((w - last) / last).abs())
+        .fold(0.0, f64::max);
+    let d = &steady["drift"];
+    assert_eq!(f64_of(d, "from"), from);
+    assert_eq!(f64_of(d, "relative"), drift);
+    assert!(drift > 0.0);
+
+    // the text says the same
+    let out = vibrobed().arg("info").arg(&file).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("converged:    0 (no)"), "{text}");
+    assert!(text.contains("drift:"), "{text}");
+}
