@@ -10,6 +10,10 @@ use serde_json::Value;
 #[path = "common/h5.rs"]
 mod h5;
 use h5::{attr, attr_str, read};
+#[path = "common/info.rs"]
+mod info;
+use info::info_json;
+use vibrobed::output::layout::ESTIMATE_ATTRS;
 
 const CASE: &str = "cases/paper-vb1.14.toml";
 const SMALL: [&str; 4] = ["--set", "grid.nr=6", "--set", "grid.nz=12"];
@@ -27,24 +31,6 @@ fn run(file: &Path, extra: &[&str]) {
         .output()
         .unwrap();
     assert!(file.exists(), "{}", String::from_utf8_lossy(&out.stderr));
-}
-
-fn info_json(file: &Path) -> Value {
-    let out = vibrobed()
-        .arg("info")
-        .arg(file)
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let v: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
-    assert!(v.is_object());
-    v
 }
 
 fn f64_of(v: &Value, key: &str) -> f64 {
@@ -127,14 +113,7 @@ fn converged_run_with_its_error_estimate() {
         attr_str(&file, "steady", "estimate_coarse_grid")
     );
     assert_eq!(e["coarse_grid"], "3x6");
-    for key in [
-        "eye_r_extrapolated",
-        "eye_z_extrapolated",
-        "omega_extrapolated",
-        "eye_r_error",
-        "eye_z_error",
-        "omega_error",
-    ] {
+    for key in ESTIMATE_ATTRS {
         assert_eq!(f64_of(e, key), attr(&file, "steady", key), "{key}");
     }
 }

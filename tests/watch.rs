@@ -7,29 +7,14 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use serde_json::Value;
-
+#[path = "common/info.rs"]
+mod info;
 #[path = "common/python.rs"]
 mod python;
+use info::info_json as info;
 
 fn vibrobed() -> Command {
     Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-}
-
-/// `vibrobed info FILE --json`, parsed; panics (naming the error) if it fails.
-fn info(file: &Path) -> Value {
-    let out = vibrobed()
-        .arg("info")
-        .arg(file)
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "vibrobed info failed while the run wrote the file: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
 }
 
 /// At least three different lengths, never shrinking.
