@@ -6,7 +6,8 @@
 //! = (u_r, u_z, 0): x is r and y is z on the 2-D rectilinear mesh. Its third component is
 //! written as `0 * u_r + 0`, a positive zero of the same shape. A snapshot's field is a
 //! hyperslab of the (k, nz, nr) dataset whose own dimensions are `nz nr`: with `1 nz nr`,
-//! VTK's reader (ParaView's "Xdmf Reader") took k x nz x nr values for the nz x nr cells.
+//! VTK's reader (ParaView's "Xdmf Reader") gave nr times as many values as the grid has
+//! cells, and HDF5 errors.
 //! `tests/readers.rs` reads every field of the index with VTK and compares it with the HDF5
 //! file.
 
