@@ -110,8 +110,13 @@ enum Command {
         #[arg(long)]
         movie: bool,
     },
-    /// Print a summary of an output file.
-    Info { file: PathBuf },
+    /// Print a summary of an output file (also while its run writes it).
+    Info {
+        file: PathBuf,
+        /// The same facts as one JSON object, for scripts.
+        #[arg(long)]
+        json: bool,
+    },
     /// Compare two output files: the largest relative difference of every dataset and
     /// attribute (wall times left out); exit 0 when all are within --tol, 1 otherwise.
     Diff {
@@ -272,7 +277,11 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Info { file } => match vibrobed::output::info(&file) {
+        Command::Info { file, json } => match if json {
+            vibrobed::output::info_json(&file).map(|j| j + "\n")
+        } else {
+            vibrobed::output::info(&file)
+        } {
             Ok(text) => {
                 let _ = write!(std::io::stdout(), "{text}");
                 ExitCode::SUCCESS
