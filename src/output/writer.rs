@@ -70,6 +70,8 @@ pub struct Writer {
     n_series: usize,
     /// Times of the snapshots written so far: their number, and the XDMF index.
     snapshot_times: Vec<f64>,
+    /// The XDMF of each snapshot written so far ([`xdmf::snapshot_block`]).
+    xdmf_blocks: Vec<String>,
     /// Whether /steady has been written (for the XDMF index).
     has_steady: bool,
     /// Whether the file is in SWMR write mode: readers may open it (SWMR read) while the
@@ -306,6 +308,7 @@ impl Writer {
             nz,
             n_series: 0,
             snapshot_times: Vec::new(),
+            xdmf_blocks: Vec::new(),
             has_steady: false,
             swmr: false,
             _claim: claim,
@@ -374,6 +377,7 @@ impl Writer {
             nz,
             n_series,
             snapshot_times,
+            xdmf_blocks: Vec::new(),
             has_steady,
             swmr: false,
             _claim: claim,
@@ -512,14 +516,14 @@ impl Writer {
     }
 
     /// Rewrites the XDMF index ([`xdmf`]) of the snapshots and `/steady` written so far.
-    fn write_xdmf(&self) -> Result<(), OutputError> {
+    fn write_xdmf(&mut self) -> Result<(), OutputError> {
         let index = xdmf::Index {
             nr: self.nr,
             nz: self.nz,
             snapshot_times: &self.snapshot_times,
             has_steady: self.has_steady,
         };
-        xdmf::write(&self.path, &index)
+        xdmf::write(&self.path, &index, &mut self.xdmf_blocks)
     }
 
     /// Writes (or overwrites, if called twice) the `/steady` group and its

@@ -46,7 +46,8 @@ fn hdf(dims: &str, h5: &str, dataset: &str) -> String {
 
 /// Snapshot `k` (of `k_all`) of the field `name`: an nz x nr hyperslab of its (k, nz, nr)
 /// dataset.
-fn slab(h5: &str, name: &str, k: usize, k_all: usize, nz: usize, nr: usize) -> String {
+fn slab(h5: &str, name: &str, k: usize, nz: usize, nr: usize) -> String {
+    let k_all = COUNT;
     format!(
         "<DataItem ItemType=\"HyperSlab\" Dimensions=\"{nz} {nr}\" Type=\"HyperSlab\">\n<DataItem Dimensions=\"3 3\" Format=\"XML\">{k} 0 0 1 1 1 1 {nz} {nr}</DataItem>\n{}</DataItem>\n",
         hdf(
@@ -70,42 +71,77 @@ fn vector(name: &str, x: &str, y: &str, nz: usize, nr: usize) -> String {
     )
 }
 
-/// The index's text; `h5` is the HDF5 file's name, which the index refers to relative to
-/// its own folder.
-pub fn text(h5: &str, index: &Index) -> String {
-    let (nr, nz) = (index.nr, index.nz);
-    let mut x = String::from(
-        "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n",
+/// Where the number of snapshots stands in a [`snapshot_block`]: every block names the
+/// extent of the snapshot datasets, which grows with each snapshot, so blocks are kept
+/// with this mark and the count is put in when the index is written.
+const COUNT: char = '\u{1}';
+
+/// The XDMF of snapshot `k` at time `t`, with [`COUNT`] for the number of snapshots.
+pub fn snapshot_block(h5: &str, k: usize, t: f64, nr: usize, nz: usize) -> String {
+    let geometry = geometry(h5, nr, nz);
+    let mut x = format!(
+        "<Grid Name=\"snapshot {k}\" GridType=\"Uniform\">\n<Time Value=\"{t:e}\"/>\n{geometry}"
     );
-    let geometry = format!(
+    let field = |name| slab(h5, name, k, nz, nr);
+    for name in SNAPSHOT_FIELDS {
+        x.push_str(&scalar(name, &field(name)));
+    }
+    x.push_str(&vector(VELOCITY, &field("u_r"), &field("u_z"), nz, nr));
+    x.push_str("</Grid>\n");
+    x
+}
+
+fn geometry(h5: &str, nr: usize, nz: usize) -> String {
+    format!(
         "<Topology TopologyType=\"2DRectMesh\" Dimensions=\"{} {}\"/>\n<Geometry GeometryType=\"VXVY\">\n{}{}</Geometry>\n",
         nz + 1,
         nr + 1,
         hdf(&(nr + 1).to_string(), h5, &format!("{GRID}/{GRID_R_FACES}")),
         hdf(&(nz + 1).to_string(), h5, &format!("{GRID}/{GRID_Z_FACES}")),
+    )
+}
+
+/// The XDMF text of the file `h5` (its name, as the index refers to it): the snapshots as
+/// a temporal collection, then `/steady` as a grid of its own.
+pub fn text(h5: &str, index: &Index) -> String {
+    let blocks: Vec<String> = index
+        .snapshot_times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| snapshot_block(h5, k, t, index.nr, index.nz))
+        .collect();
+    text_of_blocks(h5, index, &blocks)
+}
+
+/// [`text`] from the snapshots' blocks made before ([`snapshot_block`], one per snapshot
+/// time of `index`): what a writer that adds one snapshot at a time uses, so that each
+/// rewrite of the index copies the blocks instead of formatting them again.
+pub fn text_of_blocks(h5: &str, index: &Index, blocks: &[String]) -> String {
+    let (nr, nz) = (index.nr, index.nz);
+    let mut x = String::from(
+        "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n<Domain>\n",
     );
     x.push_str(&format!(
         "<Grid Name=\"{SNAPSHOTS}\" GridType=\"Collection\" CollectionType=\"Temporal\">\n"
     ));
-    let k_all = index.snapshot_times.len();
-    for (k, t) in index.snapshot_times.iter().enumerate() {
-        x.push_str(&format!(
-            "<Grid Name=\"snapshot {k}\" GridType=\"Uniform\">\n<Time Value=\"{t:e}\"/>\n{geometry}"
-        ));
-        let field = |name| slab(h5, name, k, k_all, nz, nr);
-        for name in SNAPSHOT_FIELDS {
-            x.push_str(&scalar(name, &field(name)));
+    let count = blocks.len().to_string();
+    for block in blocks {
+        let mut parts = block.split(COUNT);
+        if let Some(first) = parts.next() {
+            x.push_str(first);
         }
-        x.push_str(&vector(VELOCITY, &field("u_r"), &field("u_z"), nz, nr));
-        x.push_str("</Grid>\n");
+        for part in parts {
+            x.push_str(&count);
+            x.push_str(part);
+        }
     }
     x.push_str("</Grid>\n");
     if index.has_steady {
+        let geometry = geometry(h5, nr, nz);
         x.push_str(&format!(
             "<Grid Name=\"{STEADY}\" GridType=\"Uniform\">\n{geometry}"
         ));
         let field = |name| hdf(&format!("{nz} {nr}"), h5, &format!("{STEADY}/{name}"));
-        // the cell-centred fields (the face velocities are on other grids)
         let cells = STEADY_FIELDS
             .into_iter()
             .zip(steady_shapes(nz, nr))
@@ -120,16 +156,19 @@ pub fn text(h5: &str, index: &Index) -> String {
     x
 }
 
-/// Rewrites the index of the HDF5 file `h5` atomically: a temporary file renamed over the
-/// old one.
-pub fn write(h5: &Path, index: &Index) -> Result<(), OutputError> {
+pub fn write(h5: &Path, index: &Index, blocks: &mut Vec<String>) -> Result<(), OutputError> {
     let name = h5
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     let target = path_of(h5);
     let tmp = target.with_extension("xdmf.tmp");
-    std::fs::write(&tmp, text(&name, index))
+    // blocks of the snapshots added since the last write
+    for (k, &t) in index.snapshot_times.iter().enumerate().skip(blocks.len()) {
+        blocks.push(snapshot_block(&name, k, t, index.nr, index.nz));
+    }
+    blocks.truncate(index.snapshot_times.len());
+    std::fs::write(&tmp, text_of_blocks(&name, index, blocks))
         .and_then(|_| std::fs::rename(&tmp, &target))
         .map_err(|source| OutputError::Io {
             path: target.clone(),
