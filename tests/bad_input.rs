@@ -92,6 +92,30 @@ fn rows(dir: &Path) -> Vec<Row> {
             words: &["navier", "jenkins"],
         },
         Row {
+            what: "mean free path limit zero",
+            case: good(),
+            args: set("model.mean_free_path_limit=0"),
+            words: &["model.mean_free_path_limit", "0", "> 0"],
+        },
+        Row {
+            what: "mean free path limit negative",
+            case: good() + "\n[model]\nmean_free_path_limit = -2.5\n",
+            args: vec![],
+            words: &["model.mean_free_path_limit", "-2.5", "> 0"],
+        },
+        Row {
+            what: "mean free path limit infinite",
+            case: good(),
+            args: set("model.mean_free_path_limit=inf"),
+            words: &["model.mean_free_path_limit", "inf", "finite"],
+        },
+        Row {
+            what: "mean free path limit not a number",
+            case: good(),
+            args: set("model.mean_free_path_limit=\"short\""),
+            words: &["mean_free_path_limit"],
+        },
+        Row {
             what: "restitution above 1",
             case: good(),
             args: set("restitution.wall=1.5"),

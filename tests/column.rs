@@ -34,6 +34,7 @@ fn physics(closure: Closure) -> Physics {
         vb: 1.54,
         flux_factor: 1.0,
         particles: PARTICLES,
+        mean_free_path_limit: None,
     }
 }
 

@@ -565,6 +565,7 @@ fn physics(closure: Closure) -> Physics {
         vb: 1.0,
         flux_factor: 1.0,
         particles: 700.0,
+        mean_free_path_limit: None,
     }
 }
 

@@ -124,6 +124,7 @@ mod tests {
                 vb: 1.2,
                 flux_factor: 1.0,
                 particles: 700.0,
+                mean_free_path_limit: None,
             };
             let model = Model::new(Grid::new(nr, nz, 3.0, 4.0), physics);
             let pattern = sparsity_pattern(&model);
@@ -159,6 +160,7 @@ mod tests {
             vb: 1.2,
             flux_factor: 1.0,
             particles: 700.0,
+            mean_free_path_limit: None,
         };
         let model = Model::new(Grid::new(4, 5, 3.0, 4.0), physics);
         let x = probe_state(&model);

@@ -29,6 +29,7 @@ mod equivalence {
                     vb: 1.2,
                     flux_factor: 1.0,
                     particles: 30.0,
+                    mean_free_path_limit: None,
                 };
                 let new = Model::new(Grid::new(nr, nz, 3.0, 6.0), physics.clone());
                 let r = new.regularization;

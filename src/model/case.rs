@@ -108,6 +108,11 @@ pub struct ModelOptions {
     /// F in the boundary energy fluxes: 1 (default, kinetic theory) or 2 (the paper's text).
     #[serde(default = "one")]
     pub boundary_flux_factor: f64,
+    /// L in particle diameters: the shear and bulk viscosities carry the factor
+    /// 1 / (1 + lambda / L), lambda the mean free path (docs/model.md#rarefied-viscosity).
+    /// Absent (default): the paper's closures unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_free_path_limit: Option<f64>,
 }
 
 fn default_closure() -> Closure {
@@ -119,6 +124,7 @@ impl Default for ModelOptions {
         Self {
             closure: default_closure(),
             boundary_flux_factor: 1.0,
+            mean_free_path_limit: None,
         }
     }
 }
@@ -355,6 +361,15 @@ impl Case {
                 "a finite number > 0 (1 = kinetic theory, 2 = the paper's text)",
             ));
         }
+        if let Some(l) = m.mean_free_path_limit
+            && !(l.is_finite() && l > 0.0)
+        {
+            return Err(invalid(
+                "model.mean_free_path_limit",
+                l,
+                "a finite length > 0 in particle diameters (or no key: no limit)",
+            ));
+        }
         self.vb()?;
         if self.grid.nr < 2 {
             return Err(invalid("grid.nr", self.grid.nr, "an integer >= 2"));
@@ -506,6 +521,7 @@ impl Case {
             vb: self.vb().expect("validated"),
             flux_factor: self.model.boundary_flux_factor,
             particles: self.bed.particles,
+            mean_free_path_limit: self.model.mean_free_path_limit,
         }
     }
 }
@@ -540,6 +556,21 @@ mod tests {
         assert_eq!(c.model.closure, Closure::GarzoDufty);
         assert_eq!(c.physics().restitution_base, 0.91);
         assert_eq!(c.run.steady_tol, 1e-8);
+    }
+
+    /// The rarefied-viscosity limit is absent unless given (and then absent from the stored
+    /// case too, so a file of the paper's model is what it was); given, it reaches the
+    /// physics and survives the round trip through the stored TOML.
+    #[test]
+    fn mean_free_path_limit_is_opt_in() {
+        let c = Case::from_toml(BASE, "t", "s", &[]).unwrap();
+        assert_eq!(c.physics().mean_free_path_limit, None);
+        assert!(!c.to_toml().contains("mean_free_path_limit"));
+        let sets = ["model.mean_free_path_limit=2.5".to_string()];
+        let c = Case::from_toml(BASE, "t", "s", &sets).unwrap();
+        assert_eq!(c.physics().mean_free_path_limit, Some(2.5));
+        let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
+        assert_eq!(again.physics().mean_free_path_limit, Some(2.5));
     }
 
     #[test]

@@ -26,6 +26,10 @@ pub struct Physics {
     /// The number of particles N: with the grid's radius and height, the bed's mean
     /// density, the scale of the near-vacuum regularization.
     pub particles: f64,
+    /// L of the rarefied-gas limit of the viscosities, in particle diameters
+    /// (docs/model.md#rarefied-viscosity): mu and lambda carry 1 / (1 + lambda_mfp / L).
+    /// None: the paper's closures as they are.
+    pub mean_free_path_limit: Option<f64>,
 }
 
 /// A lossy-wall Jenkins bed for unit tests.
@@ -40,6 +44,7 @@ impl Physics {
             vb: 1.2,
             flux_factor: 1.0,
             particles: 700.0,
+            mean_free_path_limit: None,
         }
     }
 }

@@ -393,6 +393,7 @@ mod tests {
             vb: 1.2,
             flux_factor: 1.0,
             particles: 700.0,
+            mean_free_path_limit: None,
         };
         Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
     }

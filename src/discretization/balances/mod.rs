@@ -166,12 +166,20 @@ impl Model {
         })
     }
 
-    /// Closure at every cell.
+    /// Closure at every cell, with the viscosities limited by the mean free path when the
+    /// case asks for it (docs/model.md#rarefied-viscosity). The limit sees the inertial
+    /// density: a cell the regularization makes respond as if it held eps has the viscosity
+    /// per particle of eps, not of its vanishing n.
     pub fn transport<S: Real>(&self, fl: &Fields<S>) -> Vec<Transport<S>> {
         let p = &self.physics;
+        let reg = &self.regularization;
         fl.n.iter()
             .zip(&fl.t)
-            .map(|(&n, &t)| p.closure.transport(n, t, p.restitution))
+            .map(|(&n, &t)| {
+                p.closure
+                    .transport(n, t, p.restitution)
+                    .with_mean_free_path_limit(reg.inertial_density(n), p.mean_free_path_limit)
+            })
             .collect()
     }
 

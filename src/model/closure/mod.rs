@@ -59,6 +59,40 @@ pub struct Transport<S> {
     pub gamma_div: S,
 }
 
+impl<S: Real> Transport<S> {
+    /// The same coefficients with the shear and bulk viscosities limited by the mean free
+    /// path (docs/model.md#rarefied-viscosity): both times
+    /// [`rarefaction_factor`]`(n, L)` = 1 / (1 + lambda / L) with `limit` = Some(L), in
+    /// particle diameters. With `None` (the paper's model) nothing changes: the same
+    /// values, bit for bit. Everything else (pressure, conduction, cooling) is the
+    /// closure's. `n` is the density the mean free path is taken at.
+    pub fn with_mean_free_path_limit(self, n: S, limit: Option<f64>) -> Self {
+        let Some(limit) = limit else { return self };
+        let f = rarefaction_factor(n, limit);
+        Transport {
+            mu: self.mu * f,
+            lambda: self.lambda * f,
+            ..self
+        }
+    }
+}
+
+/// The mean free path lambda = 1 / (sqrt(2) pi n g0(eta)) (Chapman & Cowling's dense-gas
+/// value, d = 1); infinite at n = 0.
+#[inline]
+pub fn mean_free_path<S: Real>(n: S) -> S {
+    (n * contact_value(packing(n)) * (std::f64::consts::SQRT_2 * PI)).recip()
+}
+
+/// 1 / (1 + lambda / L), written as x / (1 + x) with x = L / lambda = sqrt(2) pi n g0 L,
+/// so that it is finite (zero) at n = 0: about 1 - lambda / L in the dense bed
+/// (lambda << L), about L / lambda, proportional to n, in the dilute limit.
+#[inline]
+pub fn rarefaction_factor<S: Real>(n: S, limit: f64) -> S {
+    let x = n * contact_value(packing(n)) * (std::f64::consts::SQRT_2 * PI * limit);
+    x / (x + 1.0)
+}
+
 /// Packing fraction eta = pi n / 6.
 #[inline]
 pub fn packing<S: Real>(n: S) -> S {
@@ -112,6 +146,118 @@ mod tests {
         let eta = 0.37;
         let fd = (contact_value(eta + h).ln() - contact_value(eta - h).ln()) / (2.0 * h);
         assert!(rel(dln_contact_value(eta), fd) < 1e-8);
+    }
+
+    /// Every coefficient of a transport, as bits.
+    fn bits(t: &Transport<f64>) -> [u64; 7] {
+        [
+            t.pressure,
+            t.mu,
+            t.lambda,
+            t.kappa,
+            t.mu_e,
+            t.gamma,
+            t.gamma_div,
+        ]
+        .map(f64::to_bits)
+    }
+
+    const CLOSURES: [Closure; 2] = [Closure::Jenkins, Closure::GarzoDufty];
+
+    /// Without a limit (the paper's model, the default) the transport is the closure's own,
+    /// bit for bit, in values and in dual-number derivatives.
+    #[test]
+    fn no_limit_is_the_closure_bit_for_bit() {
+        use crate::discretization::scalar::Dual;
+        for closure in CLOSURES {
+            for (n, t) in [(1e-9, 0.3), (0.02, 1.7), (0.6, 2.2), (1.1, 0.9)] {
+                let c = closure.transport(n, t, 0.91);
+                assert_eq!(bits(&c.with_mean_free_path_limit(n, None)), bits(&c));
+                let (nd, td) = (Dual::new(n, 1.0), Dual::new(t, -0.3));
+                let d = closure.transport(nd, td, 0.91);
+                let l = d.with_mean_free_path_limit(nd, None);
+                for (a, b) in [(l.mu, d.mu), (l.lambda, d.lambda), (l.kappa, d.kappa)] {
+                    assert_eq!(
+                        (a.v.to_bits(), a.d.to_bits()),
+                        (b.v.to_bits(), b.d.to_bits())
+                    );
+                }
+            }
+        }
+    }
+
+    /// The factor against 1 / (1 + lambda / L) with lambda = 1 / (sqrt(2) pi n g0) written
+    /// out, its limits, and its dual-number derivative against a central difference.
+    #[test]
+    fn rarefaction_factor_closed_form() {
+        use crate::discretization::scalar::Dual;
+        let limit = 2.5;
+        for k in 0..=40 {
+            // eta from 5e-11 to 0.5
+            let n = 1e-10 * 10f64.powf(k as f64 * 0.25);
+            let eta = PI * n / 6.0;
+            let g0 = (2.0 - eta) / (2.0 * (1.0 - eta).powi(3));
+            let lambda = 1.0 / (2f64.sqrt() * PI * n * g0);
+            assert!(rel(mean_free_path(n), lambda) < 1e-14, "n = {n}");
+            let f = rarefaction_factor(n, limit);
+            assert!(rel(f, 1.0 / (1.0 + lambda / limit)) < 1e-13, "n = {n}: {f}");
+            let h = 1e-6 * n;
+            let fd =
+                (rarefaction_factor(n + h, limit) - rarefaction_factor(n - h, limit)) / (2.0 * h);
+            let dual = rarefaction_factor(Dual::new(n, 1.0), limit);
+            assert!(rel(dual.d, fd) < 1e-7, "n = {n}: d/dn {} vs {fd}", dual.d);
+        }
+        // empty: exactly 0; dilute: L / lambda; dense: 1 - lambda / L
+        assert_eq!(rarefaction_factor(0.0, limit), 0.0);
+        let n = 1e-9;
+        let x = limit / mean_free_path(n);
+        assert!(rel(rarefaction_factor(n, limit), x) < 2.0 * x);
+        let n = 1.0;
+        let x = mean_free_path(n) / limit;
+        assert!((1.0 - rarefaction_factor(n, limit) - x).abs() < 2.0 * x * x);
+    }
+
+    /// With the limit, the shear and bulk viscosities, and nothing else, carry the factor;
+    /// in the dilute limit mu -> mu_dilute L / lambda -> 0 with mu / n bounded, tending to
+    /// mu_dilute sqrt(2) pi L (g0 -> 1), for both closures (mu_dilute is the closure's own
+    /// limit: (5/16) sqrt(T / pi) for Jenkins, that over nu_eta - zeta0 / 2 for
+    /// Garzo-Dufty at e < 1); an empty cell has no viscosity.
+    #[test]
+    fn limited_viscosity_vanishes_with_the_density_per_particle_bounded() {
+        let (t, limit) = (2.3, 2.5);
+        let jenkins_dilute = 5.0 / 16.0 * (t / PI).sqrt();
+        assert!(rel(Closure::Jenkins.transport(0.0, t, 0.91).mu, jenkins_dilute) < 1e-14);
+        for closure in CLOSURES {
+            let mu_dilute = closure.transport(0.0, t, 0.91).mu;
+            let per_particle = mu_dilute * 2f64.sqrt() * PI * limit;
+            for n in [1e-3, 0.05, 0.4, 0.9] {
+                let c = closure.transport(n, t, 0.91);
+                let l = c.with_mean_free_path_limit(n, Some(limit));
+                let f = rarefaction_factor(n, limit);
+                assert!(rel(l.mu, c.mu * f) < 1e-15 && rel(l.lambda, c.lambda * f) < 1e-15);
+                let rest = |b: [u64; 7]| [b[0], b[3], b[4], b[5], b[6]];
+                assert_eq!(rest(bits(&l)), rest(bits(&c)), "{closure:?} n = {n}");
+            }
+            for (n, tol) in [(1e-6, 1e-4), (1e-9, 1e-7)] {
+                let l = closure
+                    .transport(n, t, 0.91)
+                    .with_mean_free_path_limit(n, Some(limit));
+                assert!(
+                    rel(l.mu / n, per_particle) < tol,
+                    "{closure:?} n = {n}: mu / n = {} vs {per_particle}",
+                    l.mu / n
+                );
+                assert!(
+                    l.lambda / n < 1e-6,
+                    "{closure:?} n = {n}: lambda {}",
+                    l.lambda
+                );
+            }
+        }
+        let empty = Closure::Jenkins
+            .transport(0.0, t, 0.91)
+            .with_mean_free_path_limit(0.0, Some(limit));
+        assert_eq!((empty.mu, empty.lambda), (0.0, 0.0));
     }
 
     #[test]
