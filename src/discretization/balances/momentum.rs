@@ -17,6 +17,21 @@ use crate::discretization::operators::{mean, mean4};
 use crate::discretization::scalar::Real;
 
 impl Model {
+    /// Gravity per unit inertial mass at a face between cells of densities `a` and `b`,
+    /// whose inertial density is `n_face`: 1 in the paper's model, whatever the densities.
+    /// With the rarefied-viscosity limit, the weight of what the cells carry over their
+    /// inertia, mean(carried) / n_face: 1 - O((eps / n)^2) where n >> eps, and vanishing in a
+    /// cell the bed has emptied below the inertia floor. There the limited viscosity, of
+    /// order eps, can no longer hold the cell against a weight it does not have
+    /// (docs/model.md#rarefied-viscosity).
+    fn weight<S: Real>(&self, a: S, b: S, n_face: S) -> S {
+        if self.physics.mean_free_path_limit.is_none() {
+            return S::cst(1.0);
+        }
+        let reg = &self.regularization;
+        mean(reg.carried_density(a), reg.carried_density(b)) / n_face
+    }
+
     pub(super) fn momentum<S: Real>(
         &self,
         d: Dir,
@@ -78,7 +93,7 @@ impl Model {
             let acceleration = force / n_face;
             // gravity along -z
             let acceleration = if d == Dir::Z {
-                acceleration - 1.0
+                acceleration - self.weight(fl.n[up], fl.n[down], n_face)
             } else {
                 acceleration
             };
