@@ -325,7 +325,13 @@ impl Exact {
         let (u, u_r, u_z) = grad(radial_velocity, r, z);
         let (w, w_r, w_z) = grad(axial_velocity, r, z);
         let p = &self.physics;
-        let tr = p.closure.transport(n, t, p.restitution);
+        // the model's transport: the closure, with the viscosities limited by the mean
+        // free path when the physics asks for it (docs/model.md#rarefied-viscosity), at n
+        // itself (the model takes it at the inertial density, the same to (eps / n)^2)
+        let tr = p
+            .closure
+            .transport(n, t, p.restitution)
+            .with_mean_free_path_limit(n, p.mean_free_path_limit);
         Local {
             n,
             u,
@@ -557,6 +563,11 @@ impl Forcing for Manufactured {
 // ---------------------------------------------------------------------------------------
 
 fn physics(closure: Closure) -> Physics {
+    limited(closure, None)
+}
+
+/// [`physics`] with the rarefied-viscosity limit L = `limit`.
+fn limited(closure: Closure, limit: Option<f64>) -> Physics {
     Physics {
         closure,
         restitution: 0.9,
@@ -565,7 +576,7 @@ fn physics(closure: Closure) -> Physics {
         vb: 1.0,
         flux_factor: 1.0,
         particles: 700.0,
-        mean_free_path_limit: None,
+        mean_free_path_limit: limit,
     }
 }
 
@@ -593,13 +604,14 @@ fn errors(g: &Grid, y: &[f64]) -> [f64; 4] {
 }
 
 /// Steady state of the forced model on an nr x nz grid: its errors and a line of log.
-fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
+fn steady_errors(physics: &Physics, nr: usize, nz: usize) -> ([f64; 4], String) {
+    let closure = physics.closure;
     let grid = Grid::new(nr, nz, RADIUS, HEIGHT);
     let exact = Exact {
-        physics: physics(closure),
+        physics: physics.clone(),
     };
     let forcing = Manufactured::new(&exact, &grid);
-    let model = regularized(grid.clone(), physics(closure)).with_forcing(Arc::new(forcing));
+    let model = regularized(grid.clone(), physics.clone()).with_forcing(Arc::new(forcing));
     let reg = model.regularization;
     assert!(reg.inertia > 0.0 && reg.flux > 0.0 && reg.vacuum > 0.0);
     let y0 = exact_state(&grid);
@@ -624,13 +636,21 @@ fn steady_errors(closure: Closure, nr: usize, nz: usize) -> ([f64; 4], String) {
     (errors(&grid, &out.y), log)
 }
 
-fn second_order(closure: Closure) {
+fn second_order(physics: Physics) {
+    let closure = physics.closure;
     let start = Instant::now();
-    let mut log = format!("manufactured solution, {} closure:\n", closure.name());
+    let limit = match physics.mean_free_path_limit {
+        Some(l) => format!(", viscosities limited at L = {l}"),
+        None => String::new(),
+    };
+    let mut log = format!(
+        "manufactured solution, {} closure{limit}:\n",
+        closure.name()
+    );
     let grids = [(8, 12), (16, 24), (32, 48)];
     let mut errs = Vec::new();
     for &(nr, nz) in &grids {
-        let (e, line) = steady_errors(closure, nr, nz);
+        let (e, line) = steady_errors(&physics, nr, nz);
         errs.push(e);
         log += &line;
     }
@@ -723,10 +743,22 @@ fn manufactured_fields_satisfy_the_boundary_conditions() {
 
 #[test]
 fn manufactured_solution_jenkins_second_order() {
-    second_order(Closure::Jenkins);
+    second_order(physics(Closure::Jenkins));
 }
 
 #[test]
 fn manufactured_solution_garzo_dufty_second_order() {
-    second_order(Closure::GarzoDufty);
+    second_order(physics(Closure::GarzoDufty));
+}
+
+/// The rarefied-viscosity limit (docs/model.md#rarefied-viscosity) at L = 1: over the
+/// manufactured densities (0.06 to 0.34, mean free paths 3.3 to 0.4) the factor runs from
+/// 0.23 to 0.71, so the limited mu and lambda and their gradients are far from the
+/// closure's; the exact forcing is built with the same limited coefficients.
+#[test]
+fn manufactured_solution_jenkins_rarefied_second_order() {
+    let (lo, hi) = (0.06, 0.34);
+    let f = |n: f64| vibrobed::model::closure::rarefaction_factor(n, 1.0);
+    assert!(f(lo) < 0.25 && f(hi) > 0.7, "{} {}", f(lo), f(hi));
+    second_order(limited(Closure::Jenkins, Some(1.0)));
 }
