@@ -7,7 +7,10 @@
 //! `cargo bench --bench hard_cases` (~3 min on 2 cores, the fine grid ~2.2 min of it);
 //! `cargo bench --bench hard_cases -- TEXT` runs only the rows whose name contains TEXT
 //! (e.g. `-- 96`), `-- quick` all but the fine grid, `-- grids` adds the physics cases on
-//! 10 x 36 and 16 x 32 (the README's count of converging runs).
+//! 10 x 36 and 16 x 32 (the README's count of converging runs). `--set KEY=VALUE`
+//! (or `--set=KEY=VALUE`, repeatable) adds an override to every row, after the row's own,
+//! e.g. `-- quick --set model.mean_free_path_limit=2.5` (the README's hard cases with the
+//! rarefied-viscosity limit).
 
 #[path = "../tests/common/hard.rs"]
 mod hard;
@@ -93,13 +96,26 @@ fn short(message: &str) -> String {
     m[..cut].replace('|', "/")
 }
 
+/// The arguments: the filters and `quick`/`grids` (cargo's own `--bench` and any other
+/// `--flag` dropped), and the values of `--set KEY=VALUE` / `--set=KEY=VALUE`.
+fn split_sets(mut args: impl Iterator<Item = String>) -> (Vec<String>, Vec<String>) {
+    let (mut words, mut sets) = (Vec::new(), Vec::new());
+    while let Some(a) = args.next() {
+        if let Some(set) = a.strip_prefix("--set=") {
+            sets.push(set.to_string());
+        } else if a == "--set" {
+            sets.extend(args.next());
+        } else if !a.starts_with("--") {
+            words.push(a);
+        }
+    }
+    (words, sets)
+}
+
 fn main() {
     // cargo bench passes `--bench`; any other argument filters the rows by name
     ALLOCATOR.installed();
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
+    let (args, extra) = split_sets(std::env::args().skip(1));
     // `quick`: the hard cases without the fine grid
     let quick = args.iter().any(|a| a == "quick");
     let filters: Vec<&String> = args
@@ -113,7 +129,12 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     for case in hard::CASES.iter().filter(|c| keep(c.name)) {
-        let sets: Vec<&str> = hard::BASE.iter().chain(case.sets).copied().collect();
+        let sets: Vec<&str> = hard::BASE
+            .iter()
+            .chain(case.sets)
+            .copied()
+            .chain(extra.iter().map(String::as_str))
+            .collect();
         println!("{}", row(case.name, &sets, dir.path()));
     }
     // `grids`: the physics cases again on two other grids, to see how much converging is
@@ -130,6 +151,7 @@ fn main() {
                     .copied()
                     .chain(grid.iter().map(String::as_str))
                     .chain(case.sets.iter().copied())
+                    .chain(extra.iter().map(String::as_str))
                     .collect();
                 let name = format!("{} ({nr} x {nz})", case.name);
                 println!("{}", row(&name, &sets, dir.path()));
@@ -138,6 +160,11 @@ fn main() {
     }
     let fine = "Fig. 9 on the fine grid 96 x 192";
     if keep(fine) && !quick {
-        println!("{}", row(fine, hard::FINE, dir.path()));
+        let sets: Vec<&str> = hard::FINE
+            .iter()
+            .copied()
+            .chain(extra.iter().map(String::as_str))
+            .collect();
+        println!("{}", row(fine, &sets, dir.path()));
     }
 }

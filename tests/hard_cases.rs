@@ -7,14 +7,16 @@
 //!
 //! The two that do not converge today: the narrow cell (no admissible steady state: the
 //! column start packs above 0.65) and Garzo-Dufty at N = 2100 (step-size collapse in the
-//! march, with T the fastest-changing unknown).
+//! march, with T the fastest-changing unknown). The list runs a second time with the
+//! rarefied-viscosity limit (`hard::RAREFIED`), against each entry's `rarefied` outcome:
+//! there only the narrow cell fails.
 
 #[path = "common/h5.rs"]
 mod h5;
 #[path = "common/hard.rs"]
 mod hard;
 
-use hard::{BASE, CASE, CASES, COLUMN_START, Cause, Expect, FINE, Stage};
+use hard::{BASE, CASE, CASES, COLUMN_START, Cause, Expect, FINE, Hard, RAREFIED, Stage};
 use std::path::Path;
 use std::process::Command;
 
@@ -166,13 +168,14 @@ fn matches(reason: &str, cause: &Cause) -> bool {
     true
 }
 
-#[test]
-fn hard_cases_converge_or_fail_cleanly() {
+/// Every hard case, with `extra` on top of its own overrides, against the outcome
+/// `expect` picks from its entry.
+fn check_list(extra: &[&str], expect: fn(&Hard) -> &Expect) {
     let dir = tempfile::tempdir().unwrap();
     let mut wrong = Vec::new();
     for (k, case) in CASES.iter().enumerate() {
         let file = dir.path().join(format!("hard-{k}.h5"));
-        let sets: Vec<&str> = BASE.iter().chain(case.sets).copied().collect();
+        let sets: Vec<&str> = BASE.iter().chain(case.sets).chain(extra).copied().collect();
         let out = run(&sets, &file);
         let (stdout, stderr) = (
             String::from_utf8_lossy(&out.stdout),
@@ -182,7 +185,7 @@ fn hard_cases_converge_or_fail_cleanly() {
         let first = text.lines().next().unwrap_or("").to_string();
         eprintln!("{:32} exit {:?}: {first}", case.name, out.status.code());
         assert!(!text.contains("panicked"), "{}: {text}", case.name);
-        let verdict: Result<(), String> = match (&case.expect, out.status.code()) {
+        let verdict: Result<(), String> = match (expect(case), out.status.code()) {
             (Expect::Converges, Some(0)) => invariants(&file),
             (Expect::Converges, Some(1)) => Err(format!(
                 "converged before and fails now (if that is expected, make it \
@@ -223,6 +226,17 @@ fn hard_cases_converge_or_fail_cleanly() {
         }
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+#[test]
+fn hard_cases_converge_or_fail_cleanly() {
+    check_list(&[], |case| &case.expect);
+}
+
+/// The same list with the rarefied-viscosity limit (docs/model.md#rarefied-viscosity).
+#[test]
+fn hard_cases_with_the_rarefied_limit_converge_or_fail_cleanly() {
+    check_list(&[RAREFIED], |case| &case.rarefied);
 }
 
 /// The fine grid of the hard-case list: too slow for CI (~2 min), run with `--ignored`;

@@ -24,7 +24,17 @@ pub struct Hard {
     pub sets: &'static [&'static str],
     /// What the case does today; `tests/hard_cases.rs` holds it to that both ways.
     pub expect: Expect,
+    /// What it does with the rarefied-viscosity limit on top ([`RAREFIED`]), held the
+    /// same way.
+    pub rarefied: Expect,
 }
+
+/// The override of the hard cases run with the rarefied-viscosity limit, at the value of
+/// the shipped `cases/paper-vb*-rarefied.toml` (docs/model.md#rarefied-viscosity). With it
+/// every case but the narrow cell converges, Garzo-Dufty at N = 2100 included; the dense
+/// bed on 12 x 24 converges only because an emptied cell has no weight with the limit (its
+/// column start crawled to the step budget with the vacuum above the bed in free fall).
+pub const RAREFIED: &str = "model.mean_free_path_limit=2.5";
 
 /// The outcome a hard case is pinned to.
 pub enum Expect {
@@ -70,11 +80,13 @@ pub const CASES: &[Hard] = &[
         name: "dense bed N = 2800",
         sets: &["bed.particles=2800"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "weak drive Vb = 0.6",
         sets: &["drive.vb=0.6"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     // the same two on the paper cases' grid, where the dense bed converges too (the weak
     // drive does not: see the README's hard-case table)
@@ -82,21 +94,25 @@ pub const CASES: &[Hard] = &[
         name: "dense bed N = 2800 on 10 x 36",
         sets: &["bed.particles=2800", "grid.nr=10", "grid.nz=36"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "strong drive Vb = 4",
         sets: &["drive.vb=4"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "strong dissipation e = 0.7",
         sets: &["restitution.particle=0.7"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "strong dissipation e = eb = 0.7",
         sets: &["restitution.particle=0.7", "restitution.base=0.7"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "strong dissipation e = eb = 0.7 on 10 x 36",
@@ -107,21 +123,25 @@ pub const CASES: &[Hard] = &[
             "grid.nz=36",
         ],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "very lossy wall ew = 0.2",
         sets: &["restitution.wall=0.2"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "elastic particles e = 1",
         sets: &["restitution.particle=1"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     Hard {
         name: "tall box L = 60",
         sets: &["bed.height=60"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     // N = 700 in R = 4 is 13.9 particles per unit base area: the steady elastic-wall column
     // of the independent 1-D solver (tests/common/column1d.rs) packs to eta = 0.76 at
@@ -135,11 +155,18 @@ pub const CASES: &[Hard] = &[
             begins: "packing fraction ",
             names: &["above the maximum 0.65"],
         }),
+        // the column at rest: the limit cannot change it
+        rarefied: Expect::Fails(Cause {
+            stage: Stage::ColumnStart,
+            begins: "packing fraction ",
+            names: &["above the maximum 0.65"],
+        }),
     },
     Hard {
         name: "coarse grid 4 x 8",
         sets: &["grid.nr=4", "grid.nz=8"],
         expect: Expect::Converges,
+        rarefied: Expect::Converges,
     },
     // Garzo-Dufty at N = 2100: the axis cell at the top of the dense layer (z ~ 8.75) cools
     // towards T = 0 while the dilute gas above it heats to T ~ 5, and the steps collapse
@@ -157,6 +184,7 @@ pub const CASES: &[Hard] = &[
             begins: "the integrator failed at t = ",
             names: &["Step size is too small", "fastest-changing unknown: T at"],
         }),
+        rarefied: Expect::Converges,
     },
 ];
 
