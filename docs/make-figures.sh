@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Reruns the paper's studies (README, "The paper's studies") and copies the figures shown
-# in the README into docs/figures/. About two minutes on a 2-core machine.
+# in the README into docs/figures/. About five minutes on a 2-core machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release
@@ -46,6 +46,16 @@ $B plot output/paper-a0-sweep/summary.h5
 for n in 350 700 1050; do
     cp "output/paper-a0-sweep/summary-drive.a0-bed.particles_$n.png" "$F/a0-n$n.png"
 done
+
+# the rarefied-viscosity limit (README, "The rarefied top of the bed"); one point of the
+# amplitude sweep crawls to its step budget (~2 min) by continuation
+$B run cases/paper-vb1.14-rarefied.toml --force -q && $B plot output/paper-vb1.14-rarefied.h5 > /dev/null
+cp output/paper-vb1.14-rarefied-field.png "$F/fig9-jenkins-rarefied.png"
+$B sweep cases/paper-a0.toml --vary drive.a0=0.2,0.3,0.4,0.5,0.6 \
+    --vary bed.particles=350,700,1050 --continuation --jobs 2 --force -q \
+    --set model.mean_free_path_limit=2.5 -o output/paper-a0-rarefied-sweep || true
+$B plot output/paper-a0-rarefied-sweep/summary.h5 > /dev/null
+cp output/paper-a0-rarefied-sweep/summary-drive.a0-bed.particles_700.png "$F/a0-n700-rarefied.png"
 
 # accuracy against cost
 $B convergence cases/paper-vb1.14.toml --grids 5x18,10x36,20x72,40x144 --rtol 1e-4,1e-6 --jobs 2
