@@ -108,13 +108,16 @@ mod tests {
     use crate::model::closure::Closure;
 
     /// Every entry that a column-by-column probe finds is in the box-coloured pattern, and
-    /// nothing else is: checked on small grids, both closures, with a lossy wall.
+    /// nothing else is: checked on small grids, both closures, with a lossy wall, and with
+    /// the rarefied-viscosity limit (pointwise: the same pattern as without it).
     #[test]
     fn box_coloured_pattern_equals_column_by_column_probe() {
-        for (nr, nz, closure) in [
-            (5, 6, Closure::Jenkins),
-            (9, 3, Closure::GarzoDufty),
-            (2, 11, Closure::Jenkins),
+        for (nr, nz, closure, limit) in [
+            (5, 6, Closure::Jenkins, None),
+            (9, 3, Closure::GarzoDufty, None),
+            (2, 11, Closure::Jenkins, None),
+            (5, 6, Closure::Jenkins, Some(2.5)),
+            (9, 3, Closure::GarzoDufty, Some(2.5)),
         ] {
             let physics = Physics {
                 closure,
@@ -124,10 +127,16 @@ mod tests {
                 vb: 1.2,
                 flux_factor: 1.0,
                 particles: 700.0,
-                mean_free_path_limit: None,
+                mean_free_path_limit: limit,
             };
-            let model = Model::new(Grid::new(nr, nz, 3.0, 4.0), physics);
+            let model = Model::new(Grid::new(nr, nz, 3.0, 4.0), physics.clone());
             let pattern = sparsity_pattern(&model);
+            let paper = Physics {
+                mean_free_path_limit: None,
+                ..physics
+            };
+            let paper = Model::new(Grid::new(nr, nz, 3.0, 4.0), paper);
+            assert_eq!(pattern, sparsity_pattern(&paper), "{nr} x {nz} {closure:?}");
             let x = probe_state(&model);
             let nu = model.grid.unknowns();
             let mut brute = Vec::new();
@@ -145,13 +154,20 @@ mod tests {
                 );
             }
             brute.sort_unstable_by_key(|&(r, c)| (c, r));
-            assert_eq!(pattern, brute, "{nr} x {nz} {closure:?}");
+            assert_eq!(pattern, brute, "{nr} x {nz} {closure:?} {limit:?}");
         }
     }
 
-    /// The dual-number directional derivative agrees with central differences.
+    /// The dual-number directional derivative agrees with central differences, with and
+    /// without the rarefied-viscosity limit.
     #[test]
     fn jvp_matches_finite_differences() {
+        for limit in [None, Some(2.5)] {
+            jvp_matches_finite_differences_at(limit);
+        }
+    }
+
+    fn jvp_matches_finite_differences_at(limit: Option<f64>) {
         let physics = Physics {
             closure: Closure::GarzoDufty,
             restitution: 0.9,
@@ -160,7 +176,7 @@ mod tests {
             vb: 1.2,
             flux_factor: 1.0,
             particles: 700.0,
-            mean_free_path_limit: None,
+            mean_free_path_limit: limit,
         };
         let model = Model::new(Grid::new(4, 5, 3.0, 4.0), physics);
         let x = probe_state(&model);
@@ -180,7 +196,7 @@ mod tests {
             let fd = (fp[k] - fm[k]) / (2.0 * h);
             assert!(
                 (d[k] - fd).abs() <= 1e-5 * (1.0 + fd.abs()),
-                "row {k}: {} vs {fd}",
+                "{limit:?} row {k}: {} vs {fd}",
                 d[k]
             );
         }
