@@ -99,7 +99,7 @@ pub struct Drift {
     pub relative: f64,
 }
 
-/// The grid error estimate ([`crate::studies::estimate::Estimate`]).
+/// The grid error estimate ([`crate::diagnostics::estimate::Estimate`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct Estimate {
     /// The coarse grid, e.g. `"5x18"`.
