@@ -7,7 +7,10 @@
 #   benches/against-revision.sh REV [TOL]        e.g. benches/against-revision.sh 0ed70d0
 #
 # Prints one line per case and exits non-zero if any pair differs by more than TOL
-# (default 1e-12) or if a run's outcome (its exit code) changed.
+# (default 1e-12) or if a run's outcome (its exit code) changed. Across a change of the
+# file layout, pass what the layout added to `vibrobed diff` and the runs, e.g.
+#   DIFF_ARGS="--ignore units --ignore long_name --ignore format --ignore case ..." \
+#   RUN_ARGS="--set run.snapshots_per_decade=0" benches/against-revision.sh REV
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rev=${1:?usage: benches/against-revision.sh REV [TOL]}
@@ -56,7 +59,8 @@ for entry in "${runs[@]}"; do
     for s in $sets; do args+=(--set "$s"); done
     set +e
     "$old" run "$case" "${args[@]}" -o "$work/a/$name.h5" --force --quiet >/dev/null 2>&1; ea=$?
-    "$new" run "$case" "${args[@]}" -o "$work/b/$name.h5" --force --quiet >/dev/null 2>&1; eb=$?
+    # shellcheck disable=SC2086
+    "$new" run "$case" "${args[@]}" ${RUN_ARGS:-} -o "$work/b/$name.h5" --force --quiet >/dev/null 2>&1; eb=$?
     set -e
     if [ "$ea" != "$eb" ]; then
         echo "$name: exit code $ea before, $eb now"; status=1; continue
@@ -64,7 +68,8 @@ for entry in "${runs[@]}"; do
     if [ ! -f "$work/a/$name.h5" ]; then
         echo "$name: no file either way (exit $ea)"; continue
     fi
-    if line=$("$new" diff "$work/a/$name.h5" "$work/b/$name.h5" --tol "$tol" | tail -n 1); then
+    # shellcheck disable=SC2086
+    if line=$("$new" diff "$work/a/$name.h5" "$work/b/$name.h5" --tol "$tol" ${DIFF_ARGS:-} | tail -n 1); then
         echo "$name: $line"
     else
         echo "$name: $line"; status=1
@@ -72,8 +77,10 @@ for entry in "${runs[@]}"; do
 done
 # the Newton baseline on the Fig. 9 case
 "$old" run cases/paper-vb1.14.toml --method newton --set run.error_estimate=false -o "$work/a/newton.h5" --force --quiet >/dev/null 2>&1 || true
-"$new" run cases/paper-vb1.14.toml --method newton --set run.error_estimate=false -o "$work/b/newton.h5" --force --quiet >/dev/null 2>&1 || true
-if line=$("$new" diff "$work/a/newton.h5" "$work/b/newton.h5" --tol "$tol" | tail -n 1); then
+# shellcheck disable=SC2086
+"$new" run cases/paper-vb1.14.toml --method newton --set run.error_estimate=false ${RUN_ARGS:-} -o "$work/b/newton.h5" --force --quiet >/dev/null 2>&1 || true
+# shellcheck disable=SC2086
+if line=$("$new" diff "$work/a/newton.h5" "$work/b/newton.h5" --tol "$tol" ${DIFF_ARGS:-} | tail -n 1); then
     echo "newton: $line"
 else
     echo "newton: $line"; status=1

@@ -132,6 +132,16 @@ enum Command {
         #[arg(long)]
         all: bool,
     },
+    /// Compare runs over a band of heights: max |u_z|/sqrt(T), the roll's eye and Omega*,
+    /// and the medians of T and eta over the first (reference) file's, cell by cell.
+    Band {
+        /// The reference run, then the runs compared with it (same grid).
+        #[arg(required = true, num_args = 2..)]
+        files: Vec<PathBuf>,
+        /// The band of heights z*, lower and upper.
+        #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [1.5, 10.0])]
+        z: Vec<f64>,
+    },
     /// Grid and tolerance convergence: cost and error of each answer against the
     /// Richardson-extrapolated one; writes output/<case>-convergence.csv and .md.
     Convergence {
@@ -242,6 +252,18 @@ fn main() -> ExitCode {
             }
             (None, None) => unreachable!("clap requires CASE or --collect"),
         },
+        Command::Band { files, z } => {
+            match vibrobed::studies::band::compare(&files, (z[0], z[1])) {
+                Ok(text) => {
+                    let _ = write!(std::io::stdout(), "{text}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Diff {
             a,
             b,

@@ -175,3 +175,28 @@ fn diff_finds_equal_runs_equal_and_names_what_a_change_moved() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.h5"));
 }
+
+/// `vibrobed band`: a run against itself has ratios 1 and its own speed twice; another
+/// wall restitution changes the speed.
+#[test]
+fn band_compares_runs_cell_by_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, c) = (dir.path().join("a.h5"), dir.path().join("c.h5"));
+    run_to(&a, &[]);
+    run_to(&c, &["--set", "restitution.wall=0.5"]);
+    let out = vibrobed().arg("band").arg(&a).arg(&a).arg(&c).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .filter(|l| l.starts_with("| a ") || l.starts_with("| c "))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    // columns: "", run, grid, steady, max, eye, Omega*, T ratio, eta ratio
+    assert_eq!(rows[0][4], rows[1][4], "{text}");
+    assert_eq!((rows[1][7], rows[1][8]), ("1.000", "1.000"), "{text}");
+    assert_ne!(rows[2][4], rows[0][4], "{text}");
+    let alone = vibrobed().arg("band").arg(&a).output().unwrap();
+    assert_eq!(alone.status.code(), Some(2));
+}

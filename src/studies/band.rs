@@ -1,39 +1,24 @@
-//! The comparison of issue #14 (README, "The rarefied top of the bed"): the quantities a
-//! particle simulation of the bed can be held to, measured over a band of heights from the
-//! steady states of run files.
+//! A band of heights compared across runs (issue #14, README "The rarefied top of the
+//! bed"): the quantities a particle simulation of the bed can be held to, from the steady
+//! states of run files.
 //!
-//!     cargo run --release --example compare_runs -- REF.h5 RUN.h5 [RUN.h5 ...] [--z 1.5,10]
+//!     vibrobed band REF.h5 RUN.h5 [RUN.h5 ...] [--z 1.5,10]
 //!
 //! For every file: max |u_z| / sqrt(T) over the cells whose centres lie in the band (cell-
-//! centred u_z, all radii), the roll's eye (r*, z*) and Omega* (the project's `roll`
-//! diagnostic: the extremum of the Stokes stream function of the mass flux), and, for every
-//! file after the first, the medians over the band's cells of its T and eta over the first
-//! file's, cell by cell (so all files must share the grid). The first file is the
-//! reference: the uncorrected model, whose own ratios to the particles the particle study
-//! measured; a ratio near 1 then means "no worse than the reference".
-//!
-//! An example rather than a subcommand: it serves one study (a fixed band, a reference
-//! run), it reads the files through the library's public reader like any other user
-//! would, and `cargo test` keeps it compiling.
+//! centred u_z, all radii), the roll's eye (r*, z*) and Omega* (the `roll` diagnostic: the
+//! extremum of the Stokes stream function of the mass flux), and, for every file after the
+//! first, the medians over the band's cells of its T and eta over the first file's, cell by
+//! cell (so all files must share the grid). The first file is the reference: e.g. the
+//! uncorrected model, whose own ratios to the particles a particle study measured; a ratio
+//! near 1 then means "no worse than the reference".
 
+use crate::diagnostics::{Roll, roll};
+use crate::model::case::Case;
+use crate::output::{OutputFile, read_last_state};
+use crate::run::{model_of, state_from_fields};
 use anyhow::{Context, Result, bail};
-use clap::Parser;
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use vibrobed::diagnostics::{Roll, roll};
-use vibrobed::model::case::Case;
-use vibrobed::output::{OutputFile, read_last_state};
-use vibrobed::run::{model_of, state_from_fields};
-
-#[derive(Parser)]
-#[command(about = "Compare steady states over a band of heights (issue #14)")]
-struct Cli {
-    /// The reference run (first) and the runs compared with it.
-    #[arg(required = true, num_args = 2..)]
-    files: Vec<PathBuf>,
-    /// The band of heights z*, lower and upper.
-    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [1.5, 10.0])]
-    z: Vec<f64>,
-}
 
 /// One file's steady state, cut to the band.
 struct Measured {
@@ -98,7 +83,7 @@ fn measure(path: &Path, band: (f64, f64)) -> Result<Measured> {
 }
 
 /// The median of the ratios a[k] / b[k].
-fn median_ratio(a: &[f64], b: &[f64]) -> f64 {
+pub fn median_ratio(a: &[f64], b: &[f64]) -> f64 {
     let mut q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
     q.sort_by(f64::total_cmp);
     let m = q.len() / 2;
@@ -109,23 +94,28 @@ fn median_ratio(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
-    let band = (cli.z[0], cli.z[1]);
-    let runs = cli
-        .files
+/// The comparison table (Markdown) of `files` over `band` = (z_low, z_high), the first
+/// file the reference.
+pub fn compare(files: &[PathBuf], band: (f64, f64)) -> Result<String> {
+    if files.len() < 2 {
+        bail!("band: a reference file and at least one run to compare with it");
+    }
+    let mut out = String::new();
+    let runs = files
         .iter()
         .map(|p| measure(p, band))
         .collect::<Result<Vec<_>>>()?;
     let reference = &runs[0];
-    println!(
+    writeln!(
+        out,
         "over {} <= z* <= {}; ratios are each run's over {} cell by cell",
         band.0, band.1, reference.name
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "| run | grid | steady | max abs(u_z)/sqrt(T) | eye (r*, z*) | Omega* | median T / T_ref | median eta / eta_ref |"
-    );
-    println!("|---|---|---|---|---|---|---|---|");
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|")?;
     for m in &runs {
         let ratios = if std::ptr::eq(m, reference) {
             "1 | 1".to_string()
@@ -143,7 +133,8 @@ fn main() -> Result<()> {
                 median_ratio(&m.eta, &reference.eta)
             )
         };
-        println!(
+        writeln!(
+            out,
             "| {} | {} x {} | {} | {:.3} | ({:.2}, {:.2}) | {:.4} | {ratios} |",
             m.name,
             m.grid.0,
@@ -153,7 +144,18 @@ fn main() -> Result<()> {
             m.roll.eye_r,
             m.roll.eye_z,
             m.roll.omega,
-        );
+        )?;
     }
-    Ok(())
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median_ratio;
+
+    #[test]
+    fn median_of_ratios() {
+        assert_eq!(median_ratio(&[2.0, 3.0, 8.0], &[1.0, 1.0, 2.0]), 3.0);
+        assert_eq!(median_ratio(&[1.0, 2.0], &[1.0, 1.0]), 1.5);
+    }
 }
