@@ -184,7 +184,13 @@ fn band_compares_runs_cell_by_cell() {
     let (a, c) = (dir.path().join("a.h5"), dir.path().join("c.h5"));
     run_to(&a, &[]);
     run_to(&c, &["--set", "restitution.wall=0.5"]);
-    let out = vibrobed().arg("band").arg(&a).arg(&a).arg(&c).output().unwrap();
+    let out = vibrobed()
+        .arg("band")
+        .arg(&a)
+        .arg(&a)
+        .arg(&c)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     let rows: Vec<Vec<&str>> = text

@@ -15,6 +15,12 @@ pub const RANDOM_CLOSE_PACKING: f64 = 0.64;
 /// more would write a snapshot per step of the start-up.
 pub const MAX_SNAPSHOTS_PER_DECADE: i64 = 100;
 
+/// Default snapshots per decade of the logarithmic part: 10 puts them on the rounded
+/// preferred numbers (1, 1.26, 1.58, 2, 2.5, 3.16, 4, 5, 6.3, 7.9, times a power of ten),
+/// 19 of them after t* = 0.1 and before the Fig. 9 roll's formation at 8.8; from one to
+/// the next its Omega* changes by at most 13% of the steady value.
+pub const DEFAULT_SNAPSHOTS_PER_DECADE: i64 = 10;
+
 /// A user-facing error in a case: it names the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
@@ -176,7 +182,7 @@ pub struct RunSection {
     pub snapshot_every: f64,
     /// Log-spaced snapshots per decade of time through the start-up (default 10), from
     /// t* = 0.1 after the start until they are `snapshot_every` apart; 0: none, every
-    /// `snapshot_every` from the start ([`crate::solver::schedule`]).
+    /// `snapshot_every` from the start (the schedule of the solver's snapshots).
     #[serde(default = "default_snapshots_per_decade")]
     pub snapshots_per_decade: i64,
     /// `column` (default), `rest`, or the path of an earlier output file.
@@ -218,7 +224,7 @@ fn default_snapshot_every() -> f64 {
     10.0
 }
 fn default_snapshots_per_decade() -> i64 {
-    crate::solver::schedule::PER_DECADE.into()
+    DEFAULT_SNAPSHOTS_PER_DECADE
 }
 fn default_initial() -> String {
     "column".into()

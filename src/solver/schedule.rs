@@ -17,11 +17,9 @@
 /// A cadence finer than this starts the logarithmic part at the cadence instead.
 pub const FIRST: f64 = 0.1;
 
-/// Default snapshots per decade of the logarithmic part: 10 puts them on the rounded
-/// preferred numbers (1, 1.26, 1.58, 2, 2.5, 3.16, 4, 5, 6.3, 7.9, times a power of ten),
-/// 19 of them after t* = 0.1 and before the Fig. 9 roll's formation at 8.8; from one to
-/// the next its Omega* changes by at most 13% of the steady value.
-pub const PER_DECADE: u32 = 10;
+/// The default number of snapshots per decade of the start-up: see
+/// [`crate::model::case::DEFAULT_SNAPSHOTS_PER_DECADE`].
+pub const PER_DECADE: u32 = crate::model::case::DEFAULT_SNAPSHOTS_PER_DECADE as u32;
 
 /// Snapshot times of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]

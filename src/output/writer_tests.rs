@@ -1,0 +1,180 @@
+//! Tests of the writer.
+
+use super::*;
+use crate::output::testing::{NR, NZ, fields, files_shared, meta, row, steady_info, write_run};
+use crate::output::{info, read_last_state};
+
+fn series_len(path: &Path) -> usize {
+    let file = File::open(path).unwrap();
+    file.dataset("series/time").unwrap().shape()[0]
+}
+
+#[test]
+fn write_steady_twice_overwrites() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    assert_eq!(w.path(), path);
+    w.write_steady(&fields(NR, NZ, 1.0), &steady_info())
+        .unwrap();
+    let second = fields(NR, NZ, 2.0);
+    let failed = SteadyInfo {
+        converged: false,
+        residual: 0.5,
+        time: 3.0,
+        steps: 7,
+        wall_seconds: 0.5,
+        eye_r: 0.0,
+        eye_z: 0.0,
+        omega: 0.0,
+        max_speed_ratio: 0.0,
+        formation_time: -1.0,
+        reason: "solver diverged: NaN in T".into(),
+        estimate: None,
+    };
+    w.write_steady(&second, &failed).unwrap();
+    w.finish().unwrap();
+
+    let state = read_last_state(&path).unwrap();
+    assert_eq!(state.time, 3.0);
+    assert_eq!(state.fields.pressure, second.pressure);
+    assert_eq!(state.fields.u_z_faces, second.u_z_faces);
+    let text = info(&path).unwrap();
+    assert!(text.contains("converged:    0 (no)"), "{text}");
+    assert!(text.contains("solver diverged: NaN in T"), "{text}");
+}
+
+#[test]
+fn refuses_to_overwrite_without_force() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    w.append_series(&row(0)).unwrap();
+    w.finish().unwrap();
+
+    let err = Writer::create(&path, false, &meta(NR, NZ)).err().unwrap();
+    assert!(matches!(err, OutputError::Exists { .. }), "{err:?}");
+    let msg = err.to_string();
+    assert_eq!(
+        msg,
+        format!(
+            "output file {} exists; pass --force to overwrite it",
+            path.display()
+        )
+    );
+    // The refused attempt left the file alone.
+    assert_eq!(series_len(&path), 1);
+
+    let w = Writer::create(&path, true, &meta(NR, NZ)).unwrap();
+    w.finish().unwrap();
+    assert_eq!(series_len(&path), 0);
+}
+
+#[test]
+fn missing_parent_directory_is_a_clear_error() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let parent = dir.path().join("output");
+    let path = parent.join("x.h5");
+    let err = Writer::create(&path, false, &meta(NR, NZ)).err().unwrap();
+    assert!(
+        matches!(err, OutputError::MissingDirectory { .. }),
+        "{err:?}"
+    );
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "cannot create {}: directory {} does not exist",
+            path.display(),
+            parent.display()
+        )
+    );
+    assert!(!parent.exists());
+}
+
+#[test]
+fn wrong_shapes_are_errors() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+
+    let mut bad = meta(NR, NZ);
+    bad.r_faces.pop();
+    let e = Writer::create(&path, false, &bad).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: r_faces has 4 entries, expected nr + 1 = 5",
+            path.display()
+        )
+    );
+    let mut bad = meta(NR, NZ);
+    bad.z_faces.push(9.0);
+    let e = Writer::create(&path, false, &bad).err().unwrap();
+    assert!(
+        e.to_string()
+            .contains("z_faces has 5 entries, expected nz + 1 = 4"),
+        "{e}"
+    );
+    assert!(!path.exists());
+
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    let mut f = fields(NR, NZ, 0.0);
+    f.temperature = Array2::zeros((NR, NZ));
+    let e = w.write_snapshot(1.0, &f).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("snapshot field T has shape (4, 3), expected (3, 4)"),
+        "{e}"
+    );
+    let mut f = fields(NR, NZ, 0.0);
+    f.u_r_faces = Array2::zeros((NZ, NR));
+    let e = w.write_steady(&f, &steady_info()).unwrap_err();
+    assert!(e.to_string().contains("steady field u_r_faces"), "{e}");
+    // Nothing was written by the failed calls.
+    let f = fields(NR, NZ, 0.0);
+    w.write_snapshot(1.0, &f).unwrap();
+    w.finish().unwrap();
+    let file = File::open(&path).unwrap();
+    assert_eq!(file.dataset("snapshots/eta").unwrap().shape(), [1, NZ, NR]);
+    assert!(!file.link_exists("steady"));
+}
+
+#[test]
+fn transposed_input_is_written_in_z_r_order() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    let mut f = fields(NR, NZ, 0.0);
+    // Same logical (nz, nr) array, but stored column-major.
+    let eta = f.eta.clone();
+    f.eta = eta.t().as_standard_layout().into_owned().reversed_axes();
+    assert!(!f.eta.is_standard_layout());
+    w.write_snapshot(1.0, &f).unwrap();
+    drop(w);
+    assert_eq!(read_last_state(&path).unwrap().fields.eta, eta);
+}
+
+#[test]
+fn reopened_file_appends_after_its_rows() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    write_run(&path);
+    let mut w = Writer::open_append(&path).unwrap();
+    assert_eq!(w.read_series("time").unwrap(), [0.0, 0.5, 1.0]);
+    assert_eq!(w.first_snapshot_time(), Some(0.25));
+    w.append_series(&row(3)).unwrap();
+    w.write_snapshot(2.0, &fields(NR, NZ, 0.0)).unwrap();
+    assert_eq!(w.read_series("omega").unwrap(), [0.0, 0.01, 0.02, 0.03]);
+    assert!(w.read_series("nonsense").is_err());
+    drop(w);
+    let text = info(&path).unwrap();
+    assert!(text.contains("complete:    no"), "{text}");
+    assert!(text.contains("snapshots:   3, t = 0.25 .. 2"), "{text}");
+    let xdmf = std::fs::read_to_string(dir.path().join("run.xdmf")).unwrap();
+    assert!(xdmf.contains("snapshot 2") && xdmf.contains("\"steady\""));
+}
