@@ -2,7 +2,9 @@
 //! bed"): the quantities a particle simulation of the bed can be held to, from the steady
 //! states of run files.
 //!
-//!     vibrobed band REF.h5 RUN.h5 [RUN.h5 ...] [--z 1.5,10]
+//! ```text
+//! vibrobed band REF.h5 RUN.h5 [RUN.h5 ...] [--z 1.5,10]
+//! ```
 //!
 //! For every file: max |u_z| / sqrt(T) over the cells whose centres lie in the band (cell-
 //! centred u_z, all radii), the roll's eye (r*, z*) and Omega* (the `roll` diagnostic: the
