@@ -360,6 +360,20 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
         Some(t) => format!("  formation Omega* reached 90% of its steady value at t* = {t:.4e}\n"),
         None => String::new(),
     };
+    let finish = match o.newton_finish.filter(|_| o.converged()) {
+        Some(f) => format!(
+            "  finish    Newton's method from the state at t = {:.4e} (residual {:.2e}): {} iterations{}\n",
+            f.from_time,
+            f.from_residual,
+            f.iterations,
+            if f.tries > 1 {
+                format!(", try {}", f.tries)
+            } else {
+                String::new()
+            }
+        ),
+        None => String::new(),
+    };
     let drift = match report.roll_drift {
         Some((from, drift)) => format!(
             "  drift     Omega* stayed within {drift:.1e} (relative) of its last value from t = {from:.4e} (the last half of the run)\n"
@@ -400,7 +414,7 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     // a closed stdout (e.g. piped into head) is not an error of the run
     let _ = write!(
         std::io::stdout(),
-        "{text}{formation}{drift}{estimate}{note}{profile}"
+        "{text}{formation}{finish}{drift}{estimate}{note}{profile}"
     );
     if o.converged() {
         ExitCode::SUCCESS

@@ -12,7 +12,7 @@ use vibrobed::discretization::grid::Grid;
 use vibrobed::model::Physics;
 use vibrobed::model::closure::Closure;
 use vibrobed::run::initial;
-use vibrobed::solver::march::{Settings, Silent, integrate};
+use vibrobed::solver::march::{Finish, Settings, Silent, integrate};
 use vibrobed::solver::schedule::SnapshotSchedule;
 
 const PARTICLES: f64 = 700.0;
@@ -46,6 +46,7 @@ fn settings(steady_tol: f64) -> Settings {
         snapshots: SnapshotSchedule::uniform(1e12),
         rtol: 1e-6,
         max_steps: 100_000,
+        finish: Finish::Newton,
     }
 }
 

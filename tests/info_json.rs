@@ -129,6 +129,9 @@ fn run_out_of_steps_with_its_drift() {
         "run.max_steps=100",
         "--set",
         "run.initial=rest",
+        // marched only: a Newton finish would reach steady state within the budget
+        "--set",
+        "run.finish=march",
     ];
     run(&file, &budget);
     let v = info_json(&file);

@@ -29,7 +29,7 @@ use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
 use vibrobed::scalar::Real;
-use vibrobed::solver::march::{Settings, Silent, integrate};
+use vibrobed::solver::march::{Finish, Settings, Silent, integrate};
 use vibrobed::solver::schedule::SnapshotSchedule;
 
 // ---------------------------------------------------------------------------------------
@@ -622,6 +622,9 @@ fn steady_errors(physics: &Physics, nr: usize, nz: usize) -> ([f64; 4], String) 
         snapshots: SnapshotSchedule::uniform(1e12),
         rtol: 1e-7,
         max_steps: 100_000,
+        // the manufactured sources need not conserve the particle number, which the Newton
+        // finish holds fixed: the march alone is what is tested here
+        finish: Finish::March,
     };
     let out = integrate(&model, y0, 0.0, &settings, &mut Silent);
     assert!(

@@ -52,10 +52,14 @@ fn profile_traces_every_step_and_its_counts_agree_with_the_summary() {
     let steps_line = stdout.lines().find(|l| l.contains("  steps ")).unwrap();
     let steps = number_before(steps_line, "(");
     assert_eq!(trace.len(), steps, "one trace line per step:\n{stderr}");
-    // the last trace line's LU count, the summary's and the profile line's are one count
-    let last_lus: usize = trace
-        .last()
-        .unwrap()
+    // the last trace line's LU count (a step's, or a Newton finish's after the last step),
+    // the summary's and the profile line's are one count
+    let last = stderr
+        .lines()
+        .rfind(|l| l.starts_with("profile: "))
+        .unwrap();
+    let last_lus: usize = last
+        .replace(',', " ")
         .split_whitespace()
         .skip_while(|w| *w != "LUs")
         .nth(1)
@@ -72,11 +76,15 @@ fn profile_traces_every_step_and_its_counts_agree_with_the_summary() {
         .parse()
         .unwrap();
     assert_eq!(lus_summary, lus_profile, "{steps_line}\n{profile}");
-    assert_eq!(
-        last_lus,
-        lus_summary,
-        "{}\n{steps_line}",
-        trace.last().unwrap()
+    assert_eq!(last_lus, lus_summary, "{last}\n{steps_line}");
+    // the case ends by a Newton finish (the default), traced and summarized
+    assert!(
+        last.starts_with("profile: Newton finish try ") && last.ends_with("converged"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("  finish    Newton's method from"),
+        "{stdout}"
     );
     assert!(lus_summary > 0 && lus_summary <= steps + 1, "{steps_line}");
 }

@@ -62,8 +62,14 @@ fn snapshots_resolve_the_roll_forming() {
     }
     let (first, last) = (forming[0], forming[forming.len() - 1]);
     assert!(speed[last] > 10.0 * speed[first], "{speed:?}");
-    // then the uniform cadence: no gap longer than it while the steps are shorter (later,
-    // one snapshot per step)
+    // the default run ends by a Newton finish soon after the formation; marched to the end,
+    // the start-up is the same, then comes the uniform cadence: no gap longer than it while
+    // the steps are shorter (later, one snapshot per step)
+    let marched = dir.path().join("marched.h5");
+    fig9(&marched, &["--set", "run.finish=march"]);
+    let time = read(&marched, "snapshots/time");
+    let formation_marched = attr(&marched, "steady", "formation_time");
+    assert!((formation_marched / formation - 1.0).abs() < 1e-6);
     let early: Vec<f64> = time.iter().copied().filter(|&t| t < 100.0).collect();
     assert!(
         early.windows(2).all(|w| w[1] - w[0] <= 10.0 + 1e-9),
@@ -73,9 +79,17 @@ fn snapshots_resolve_the_roll_forming() {
 
     // off: every run.snapshot_every from the start, none inside the start-up
     let off = dir.path().join("off.h5");
-    fig9(&off, &["--set", "run.snapshots_per_decade=0"]);
+    fig9(
+        &off,
+        &[
+            "--set",
+            "run.snapshots_per_decade=0",
+            "--set",
+            "run.finish=march",
+        ],
+    );
     let t_off = read(&off, "snapshots/time");
     assert_eq!(t_off[..3], [0.0, 10.0, 20.0]);
-    assert_eq!(attr(&off, "steady", "formation_time"), formation);
-    assert_eq!(read(&off, "steady/eta"), read(&file, "steady/eta"));
+    assert_eq!(attr(&off, "steady", "formation_time"), formation_marched);
+    assert_eq!(read(&off, "steady/eta"), read(&marched, "steady/eta"));
 }

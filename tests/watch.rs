@@ -41,6 +41,8 @@ fn info_and_h5py_read_the_series_while_the_run_writes_it() {
         .arg(&file)
         .args(["--set", "grid.nr=24", "--set", "grid.nz=48"])
         .args(["--set", "run.error_estimate=false"])
+        // marched to the end: a Newton finish would stop it before h5py sees much
+        .args(["--set", "run.finish=march"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()

@@ -204,6 +204,33 @@ pub struct RunSection {
     /// Richardson estimate of the error and the extrapolated values. Needs even nr and nz.
     #[serde(default)]
     pub error_estimate: bool,
+    /// How the run reaches steady state once the roll's start-up is recorded: `newton`
+    /// (default) or `march` (see [`Finish`]).
+    #[serde(default)]
+    pub finish: Finish,
+}
+
+/// How a run ends its approach to steady state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Finish {
+    /// Once the residual has fallen a decade below its peak, try Newton's method from the
+    /// march's state; when it converges, march on only until the series holds the roll's
+    /// formation, then stop at Newton's steady state. A Newton attempt that fails leaves the
+    /// march to go on (and try again a decade lower).
+    #[default]
+    Newton,
+    /// March in time all the way to the steady tolerance.
+    March,
+}
+
+impl Finish {
+    pub fn name(self) -> &'static str {
+        match self {
+            Finish::Newton => "newton",
+            Finish::March => "march",
+        }
+    }
 }
 
 fn default_max_steps() -> i64 {
@@ -245,6 +272,7 @@ impl Default for RunSection {
             reduce: true,
             max_steps: default_max_steps(),
             error_estimate: false,
+            finish: Finish::default(),
         }
     }
 }

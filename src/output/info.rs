@@ -61,6 +61,8 @@ pub struct Snapshots {
 /// `/steady`, as far as the file has it.
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "state", rename_all = "lowercase")]
+// one per file read: the size of the complete variant does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum Steady {
     /// No `/steady`: the run is going, or was killed.
     None,
@@ -90,6 +92,16 @@ pub struct Ended {
     pub drift: Option<Drift>,
     /// The grid error estimate, when the run made one.
     pub estimate: Option<Estimate>,
+    /// Set when Newton's method found the steady state (a Newton finish of the march).
+    pub newton_finish: Option<NewtonFinish>,
+}
+
+/// Where Newton's method started from, and how many iterations it took.
+#[derive(Clone, Debug, Serialize)]
+pub struct NewtonFinish {
+    pub from_time: f64,
+    pub from_residual: f64,
+    pub iterations: usize,
 }
 
 /// The largest relative change of Omega* from its last value, from time `from` on.
@@ -276,6 +288,11 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
             eye_z_error: e.eye_z_error,
             omega_error: e.omega_error,
         }),
+        newton_finish: s.newton_finish.map(|f| NewtonFinish {
+            from_time: f.from_time,
+            from_residual: f.from_residual,
+            iterations: f.iterations,
+        }),
     }
 }
 
@@ -302,6 +319,15 @@ fn ended_text(w: &mut String, s: &Ended) {
     );
     if let Some(t) = s.formation_time {
         let _ = writeln!(w, "  formation:    t* = {}", num(t));
+    }
+    if let Some(f) = &s.newton_finish {
+        let _ = writeln!(
+            w,
+            "  finish:       Newton's method from t = {} (residual {}), {} iterations",
+            num(f.from_time),
+            num(f.from_residual),
+            f.iterations
+        );
     }
     if let Some(d) = &s.drift {
         let _ = writeln!(
@@ -353,6 +379,7 @@ steady:
   wall_seconds: 3.25
   roll:         eye (10.5, 3.5), Omega* 0.02
   formation:    t* = 10000
+  finish:       Newton's method from t = 12 (residual 0.006), 5 iterations
   estimate:     Omega* +- 0.001 (extrapolated 0.021)
 ",
             path.display()

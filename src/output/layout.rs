@@ -4,6 +4,7 @@
 use std::fmt::Display;
 
 use crate::diagnostics::estimate::Estimate;
+pub use crate::solver::march::NewtonFinish;
 
 /// Version of the file layout described in the module documentation of [`crate::output`].
 pub const FORMAT_VERSION: &str = "3";
@@ -99,6 +100,14 @@ pub mod steady_attr {
     /// With `run.error_estimate`: the coarse grid, e.g. `"5x18"`, then
     /// [`super::ESTIMATE_ATTRS`].
     pub const ESTIMATE_COARSE_GRID: &str = "estimate_coarse_grid";
+    /// How the run ended: `"newton"` or `"march"` (absent in files written before the Newton
+    /// finish, which all marched).
+    pub const FINISH: &str = "finish";
+    /// With `finish = "newton"`: the time and residual of the state Newton's method started
+    /// from, and its iterations.
+    pub const FINISH_FROM_TIME: &str = "finish_from_time";
+    pub const FINISH_FROM_RESIDUAL: &str = "finish_from_residual";
+    pub const FINISH_ITERATIONS: &str = "finish_iterations";
 }
 
 /// The attributes every complete `/steady` has, in the order they are written.
@@ -291,6 +300,10 @@ pub struct SteadyInfo {
     pub reason: String,
     /// The grid-error estimate (`run.error_estimate`), when one was made.
     pub estimate: Option<Estimate>,
+    /// How a converged run ended: `Some` when Newton's method found the steady state (a
+    /// Newton finish of the march, or `--method newton`), `None` when the march reached
+    /// the steady tolerance itself (or the run did not converge).
+    pub newton_finish: Option<NewtonFinish>,
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 //! ([`read_last_state`]), `vibrobed plot`, `vibrobed info` and the sweep's summary all read
 //! through it, and every error names the file and what is wrong.
 
+use crate::solver::march::NewtonFinish;
 use std::path::{Path, PathBuf};
 
 use hdf5::types::VarLenUnicode;
@@ -146,6 +147,26 @@ fn read_estimate(steady: &Group, path: &Path) -> Result<Option<Estimate>, Output
     }))
 }
 
+/// The Newton finish of `/steady` (`finish = "newton"` and its attributes), if any.
+fn read_newton_finish(steady: &Group, path: &Path) -> Result<Option<NewtonFinish>, OutputError> {
+    use steady_attr as a;
+    let newton = has_attr(steady, a::FINISH) && read_str_attr(steady, path, a::FINISH)? == "newton";
+    let all = [
+        a::FINISH_FROM_TIME,
+        a::FINISH_FROM_RESIDUAL,
+        a::FINISH_ITERATIONS,
+    ];
+    if !newton || !all.into_iter().all(|n| has_attr(steady, n)) {
+        return Ok(None);
+    }
+    Ok(Some(NewtonFinish {
+        from_time: read_num_attr(steady, path, a::FINISH_FROM_TIME)?,
+        from_residual: read_num_attr(steady, path, a::FINISH_FROM_RESIDUAL)?,
+        iterations: read_num_attr::<u64>(steady, path, a::FINISH_ITERATIONS)? as usize,
+        tries: 1,
+    }))
+}
+
 impl OutputFile {
     /// Opens a run file read-only and checks its `/grid`.
     pub fn open(path: &Path) -> Result<OutputFile, OutputError> {
@@ -281,6 +302,7 @@ impl OutputFile {
             max_speed_ratio: f64_attr(a::MAX_SPEED_RATIO)?,
             formation_time: f64_attr(a::FORMATION_TIME)?,
             estimate: read_estimate(g, path)?,
+            newton_finish: read_newton_finish(g, path)?,
         }))
     }
 

@@ -79,6 +79,12 @@ pub fn steady_info() -> SteadyInfo {
             [10.0, 3.0, 0.02],
             [9.4, 3.3, 0.017],
         )),
+        newton_finish: Some(crate::solver::march::NewtonFinish {
+            from_time: 12.0,
+            from_residual: 6e-3,
+            iterations: 5,
+            tries: 1,
+        }),
     }
 }
 

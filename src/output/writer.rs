@@ -637,6 +637,15 @@ impl Writer {
                 write_scalar_attr(&group, path, name, &v)?;
             }
         }
+        match &info.newton_finish {
+            Some(f) => {
+                write_string_attr(&group, path, a::FINISH, "newton")?;
+                write_scalar_attr(&group, path, a::FINISH_FROM_TIME, &f.from_time)?;
+                write_scalar_attr(&group, path, a::FINISH_FROM_RESIDUAL, &f.from_residual)?;
+                write_scalar_attr(&group, path, a::FINISH_ITERATIONS, &(f.iterations as u64))?;
+            }
+            None => write_string_attr(&group, path, a::FINISH, "march")?,
+        }
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, a::REASON, &reason)?;
         self.flush()?;

@@ -118,6 +118,7 @@ pub fn settings(case: &Case) -> Settings {
         ),
         rtol: case.run.rtol,
         max_steps: case.run.max_steps as usize,
+        finish: case.run.finish,
     }
 }
 
@@ -294,6 +295,14 @@ fn newton(
     let mut opts = crate::solver::newton::NewtonOptions::new(case.bed.particles);
     opts.tol = case.run.steady_tol;
     let n = crate::solver::newton::solve_steady(&model, &y0, &opts);
+    let mut f0 = vec![0.0; y0.len()];
+    model.rhs(&y0, &mut f0);
+    let newton_finish = n.converged().then(|| crate::solver::march::NewtonFinish {
+        from_time: t0,
+        from_residual: model.scaled_residual(&y0, &f0),
+        iterations: n.iterations,
+        tries: 1,
+    });
     let failure = n.failure.clone().map(crate::solver::march::Failure::Newton);
     let y = if failure.is_none() {
         n.y.clone()
@@ -312,6 +321,7 @@ fn newton(
             ..Default::default()
         },
         failure,
+        newton_finish,
     };
     if outcome.converged() {
         writer
@@ -418,6 +428,7 @@ fn march(
             resumed,
             reduced,
             trace: opts.profile,
+            omega: Vec::new(),
         };
         match column {
             Some(c) => {
@@ -533,6 +544,7 @@ fn finish(
                 formation_time: formation.unwrap_or(-1.0),
                 reason,
                 estimate: estimate.clone().ok(),
+                newton_finish: outcome.newton_finish.filter(|_| outcome.converged()),
             },
         )
         .map_err(|e| runtime(e.into()))?;

@@ -2,11 +2,11 @@
 //! `--profile` trace), and the Ctrl-C flag.
 
 use super::series_row;
-use crate::diagnostics::field_set;
+use crate::diagnostics::{AT_REST, field_set, formation_time, roll};
 use crate::discretization::balances::Model;
 use crate::output::Writer;
 use crate::run::initial;
-use crate::solver::march::{Observer, StepInfo};
+use crate::solver::march::{NewtonTry, Observer, StepInfo};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -28,6 +28,8 @@ pub(super) struct RunObserver<'a> {
     pub(super) reduced: bool,
     /// Trace every step on stderr (`--profile`).
     pub(super) trace: bool,
+    /// (time, Omega*) of every step so far: whether the roll's formation is recorded.
+    pub(super) omega: Vec<(f64, f64)>,
 }
 
 impl RunObserver<'_> {
@@ -45,8 +47,9 @@ const BAR_LENGTH: u64 = 1000;
 impl Observer for RunObserver<'_> {
     fn step(&mut self, info: &StepInfo, y: &[f64]) -> Result<()> {
         let y = &*self.full(y);
-        self.writer
-            .append_series(&series_row(self.model, info.time, info.residual, y))?;
+        let row = series_row(self.model, info.time, info.residual, y);
+        self.omega.push((row.time, row.omega));
+        self.writer.append_series(&row)?;
         // progress: log10 of the residual, from the first one toward the tolerance
         let lr = info.residual.max(1e-300).log10();
         let start = *self.log_start.get_or_insert(lr.max(self.log_tol + 1.0));
@@ -72,6 +75,35 @@ impl Observer for RunObserver<'_> {
     }
     fn snapshot_initial_state(&self) -> bool {
         !self.resumed
+    }
+    fn newton_try(&mut self, t: &NewtonTry) {
+        if self.trace {
+            let outcome = match &t.failure {
+                None => "converged".to_string(),
+                Some(why) => format!("failed: {why}"),
+            };
+            self.bar.suspend(|| {
+                eprintln!(
+                    "profile: Newton finish try {} from t {:.4e}: {} iterations, LUs {}, {outcome}",
+                    t.number, t.time, t.iterations, t.factorizations
+                )
+            });
+        }
+    }
+    /// Complete once the series holds the roll's formation (Omega* at 90% of its value at
+    /// `steady`), or when there is no roll, or it was there from the start.
+    fn record_complete(&mut self, steady: &[f64]) -> bool {
+        let r = roll(self.model, &self.full(steady));
+        if r.max_speed_ratio < AT_REST {
+            return true;
+        }
+        let formed_before = self
+            .omega
+            .iter()
+            .find(|(_, w)| w.is_finite())
+            .is_some_and(|(_, w)| w / r.omega >= 0.5);
+        let (time, omega): (Vec<f64>, Vec<f64>) = self.omega.iter().copied().unzip();
+        formed_before || formation_time(&time, &omega, r.omega).is_some()
     }
     fn interrupted(&self) -> bool {
         INTERRUPT.load(Ordering::Relaxed)

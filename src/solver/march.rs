@@ -6,7 +6,9 @@
 //! its [`Outcome`].
 
 use crate::discretization::balances::Model;
+pub use crate::model::case::Finish;
 use crate::solver::linear_solver::SupernodalLu;
+use crate::solver::newton::{NewtonOptions, solve_steady};
 use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
 use crate::solver::steady::{MAX_PACKING, check_state, fastest};
@@ -29,6 +31,43 @@ pub struct Settings {
     pub rtol: f64,
     /// Most steps before the run stops as failed.
     pub max_steps: usize,
+    /// How the approach to steady state ends.
+    pub finish: Finish,
+}
+
+/// A Newton finish is tried once the march's residual is this fraction of its peak (and
+/// again each time it falls by this factor more, after a failed try).
+pub const HANDOVER_DROP: f64 = 0.1;
+
+/// Most iterations of a Newton finish: from a state past the start-up it converges in a
+/// few, and a try that needs more is better left to the march.
+pub const FINISH_ITERATIONS: usize = 12;
+
+/// One try of a Newton finish, as the observer sees it.
+#[derive(Clone, Debug)]
+pub struct NewtonTry {
+    /// Which try (1, 2, ...).
+    pub number: usize,
+    /// The march's time it started from.
+    pub time: f64,
+    pub iterations: usize,
+    /// LU factorizations of the run so far, this try's included.
+    pub factorizations: usize,
+    /// `None` when it converged (and was kept), else why not.
+    pub failure: Option<String>,
+}
+
+/// How a run that converged by a Newton finish got there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonFinish {
+    /// The march's time when Newton's method was started.
+    pub from_time: f64,
+    /// The march's residual there.
+    pub from_residual: f64,
+    /// Newton iterations of the successful try.
+    pub iterations: usize,
+    /// Tries, the successful one included.
+    pub tries: usize,
 }
 
 /// What the observer sees after every accepted step.
@@ -62,6 +101,13 @@ pub trait Observer {
     /// Checked after every step: stop the run (e.g. on Ctrl-C).
     fn interrupted(&self) -> bool {
         false
+    }
+    /// After each try of a Newton finish.
+    fn newton_try(&mut self, _try: &NewtonTry) {}
+    /// Whether what has been observed so far is the record the run must keep before it
+    /// may stop at `steady` (found by a Newton finish): e.g. the roll's formation.
+    fn record_complete(&mut self, _steady: &[f64]) -> bool {
+        true
     }
 }
 
@@ -118,6 +164,9 @@ pub struct Outcome {
     pub profile: Profile,
     /// `None` when steady state was reached.
     pub failure: Option<Failure>,
+    /// Set when a Newton finish reached the steady state (`y`; `time` is then the march's
+    /// last time).
+    pub newton_finish: Option<NewtonFinish>,
 }
 
 impl Outcome {
@@ -169,6 +218,7 @@ pub fn integrate(
         wall_seconds: start.elapsed().as_secs_f64(),
         profile: recorder.get(),
         failure: Some(f),
+        newton_finish: None,
     };
     if let Some(f) = check_state(model, &y0, t0) {
         return fail(y0, t0, f64::NAN, f);
@@ -205,6 +255,12 @@ pub fn integrate(
     let schedule = settings.snapshots.starting_at(t0);
     let mut next_snapshot = schedule.next_after(t0);
     let mut steps = 0;
+    // the Newton finish: when to try next, how often it was tried, and its steady state
+    // while the march goes on to complete the record
+    let mut peak = residual;
+    let mut tries = 0;
+    let mut found: Option<(Vec<f64>, f64, NewtonFinish)> = None;
+    let particles = model.particles(&y0);
     let initial = if observer.snapshot_initial_state() {
         observer.snapshot(t0, &y0)
     } else {
@@ -214,6 +270,7 @@ pub fn integrate(
         return fail(y0, t0, residual, Failure::Observer(e.to_string()));
     }
     // every exit of the time loop: the state to report, its time and residual, and why
+    let mut newton_finish = None;
     let (y_end, t_end, residual, failure) = loop {
         if residual < settings.steady_tol {
             let state = solver.state();
@@ -298,6 +355,59 @@ pub fn integrate(
         if let Err(e) = observed {
             break (y, time, residual, Some(Failure::Observer(e.to_string())));
         }
+        if settings.finish == Finish::Newton && found.is_none() {
+            peak = peak.max(residual);
+            if residual <= HANDOVER_DROP * peak && residual >= settings.steady_tol {
+                tries += 1;
+                let opts = NewtonOptions {
+                    tol: settings.steady_tol,
+                    max_iterations: FINISH_ITERATIONS,
+                    particles,
+                };
+                let finish_start = Instant::now();
+                let n = solve_steady(model, &y, &opts);
+                recorder.timed(finish_start, |p, s| {
+                    p.jacobians += n.jacobians;
+                    p.factorizations += n.factorizations;
+                    p.newton_finish_seconds += s;
+                });
+                // Newton's measure, like the march's, weighs cells by their mass: in the
+                // vacuum under the lid it may settle on densities the march would not
+                // reach; a steady state less physical there than the march's is refused
+                let cells = model.grid.cells();
+                let lowest = |v: &[f64]| v[..cells].iter().copied().fold(f64::INFINITY, f64::min);
+                let refused = n.converged() && lowest(&n.y) < lowest(&y).min(0.0);
+                observer.newton_try(&NewtonTry {
+                    number: tries,
+                    time,
+                    iterations: n.iterations,
+                    factorizations: recorder.get().factorizations,
+                    failure: if refused {
+                        Some("a density below the march's in the vacuum".into())
+                    } else {
+                        n.failure.clone()
+                    },
+                });
+                if n.converged() && !refused {
+                    let how = NewtonFinish {
+                        from_time: time,
+                        from_residual: residual,
+                        iterations: n.iterations,
+                        tries,
+                    };
+                    found = Some((n.y, n.residual, how));
+                } else {
+                    // a decade lower next time
+                    peak = residual;
+                }
+            }
+        }
+        if let Some((steady, steady_residual, how)) = &found
+            && observer.record_complete(steady)
+        {
+            newton_finish = Some(*how);
+            break (steady.clone(), time, *steady_residual, None);
+        }
     };
     Outcome {
         y: y_end,
@@ -307,5 +417,6 @@ pub fn integrate(
         wall_seconds: start.elapsed().as_secs_f64(),
         profile: recorder.get(),
         failure,
+        newton_finish,
     }
 }

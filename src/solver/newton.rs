@@ -14,16 +14,29 @@
 //! the density unknowns, with entries V_i / V_0. The dropped row is implied by the others:
 //! f_{n,0} = -sum_{i != 0} V_i f_{n,i} / V_0, so F = 0 is f = 0 at N particles.
 //!
+//! The dense row is not factorized: it would couple every density unknown in the LU and
+//! ruin its fill. The Jacobian of F is a bordered matrix, J_F = A + e_0 d^T, where A is the
+//! Jacobian of f with row 0 replaced by the unit row e_0^T (the stencil's pattern, as sparse
+//! as the time march's iteration matrix) and d = c - e_0 the rest of the constraint row c.
+//! Each factorization of A also solves A u = e_0 once; then J_F x = b is, by the
+//! Sherman-Morrison formula,
+//!
+//! ```text
+//! x = A^-1 b - u (d . A^-1 b) / (1 + d . u)
+//! ```
+//!
+//! A is regular when the steady state's change with the particle number moves n_0, as it
+//! does at the densest cell of the bed.
+//!
 //! Each iteration assembles the sparse Jacobian of f at the iterate, one dual-number JVP per
 //! colour of a greedy column colouring of the stencil pattern (diffsol's, as the time march
-//! uses), overwrites the constraint row, factorizes it with faer's supernodal sparse LU
-//! (symbolic analysis once) and takes the Newton step with a backtracking line search on
-//! the scaled residual: halve the step until the residual decreases, at most
-//! [`MAX_HALVINGS`] times, rejecting steps that leave the physical states
-//! ([`check_state`]).
+//! uses), factorizes A with faer's supernodal sparse LU (symbolic analysis once) and takes
+//! the Newton step with a backtracking line search on the scaled residual: halve the step
+//! until the residual decreases, at most [`MAX_HALVINGS`] times, rejecting steps that leave
+//! the physical states ([`check_state`]).
 
 use crate::discretization::balances::Model;
-use crate::discretization::jacobian::{jvp, sparsity_pattern};
+use crate::discretization::jacobian::jvp;
 use crate::solver::steady::check_state;
 use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
@@ -37,6 +50,11 @@ use std::time::Instant;
 
 /// Most halvings of a Newton step before the line search gives up.
 pub const MAX_HALVINGS: usize = 10;
+
+/// A factorization is used again for the next step (a chord step) while the last full step
+/// cut the merit by at least this factor; a chord step that does worse is redone with a
+/// fresh Jacobian.
+pub const REUSE_CONTRACTION: f64 = 0.25;
 
 /// Relative error of the particle number below which the mass constraint counts as held.
 pub const MASS_TOL: f64 = 1e-12;
@@ -98,13 +116,18 @@ struct SteadySystem<'a> {
     particles: f64,
     /// The continuity row replaced by the mass constraint.
     row: usize,
-    /// Columns of each colour: no two share a row of the Jacobian (the constraint row
-    /// excepted, which is not computed by JVPs).
+    /// Columns of each colour: no two share a row of the Jacobian.
     colours: Vec<Vec<usize>>,
-    /// Pattern of J_F in compressed columns: that of J_f without its row `row`, plus the
-    /// dense constraint row over the density columns.
+    /// Pattern of A in compressed columns: that of J_f (row `row` holds only its diagonal
+    /// entry, the others are stored zeros).
     symbolic: SymbolicSparseColMat<usize>,
     values: Vec<f64>,
+    /// The border: d = c - e_row over the unknowns (the constraint row without its diagonal).
+    border: Vec<f64>,
+    /// u = A^-1 e_row of the current factorization.
+    u: Vec<f64>,
+    /// 1 + d . u of the current factorization.
+    pivot: f64,
     lu: SymbolicLu<usize>,
     numeric: NumericLu<usize, f64>,
     factor_scratch: MemBuffer,
@@ -117,12 +140,8 @@ impl<'a> SteadySystem<'a> {
         let n = g.unknowns();
         let cells = g.cells();
         let row = g.n_index(0, 0);
-        let mut pattern: Vec<(usize, usize)> = sparsity_pattern(model)
-            .into_iter()
-            .filter(|&(r, _)| r != row)
-            .collect();
-        // colour the JVP-computed part only: the dense row would give every density column
-        // a colour of its own
+        let mut pattern: Vec<(usize, usize)> = model.sparsity().to_vec();
+        pattern.push((row, row));
         let colour_of = color_graph_greedy(&nonzeros2graph(&pattern, n));
         let ncolours = colour_of.iter().copied().max().unwrap_or(0);
         let mut colours = vec![Vec::new(); ncolours];
@@ -130,7 +149,12 @@ impl<'a> SteadySystem<'a> {
             // diffsol's colours start at 1
             colours[c - 1].push(col);
         }
-        pattern.extend((0..cells).map(|c| (row, c)));
+        let g = &model.grid;
+        let mut border = vec![0.0; n];
+        for (c, b) in border.iter_mut().enumerate().take(cells) {
+            *b = g.volume(c % g.nr) / g.volume(0);
+        }
+        border[row] = 0.0;
         pattern.sort_unstable_by_key(|&(r, c)| (c, r));
         pattern.dedup();
         let mut col_ptr = vec![0usize; n + 1];
@@ -159,6 +183,9 @@ impl<'a> SteadySystem<'a> {
             colours,
             symbolic,
             values,
+            border,
+            u: vec![0.0; n],
+            pivot: 1.0,
             lu,
             numeric: NumericLu::new(),
             factor_scratch,
@@ -176,9 +203,8 @@ impl<'a> SteadySystem<'a> {
         (self.model.particles(y) - self.particles) / (2.0 * PI * self.model.grid.volume(0))
     }
 
-    /// Assemble J_F at `y` into `values`.
+    /// Assemble A at `y` into `values`: J_f with the unit row in row `row`.
     fn assemble(&mut self, y: &[f64]) {
-        let g = &self.model.grid;
         let n = y.len();
         let col_ptr = self.symbolic.col_ptr();
         let row_idx = self.symbolic.row_idx();
@@ -194,27 +220,22 @@ impl<'a> SteadySystem<'a> {
                 let entries = col_ptr[c]..col_ptr[c + 1];
                 let rows = &row_idx[entries.clone()];
                 for (&r, v) in rows.iter().zip(&mut self.values[entries]) {
-                    if r != self.row {
-                        *v = out[r];
-                    }
+                    *v = if r != self.row {
+                        out[r]
+                    } else if c == self.row {
+                        1.0
+                    } else {
+                        0.0
+                    };
                 }
             }
         }
-        // the constraint row: d F_0 / d n_(j,i) = V_i / V_0 (cell (j, i) is unknown j nr + i)
-        let v0 = g.volume(0);
-        for c in 0..g.cells() {
-            let p =
-                col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].partition_point(|&r| r < self.row);
-            debug_assert_eq!(row_idx[p], self.row);
-            self.values[p] = g.volume(c % g.nr) / v0;
-        }
     }
 
-    /// Factorize the assembled matrix and overwrite `b` with J_F^{-1} b.
-    fn factorize_and_solve(&mut self, b: &mut [f64]) -> Result<(), String> {
+    /// Factorize the assembled A, and solve A u = e_row for the border.
+    fn factorize(&mut self) -> Result<(), String> {
         let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
-        let lu = self
-            .lu
+        self.lu
             .factorize_numeric_lu(
                 &mut self.numeric,
                 a,
@@ -223,6 +244,24 @@ impl<'a> SteadySystem<'a> {
                 Default::default(),
             )
             .map_err(|e| format!("the Jacobian is singular (sparse LU: {e:?})"))?;
+        let mut u = std::mem::take(&mut self.u);
+        u.fill(0.0);
+        u[self.row] = 1.0;
+        self.solve_a(&mut u);
+        self.pivot = 1.0 + dot(&self.border, &u);
+        self.u = u;
+        if !(self.pivot.is_finite() && self.pivot.abs() > 1e-12) {
+            return Err(format!(
+                "the Jacobian with the mass constraint is singular (border pivot {:.3e})",
+                self.pivot
+            ));
+        }
+        Ok(())
+    }
+
+    /// Overwrite `b` with A^-1 b.
+    fn solve_a(&mut self, b: &mut [f64]) {
+        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.lu, &self.numeric);
         let n = b.len();
         lu.solve_in_place_with_conj(
             Conj::No,
@@ -230,6 +269,15 @@ impl<'a> SteadySystem<'a> {
             Par::Seq,
             MemStack::new(&mut self.solve_scratch),
         );
+    }
+
+    /// Overwrite `b` with J_F^-1 b (the bordered solve) with the current factorization.
+    fn solve(&mut self, b: &mut [f64]) -> Result<(), String> {
+        self.solve_a(b);
+        let s = dot(&self.border, b) / self.pivot;
+        for (x, u) in b.iter_mut().zip(&self.u) {
+            *x -= s * u;
+        }
         if let Some(k) = b.iter().position(|v| !v.is_finite()) {
             return Err(format!(
                 "the Jacobian is numerically singular: the Newton step is not finite (unknown {k})"
@@ -237,6 +285,10 @@ impl<'a> SteadySystem<'a> {
         }
         Ok(())
     }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// A state's residual and merit.
@@ -299,6 +351,8 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
     let mut y = y0.to_vec();
     let mut eval = Eval::new(&sys, &y);
     let mut step = vec![0.0; n];
+    // whether the next step uses the current factorization again (a chord step)
+    let mut reuse = false;
     loop {
         out.residual = eval.residual;
         if !eval.residual.is_finite() {
@@ -319,15 +373,23 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
             out.y = y;
             return finish(out, Some(msg));
         }
-        sys.assemble(&y);
-        out.jacobians += 1;
+        let chord = reuse;
+        if !chord {
+            sys.assemble(&y);
+            out.jacobians += 1;
+            out.factorizations += 1;
+            if let Err(e) = sys.factorize() {
+                out.y = y;
+                let msg = format!("Newton iteration {}: {e}", out.iterations + 1);
+                return finish(out, Some(msg));
+            }
+        }
         // -F(y): f with the constraint in the replaced row
         for (s, f) in step.iter_mut().zip(&eval.f) {
             *s = -f;
         }
         step[sys.row] = -sys.constraint(&y);
-        out.factorizations += 1;
-        if let Err(e) = sys.factorize_and_solve(&mut step) {
+        if let Err(e) = sys.solve(&mut step) {
             out.y = y;
             let msg = format!("Newton iteration {}: {e}", out.iterations + 1);
             return finish(out, Some(msg));
@@ -354,6 +416,15 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
             }
             lambda *= 0.5;
         }
+        // a chord step must do as well as the step that earned it, else it is redone with
+        // a fresh Jacobian at the same iterate
+        let contraction = accepted.as_ref().map(|(_, e)| e.merit() / merit);
+        let good = |c: Option<f64>| c.is_some_and(|c| lambda == 1.0 && c <= REUSE_CONTRACTION);
+        if chord && !good(contraction) {
+            reuse = false;
+            continue;
+        }
+        reuse = good(contraction);
         match accepted {
             Some((trial, e)) => {
                 y = trial;
@@ -417,34 +488,58 @@ mod tests {
         assert!(sum.abs() < 1e-14 * size, "{sum:e} of {size:e}");
     }
 
-    /// The coloured assembly is the dual-number Jacobian, with the mass row in row 0.
+    /// The coloured assembly is the dual-number Jacobian with the unit row in row 0, and
+    /// the bordered solve inverts the Jacobian with the dense mass row: J_F x = b, J_F v
+    /// computed independently from a JVP with row 0 replaced by the constraint's gradient.
     #[test]
-    fn assembled_jacobian_is_the_jvp_with_the_mass_row() {
+    fn bordered_solve_inverts_the_jacobian_with_the_mass_row() {
         let model = model();
         let g = &model.grid;
         let y = probe_state(&model);
         let mut sys = SteadySystem::new(&model, 1.0).expect("system");
         sys.assemble(&y);
         let n = y.len();
+        let row = sys.row;
+        let j_f = |v: &[f64]| {
+            let mut out = vec![0.0; n];
+            jvp(&model, &y, v, &mut out);
+            out[row] = (0..g.cells())
+                .map(|c| g.volume(c % g.nr) / g.volume(0) * v[c])
+                .sum();
+            out
+        };
+        // the assembled A: J_f off row 0, the unit row in row 0
         let v: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
-        let mut jv = vec![0.0; n];
+        let mut av = vec![0.0; n];
         let (col_ptr, row_idx) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
         for c in 0..n {
             for p in col_ptr[c]..col_ptr[c + 1] {
-                jv[row_idx[p]] += sys.values[p] * v[c];
+                av[row_idx[p]] += sys.values[p] * v[c];
             }
         }
-        let mut exact = vec![0.0; n];
-        jvp(&model, &y, &v, &mut exact);
-        exact[sys.row] = (0..g.cells())
-            .map(|c| g.volume(c % g.nr) / g.volume(0) * v[c])
-            .sum();
+        let mut exact = j_f(&v);
+        exact[sys.row] = v[sys.row];
         for k in 0..n {
             assert!(
-                (jv[k] - exact[k]).abs() <= 1e-12 * (1.0 + exact[k].abs()),
-                "row {k}: {} vs {}",
-                jv[k],
+                (av[k] - exact[k]).abs() <= 1e-12 * (1.0 + exact[k].abs()),
+                "A row {k}: {} vs {}",
+                av[k],
                 exact[k]
+            );
+        }
+        // the bordered solve
+        sys.factorize().expect("regular");
+        let b: Vec<f64> = (0..n).map(|k| (k as f64 * 0.91).cos()).collect();
+        let mut x = b.clone();
+        sys.solve(&mut x).expect("solve");
+        let back = j_f(&x);
+        let size = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in 0..n {
+            assert!(
+                (back[k] - b[k]).abs() <= 1e-9 * size,
+                "J_F x - b in row {k}: {} vs {}",
+                back[k],
+                b[k]
             );
         }
     }

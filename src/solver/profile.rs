@@ -23,13 +23,16 @@ pub struct Profile {
     pub step_seconds: f64,
     /// Wall time in the observer (output file, progress bar).
     pub observer_seconds: f64,
+    /// Wall time in the tries of a Newton finish (their Jacobians and factorizations are
+    /// counted above).
+    pub newton_finish_seconds: f64,
 }
 
 impl Profile {
     /// The breakdown as one line of text, e.g. for `vibrobed run --profile`.
     pub fn breakdown(&self, wall_seconds: f64) -> String {
         format!(
-            "run wall {:.2} s, BDF steps {:.2} s (Jacobians {} in {:.2} s, LU factorizations {} in {:.2} s, {} solves in {:.2} s), observer {:.2} s, {} rhs evaluations",
+            "run wall {:.2} s, BDF steps {:.2} s (Jacobians {} in {:.2} s, LU factorizations {} in {:.2} s, {} solves in {:.2} s), observer {:.2} s, Newton finish {:.2} s, {} rhs evaluations",
             wall_seconds,
             self.step_seconds,
             self.jacobians,
@@ -39,6 +42,7 @@ impl Profile {
             self.solves,
             self.solve_seconds,
             self.observer_seconds,
+            self.newton_finish_seconds,
             self.rhs_evaluations
         )
     }

@@ -3,7 +3,7 @@
 //! with diffsol's graph colouring over the stencil's sparsity, and the initial state).
 
 use crate::discretization::balances::Model;
-use crate::discretization::jacobian::{jvp, sparsity_pattern};
+use crate::discretization::jacobian::jvp;
 use crate::solver::profile::Recorder;
 use diffsol::{
     ConstantOp, FaerContext, FaerSparseMat, FaerVec, JacobianColoring, Matrix, NonLinearOp,
@@ -31,7 +31,7 @@ impl OdeSystem {
     pub fn new(model: Model, y0: Vec<f64>, profile: Recorder) -> Self {
         let ctx = FaerContext::default();
         let n = model.grid.unknowns();
-        let pattern = sparsity_pattern(&model);
+        let pattern = model.sparsity().to_vec();
         let sparsity =
             <<M as Matrix>::Sparsity as MatrixSparsity<M>>::try_from_indices(n, n, pattern.clone())
                 .expect("valid sparsity");

@@ -21,7 +21,7 @@ use crate::discretization::operators::donor_limited;
 use crate::model::closure::Transport;
 use crate::model::{Physics, Regularization};
 use crate::scalar::Real;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// Extra, state-independent terms for verification by manufactured solutions: a rate added
 /// to each semi-discrete equation and heat fluxes added at the boundaries. Physical runs
@@ -53,6 +53,9 @@ pub struct Model {
     pub forcing: Option<Arc<dyn Forcing>>,
     /// The near-vacuum regularization, from the bed's mean density unless a test opts out.
     pub regularization: Regularization,
+    /// The Jacobian's structural non-zeros, probed once (`Model::sparsity`) and shared by
+    /// the clones of this model (the march and a Newton finish use the same pattern).
+    pattern: Arc<OnceLock<Vec<(usize, usize)>>>,
 }
 
 /// Fields unpacked from the state vector, with boundary faces filled in (zero normal
@@ -76,6 +79,7 @@ impl Model {
             physics,
             forcing: None,
             regularization: Regularization::for_mean_density(mean),
+            pattern: Arc::default(),
         }
     }
 
@@ -83,13 +87,23 @@ impl Model {
     /// [`Regularization::NONE`]).
     pub fn with_regularization(mut self, regularization: Regularization) -> Self {
         self.regularization = regularization;
+        self.pattern = Arc::default();
         self
     }
 
     /// The same model with manufactured-solution terms.
     pub fn with_forcing(mut self, forcing: Arc<dyn Forcing>) -> Self {
         self.forcing = Some(forcing);
+        self.pattern = Arc::default();
         self
+    }
+
+    /// The structural non-zeros (row, column) of the Jacobian
+    /// ([`crate::discretization::jacobian::sparsity_pattern`]), probed on first use and kept
+    /// (a probe costs 4 K^2 dual evaluations of the right-hand side).
+    pub fn sparsity(&self) -> &[(usize, usize)] {
+        self.pattern
+            .get_or_init(|| crate::discretization::jacobian::sparsity_pattern(self))
     }
 
     /// The density of the steady measure and the diagnostics:
