@@ -3,16 +3,24 @@
 //! (2.29) is n; see docs/model.md#garzo-dufty-closure).
 //!
 //! The first-order cooling zeta_U (2.35)-(2.38) multiplies div u and so vanishes at rest.
-//! Implemented form, as we read the OCR of (2.35)-(2.38) against Garzo & Dufty (1999):
+//! Implemented form (docs/model.md#first-order-cooling):
 //!
-//!   zeta_U = -(1 - e)(p - 1) + (5/32)(1 - e^2)(1 + 3c/64) chi c_D,
-//!   c_D    = [2/45 alpha (6 phi chi) + (p + 1)(2/3 - e) c]
-//!          / [zeta0/2 + nu_r + (5c/64)(1 + 3c/64) chi (1 - e^2)],
-//!   nu_r   = (1+e)/48 chi [128 - 96e + 15e^2 - 15e^3 + (c/64)(15e^3 - 15e^2 + 498e - 434)],
-//!   alpha  = (3/8)(1+e)[(1-e)(5e^2 + 4e - 1) + (c/12)(159e + 3e^2 - 19 - 15e^3)],
+//! ```text
+//! zeta_U = -(1 - e)(p - 1) + (5/32)(1 - e^2)(1 + 3c/64) chi c_D,
+//! c_D    = [2/45 alpha (6 phi chi) + (p - 1)(2/3 - e) c]
+//!        / [zeta0/2 + nu_r + (5c/64)(1 + 3c/64) chi (1 - e^2)],
+//! nu_r   = (1+e)/48 chi [128 - 96e + 15e^2 - 15e^3 + (c/64)(15e^3 - 15e^2 + 498e - 434)],
+//! alpha  = (3/8)(1+e)[(1-e)(5e^2 + 4e - 1) + (c/12)(159e + 3e^2 - 19 - 15e^3)],
+//! ```
 //!
 //! all in the reduced units of nu0 (the paper's 1/nu0 prefactors are absorbed by writing
 //! the cooling as gamma = (3/2) n T (nu0 zeta0 + zeta_U div u)), and pi G = pi n chi = 6 phi chi.
+//! The OCR of (2.36) reads (p + 1) in c_D; the code has (p - 1) = 2 (1 + e) phi chi, as
+//! the GD_99 energy dissipation of the MFIX project (`CALC_GD_99_ENERGY_DISSIPATION_SS`)
+//! has it: the first-order cooling is a collisional-transfer effect, every term of zeta_U
+//! is then proportional to phi chi, and zeta_U vanishes as n -> 0, as it must (the dilute,
+//! Boltzmann-limit cooling has no div u term). With (p + 1), c_D kept a dilute part
+//! 2 (2/3 - e) c / (...) and zeta_U tended to +2.1e-4 at e = 0.91 in the empty gas.
 //! The OCR's "159e + 3e^2 - 19e" is read as "- 19" (a constant), which makes alpha vanish
 //! at e = 1 together with every other inelastic correction.
 
@@ -46,8 +54,10 @@ pub fn transport<S: Real>(n: S, temperature: S, e: f64) -> Transport<S> {
     let nu0 = n * temperature / eta0;
     let zeta0 = chi * ((5.0 / 12.0) * (1.0 - e * e) * (1.0 + 3.0 * c / 32.0));
     let phichi = phi * chi;
-    // p = 1 + 2 (1 + e) phi chi, and phi d ln p / d phi
-    let p = phichi * (2.0 * (1.0 + e)) + 1.0;
+    // p = 1 + 2 (1 + e) phi chi (p - 1 kept apart: it carries the first-order cooling, and
+    // as 1 + tiny - 1 it would lose its digits in the dilute gas), and phi d ln p / d phi
+    let p_m1 = phichi * (2.0 * (1.0 + e));
+    let p = p_m1 + 1.0;
     let phi_dlnp = phichi * (dlnchi * phi + 1.0) * (2.0 * (1.0 + e)) / p;
     let nu_eta = chi * ((1.0 - 0.25 * (1.0 - e) * (1.0 - e)) * (1.0 - c / 64.0));
     let nu_k =
@@ -83,10 +93,10 @@ pub fn transport<S: Real>(n: S, temperature: S, e: f64) -> Transport<S> {
         * (1.0 + e)
         * ((1.0 - e) * (5.0 * e * e + 4.0 * e - 1.0)
             + c / 12.0 * (159.0 * e + 3.0 * e * e - 19.0 - 15.0 * e.powi(3)));
-    let c_d = (phichi * (2.0 / 45.0 * alpha * 6.0) + (p + 1.0) * ((2.0 / 3.0 - e) * c))
+    let c_d = (phichi * (2.0 / 45.0 * alpha * 6.0) + p_m1 * ((2.0 / 3.0 - e) * c))
         / (zeta0 * 0.5 + nu_r + chi * (5.0 * c / 64.0 * (1.0 + 3.0 * c / 64.0) * (1.0 - e * e)));
-    let zeta_u = (p - 1.0) * (-(1.0 - e))
-        + chi * c_d * (5.0 / 32.0 * (1.0 - e * e) * (1.0 + 3.0 * c / 64.0));
+    let zeta_u =
+        p_m1 * (-(1.0 - e)) + chi * c_d * (5.0 / 32.0 * (1.0 - e * e) * (1.0 + 3.0 * c / 64.0));
     let nt = n * temperature;
     Transport {
         pressure: nt * p,
@@ -150,6 +160,34 @@ mod tests {
                     kappa_eff / c.kappa
                 );
             }
+        }
+    }
+
+    /// The first-order cooling is collisional: both terms of zeta_U carry p - 1 or phi chi,
+    /// so zeta_U vanishes as n -> 0, linearly (zeta_U / eta tends to a finite slope), for
+    /// every e. With the OCR's (p + 1) in c_D it tended to a constant instead (+2.1e-4 at
+    /// e = 0.91, 8.6e-3 at e = 0.3), a cooling by expansion of the empty gas.
+    #[test]
+    fn first_order_cooling_vanishes_in_the_dilute_limit() {
+        let t = 1.3;
+        // zeta_U itself: the closure returns gamma_div = (3/2) n T zeta_U
+        let zeta_u = |eta: f64, e: f64| {
+            let n = eta * 6.0 / PI;
+            transport(n, t, e).gamma_div / (1.5 * n * t)
+        };
+        for e in [0.3, 0.5, 0.7, 0.8, 0.91, 0.97, 0.99] {
+            let dense = zeta_u(0.1, e);
+            assert!(dense < 0.0, "e {e}: zeta_U(eta = 0.1) = {dense}");
+            let dilute = zeta_u(1e-10, e);
+            assert!(
+                dilute.abs() < 1e-8 * dense.abs(),
+                "e {e}: zeta_U(eta = 1e-10) = {dilute:e} against {dense:e} at eta = 0.1"
+            );
+            let (s10, s8) = (dilute / 1e-10, zeta_u(1e-8, e) / 1e-8);
+            assert!(
+                rel(s10, s8) < 1e-6,
+                "e {e}: zeta_U / eta {s10} at 1e-10, {s8} at 1e-8"
+            );
         }
     }
 
