@@ -10,7 +10,7 @@
 //! c_D    = [2/45 alpha (6 phi chi) + (p - 1)(2/3 - e) c]
 //!        / [zeta0/2 + nu_r + (5c/64)(1 + 3c/64) chi (1 - e^2)],
 //! nu_r   = (1+e)/48 chi [128 - 96e + 15e^2 - 15e^3 + (c/64)(15e^3 - 15e^2 + 498e - 434)],
-//! alpha  = (3/8)(1+e)[(1-e)(5e^2 + 4e - 1) + (c/12)(159e + 3e^2 - 19 - 15e^3)],
+//! alpha  = (3/8)(1+e)[(1-e)(5e^2 + 4e - 1) + (c/12)(159e + 3e^2 - 19e - 15e^3)],
 //! ```
 //!
 //! all in the reduced units of nu0 (the paper's 1/nu0 prefactors are absorbed by writing
@@ -21,8 +21,8 @@
 //! is then proportional to phi chi, and zeta_U vanishes as n -> 0, as it must (the dilute,
 //! Boltzmann-limit cooling has no div u term). With (p + 1), c_D kept a dilute part
 //! 2 (2/3 - e) c / (...) and zeta_U tended to +2.1e-4 at e = 0.91 in the empty gas.
-//! The OCR's "159e + 3e^2 - 19e" is read as "- 19" (a constant), which makes alpha vanish
-//! at e = 1 together with every other inelastic correction.
+//! alpha (2.38) has "159e + 3e^2 - 19e - 15e^3" as the paper's text and MFIX's GD_99 both
+//! have it (the term is -19e, not a constant -19; at e = 1 either is multiplied by c = 0).
 
 use super::{Transport, contact_value, dln_contact_value, packing};
 use crate::scalar::Real;
@@ -92,7 +92,7 @@ pub fn transport<S: Real>(n: S, temperature: S, e: f64) -> Transport<S> {
     let alpha = 3.0 / 8.0
         * (1.0 + e)
         * ((1.0 - e) * (5.0 * e * e + 4.0 * e - 1.0)
-            + c / 12.0 * (159.0 * e + 3.0 * e * e - 19.0 - 15.0 * e.powi(3)));
+            + c / 12.0 * (159.0 * e + 3.0 * e * e - 19.0 * e - 15.0 * e.powi(3)));
     let c_d = (phichi * (2.0 / 45.0 * alpha * 6.0) + p_m1 * ((2.0 / 3.0 - e) * c))
         / (zeta0 * 0.5 + nu_r + chi * (5.0 * c / 64.0 * (1.0 + 3.0 * c / 64.0) * (1.0 - e * e)));
     let zeta_u =
