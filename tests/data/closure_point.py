@@ -1,5 +1,5 @@
 """Independent evaluation of both closures at one point, transcribed from the formulas of
-docs/model.md (#jenkins-closure, #garzo-dufty-closure).
+docs/model.md (#jenkins-closure, #garzo-dufty-closure, #first-order-cooling).
 
 Run `python3 tests/data/closure_point.py`; its output is pasted into
 src/model/closure/tests_point.rs. Written separately from the Rust code, from the formulas.
@@ -48,5 +48,13 @@ dlnp = (log(pf(phi + h)) - log(pf(phi - h))) / (2 * h)
 mek = 2 / (2 * nu_k - 3 * zeta0) * ((1 + phi * dlnchi) * zeta0 * kk + p / 3 * (1 + phi * dlnp) * c
       - 0.8 * phi * chi * (1 + phi / 2 * dlnchi) * (1 + e) * (e * (1 - e) + (4 / 3 + e * (1 - e)) * c / 4))
 mes = mek * (1 + 1.2 * phi * chi * (1 + e))
+# first-order cooling (docs/model.md#first-order-cooling), sink (3/2) n T zeta_U div u
+nu_r = (1 + e) / 48 * chi * (128 - 96 * e + 15 * e**2 - 15 * e**3
+                             + c / 64 * (15 * e**3 - 15 * e**2 + 498 * e - 434))
+alpha = 3 / 8 * (1 + e) * ((1 - e) * (5 * e**2 + 4 * e - 1)
+                           + c / 12 * (159 * e + 3 * e**2 - 19 * e - 15 * e**3))
+c_D = ((2 / 45) * alpha * 6 * phi * chi + (p - 1) * (2 / 3 - e) * c) / (
+    zeta0 / 2 + nu_r + 5 * c / 64 * (1 + 3 * c / 64) * chi * (1 - e**2))
+zeta_U = -(1 - e) * (p - 1) + 5 / 32 * (1 - e**2) * (1 + 3 * c / 64) * chi * c_D
 print("GARZO_DUFTY", [P, eta0 * mus, eta0 * lams, kappa0 * ks, 1.5 * n * T * nu0 * zeta0,
-                      T * kappa0 * mes / n])
+                      T * kappa0 * mes / n, 1.5 * n * T * zeta_U])

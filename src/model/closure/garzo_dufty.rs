@@ -197,7 +197,7 @@ mod tests {
         assert!(rel(c.pressure, super::super::pressure(0.8, 1.1, 0.91)) < 1e-14);
     }
 
-    /// Values from `tests/data/closure_point.py`, an independent transcription of the equations in docs/model.md#garzo-dufty-closure.
+    /// Values from `tests/data/closure_point.py`, an independent transcription of the equations in docs/model.md#garzo-dufty-closure and #first-order-cooling.
     #[test]
     fn one_point_by_hand() {
         let c = transport(0.6, 1.9, 0.91);
@@ -209,6 +209,7 @@ mod tests {
             ("kappa", c.kappa, expect[3]),
             ("gamma", c.gamma, expect[4]),
             ("mu_e", c.mu_e, expect[5]),
+            ("gamma_div", c.gamma_div, expect[6]),
         ] {
             assert!(rel(got, want) < 1e-9, "{name}: {got} vs {want}");
         }
