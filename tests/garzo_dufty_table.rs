@@ -180,7 +180,7 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 /// The worst relative difference of the crate from `gd99` with `slips` over the table,
-/// with where it is.
+/// with where it is (a NaN counts as the worst).
 fn worst_over_table(slips: Slips) -> (f64, String) {
     let mut worst = (0.0, String::new());
     for (k, &eta) in ETAS.iter().enumerate() {
@@ -191,7 +191,7 @@ fn worst_over_table(slips: Slips) -> (f64, String) {
             let want = gd99(n, t, e, slips);
             for ((name, g), (_, w)) in got.named().into_iter().zip(want.named()) {
                 let r = rel(g, w);
-                if !(r <= worst.0) {
+                if r.is_nan() || r > worst.0 {
                     worst = (r, format!("{name} at eta {eta}, e {e}: {g:e} vs {w:e}"));
                 }
             }
