@@ -88,6 +88,51 @@ impl Model {
         heat
     }
 
+    /// The fluxes of a state's energy balance: the heat fluxes and the advective fluxes of
+    /// T through every face.
+    pub(super) fn energy_fluxes<S: Real>(
+        &self,
+        fl: &Fields<S>,
+        tr: &[Transport<S>],
+        carried: &[S],
+    ) -> EnergyFluxes<S> {
+        EnergyFluxes {
+            heat: self.heat_fluxes(fl, tr, carried),
+            convected: self.advective_fluxes(&fl.t, fl),
+        }
+    }
+
+    /// The terms of the energy balance of cell (j, i), per unit volume: what
+    /// [`Model::energy`] combines into dT/dt and [`Model::energy_budget`] sums over the bed.
+    #[inline(always)]
+    pub(super) fn cell_energy<S: Real>(
+        &self,
+        fx: &EnergyFluxes<S>,
+        fl: &Fields<S>,
+        tr: &[Transport<S>],
+        e: &Strain<S>,
+        j: usize,
+        i: usize,
+    ) -> CellEnergy<S> {
+        let g = &self.grid;
+        let c = g.cell(j, i);
+        let shear2 = mean4(g.corners_of_cell(j, i), |k| e.shear[k].powi(2));
+        let e_e = e.normal.r[c].powi(2) + e.hoop[c].powi(2) + e.normal.z[c].powi(2) + shear2 * 2.0;
+        // sigma:E = -P div u + (lambda - 2 mu / 3)(div u)^2 + 2 mu E:E
+        let pressure_work = -tr[c].pressure * e.div[c];
+        let bulk = (tr[c].lambda - tr[c].mu * (2.0 / 3.0)) * e.div[c].powi(2);
+        let shear = tr[c].mu * e_e * 2.0;
+        CellEnergy {
+            conducted: -self.divergence(&fx.heat, j, i),
+            pressure_work,
+            viscous: bulk + shear,
+            work: pressure_work + bulk + shear,
+            cooling: tr[c].gamma + tr[c].gamma_div * e.div[c],
+            // u . grad T = div(u T) - T div u
+            advection: self.divergence(&fx.convected, j, i) - fl.t[c] * e.div[c],
+        }
+    }
+
     pub(super) fn energy<S: Real>(
         &self,
         fl: &Fields<S>,
@@ -98,22 +143,39 @@ impl Model {
         dy: &mut [S],
     ) {
         let g = &self.grid;
-        let heat = self.heat_fluxes(fl, tr, carried);
-        let convected = self.advective_fluxes(&fl.t, fl);
+        let fx = self.energy_fluxes(fl, tr, carried);
         g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
-            let shear2 = mean4(g.corners_of_cell(j, i), |k| e.shear[k].powi(2));
-            let e_e =
-                e.normal.r[c].powi(2) + e.hoop[c].powi(2) + e.normal.z[c].powi(2) + shear2 * 2.0;
-            // sigma:E = -P div u + (lambda - 2 mu / 3)(div u)^2 + 2 mu E:E
-            let work = -tr[c].pressure * e.div[c]
-                + (tr[c].lambda - tr[c].mu * (2.0 / 3.0)) * e.div[c].powi(2)
-                + tr[c].mu * e_e * 2.0;
-            let cooling = tr[c].gamma + tr[c].gamma_div * e.div[c];
-            let conducted = -self.divergence(&heat, j, i);
-            // u . grad T = div(u T) - T div u
-            let advection = self.divergence(&convected, j, i) - fl.t[c] * e.div[c];
-            dy[g.t_index(j, i)] = (conducted + work - cooling) / (inertial[c] * 1.5) - advection;
+            let t = self.cell_energy(&fx, fl, tr, e, j, i);
+            dy[g.t_index(j, i)] =
+                (t.conducted + t.work - t.cooling) / (inertial[c] * 1.5) - t.advection;
         });
     }
+}
+
+/// The face fluxes of the energy balance ([`Model::energy_fluxes`]).
+pub(super) struct EnergyFluxes<S> {
+    /// The heat flux J along +d through every face of each direction, the boundary fluxes
+    /// on the boundary faces ([`Model::heat_fluxes`]).
+    pub heat: PerDir<Vec<S>>,
+    /// T on each face times the normal velocity ([`Model::advective_fluxes`]).
+    pub convected: PerDir<Vec<S>>,
+}
+
+/// The terms of one cell's energy balance, per unit volume ([`Model::cell_energy`]):
+/// (3/2) n_inertial (dT/dt + u . grad T) = conducted + work - cooling.
+pub(super) struct CellEnergy<S> {
+    /// -div J.
+    pub conducted: S,
+    /// -P div u.
+    pub pressure_work: S,
+    /// The viscous part of sigma:E, (lambda - 2 mu / 3)(div u)^2 + 2 mu E:E.
+    pub viscous: S,
+    /// sigma:E = pressure_work + viscous, summed in the order the balance has always
+    /// summed it (so that dT/dt is the same to the last bit).
+    pub work: S,
+    /// The collisional loss gamma + gamma_div div u.
+    pub cooling: S,
+    /// u . grad T = div(u T_face) - T div u.
+    pub advection: S,
 }

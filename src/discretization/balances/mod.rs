@@ -12,9 +12,12 @@
 //! ([`energy`]). Work arrays live where [`Grid`] says: cells at [`Grid::cell`], faces of a
 //! direction (boundaries included) at [`Grid::face`], corners at [`Grid::corner`].
 
+mod budget;
 mod energy;
 mod momentum;
 mod strain;
+
+pub use budget::{EnergyBudget, EnergyFractions};
 
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, Field, Grid, PerDir};
 use crate::discretization::operators::donor_limited;
