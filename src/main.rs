@@ -384,6 +384,10 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
         }
         Err(_) => String::new(),
     };
+    let energy = format!(
+        "  energy    {}\n",
+        vibrobed::output::format::energy(&report.energy.fractions())
+    );
     let note = if report.reduced {
         "  model     elastic sidewall and a radially uniform start: solved on one radial column (exact)\n"
     } else {
@@ -400,7 +404,7 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     // a closed stdout (e.g. piped into head) is not an error of the run
     let _ = write!(
         std::io::stdout(),
-        "{text}{formation}{drift}{estimate}{note}{profile}"
+        "{text}{formation}{drift}{estimate}{energy}{note}{profile}"
     );
     if o.converged() {
         ExitCode::SUCCESS

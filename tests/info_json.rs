@@ -13,7 +13,7 @@ use h5::{attr, attr_str, read};
 #[path = "common/info.rs"]
 mod info;
 use info::info_json;
-use vibrobed::output::layout::ESTIMATE_ATTRS;
+use vibrobed::output::layout::{ENERGY_ATTRS, ESTIMATE_ATTRS};
 
 const CASE: &str = "cases/paper-vb1.14.toml";
 const SMALL: [&str; 4] = ["--set", "grid.nr=6", "--set", "grid.nz=12"];
@@ -93,6 +93,22 @@ fn check_steady(file: &Path, steady: &Value) {
         assert_eq!(f64_of(steady, "formation_time"), formation);
     } else {
         assert!(steady["formation_time"].is_null());
+    }
+    // the energy budget: the input, and the rest as fractions of it
+    let energy = &steady["energy"];
+    let keys = [
+        "base_input",
+        "wall_loss",
+        "collisional_dissipation",
+        "viscous_heating",
+        "pressure_work",
+        "advection",
+        "inertia_floor",
+        "rate",
+        "imbalance",
+    ];
+    for (key, name) in keys.into_iter().zip(ENERGY_ATTRS) {
+        assert_eq!(f64_of(energy, key), attr(file, "steady", name), "{key}");
     }
 }
 

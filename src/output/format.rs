@@ -1,6 +1,8 @@
 //! Numbers as text, for everything printed or tabled outside the figures (whose axis labels
 //! have their own rules in the plot module): [`num`] for what people read (`vibrobed info`),
-//! [`csv`] for the cells of the sweep's CSV table.
+//! [`csv`] for the cells of the sweep's CSV table, [`energy`] for an energy budget.
+
+use crate::discretization::balances::EnergyFractions;
 
 /// Formats a number compactly, like C's `%g` with 6 significant digits.
 pub fn num(x: f64) -> String {
@@ -41,6 +43,38 @@ pub fn csv(x: f64) -> String {
     }
 }
 
+/// A steady energy budget in one line (`vibrobed info`, the summary of `vibrobed run`): the
+/// base's input, where it goes in percent of it (losses positive, the heating and work
+/// terms as the rates they add), dE/dt and the imbalance relative to the input.
+pub fn energy(e: &EnergyFractions) -> String {
+    format!(
+        "input {}: wall {}, collisions {}, viscous heating {}, pressure work {}, advection {}, inertia floor {}; dE/dt {:.1e} and imbalance {:.1e} of the input",
+        num(e.base_input),
+        percent(e.wall_loss),
+        percent(e.collisional_dissipation),
+        percent(e.viscous_heating),
+        percent(e.pressure_work),
+        percent(e.advection),
+        percent(e.inertia_floor),
+        e.rate,
+        e.imbalance
+    )
+}
+
+/// A fraction in percent: three significant digits (one decimal at least 10%), in
+/// exponent form below 0.1%.
+pub fn percent(x: f64) -> String {
+    let p = 100.0 * x;
+    if p == 0.0 || !p.is_finite() {
+        format!("{p}%")
+    } else if p.abs() >= 0.1 {
+        let decimals = (2.0 - p.abs().log10().floor()).clamp(1.0, 3.0) as usize;
+        format!("{p:.decimals$}%")
+    } else {
+        format!("{p:.1e}%")
+    }
+}
+
 /// File-name-safe form of a value.
 pub fn slug(s: &str) -> String {
     s.chars()
@@ -70,6 +104,16 @@ mod tests {
         assert_eq!(num(-2.5e-7), "-2.5e-7");
         assert_eq!(num(-0.00012), "-0.00012");
         assert_eq!(num(f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn percents() {
+        assert_eq!(percent(0.2955415), "29.6%");
+        assert_eq!(percent(1.0), "100.0%");
+        assert_eq!(percent(0.0013676), "0.137%");
+        assert_eq!(percent(-0.0136), "-1.36%");
+        assert_eq!(percent(-3.0e-7), "-3.0e-5%");
+        assert_eq!(percent(0.0), "0%");
     }
 
     #[test]

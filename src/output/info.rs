@@ -8,10 +8,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::num;
-use super::layout::SERIES_NAMES;
+use super::format::{energy, num};
 use super::reader::{OutputFile, StoredSteady};
 use super::{OutputError, SteadyInfo};
+use crate::discretization::balances::EnergyFractions;
 
 /// The facts `vibrobed info` gives about a file. In JSON, a value the file does not have
 /// (no rows, no formation time, no drift, no estimate) is `null`, as is a NaN.
@@ -61,6 +61,8 @@ pub struct Snapshots {
 /// `/steady`, as far as the file has it.
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "state", rename_all = "lowercase")]
+// one per file read: the size of the complete variant does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum Steady {
     /// No `/steady`: the run is going, or was killed.
     None,
@@ -90,6 +92,9 @@ pub struct Ended {
     pub drift: Option<Drift>,
     /// The grid error estimate, when the run made one.
     pub estimate: Option<Estimate>,
+    /// The energy budget of the final state, the terms as fractions of the base's input
+    /// (none in a file of format 3).
+    pub energy: Option<EnergyFractions>,
 }
 
 /// The largest relative change of Omega* from its last value, from time `from` on.
@@ -141,8 +146,8 @@ impl Info {
                 lengths: series
                     .lengths
                     .iter()
-                    .any(|&n| n != rows)
-                    .then(|| SERIES_NAMES.into_iter().zip(series.lengths).collect()),
+                    .any(|&(_, n)| n != rows)
+                    .then(|| series.lengths.iter().copied().collect()),
             },
             snapshots: Snapshots {
                 count: snapshots.len(),
@@ -276,6 +281,7 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
             eye_z_error: e.eye_z_error,
             omega_error: e.omega_error,
         }),
+        energy: s.energy,
     }
 }
 
@@ -319,6 +325,9 @@ fn ended_text(w: &mut String, s: &Ended) {
             num(e.omega_extrapolated)
         );
     }
+    if let Some(e) = &s.energy {
+        let _ = writeln!(w, "  energy:       {}", energy(e));
+    }
 }
 
 #[cfg(test)]
@@ -338,7 +347,7 @@ mod tests {
             "file:        {}
 case:        test \"bed\"
 closure:     garzo-dufty
-version:     0.1.0 (file format 3)
+version:     0.1.0 (file format 4)
 complete:    yes
 grid:        nr x nz = 4 x 3
 series:      3 rows, t = 0 .. 1
@@ -354,6 +363,7 @@ steady:
   roll:         eye (10.5, 3.5), Omega* 0.02
   formation:    t* = 10000
   estimate:     Omega* +- 0.001 (extrapolated 0.021)
+  energy:       input 52: wall 38.5%, collisions 57.7%, viscous heating 0.481%, pressure work -0.240%, advection 0.120%, inertia floor 6.0e-2%; dE/dt 5.2e-2 and imbalance 9.6e-3 of the input
 ",
             path.display()
         );

@@ -4,9 +4,10 @@
 use std::fmt::Display;
 
 use crate::diagnostics::estimate::Estimate;
+use crate::discretization::balances::{EnergyBudget, EnergyFractions};
 
 /// Version of the file layout described in the module documentation of [`crate::output`].
-pub const FORMAT_VERSION: &str = "3";
+pub const FORMAT_VERSION: &str = "4";
 
 /// Root attributes.
 pub mod root {
@@ -52,6 +53,25 @@ pub const SERIES_NAMES: [&str; N_SERIES] = [
     "eta_contrast_z3",
     "eta_contrast_z5",
 ];
+/// Number of the energy budget's `/series` datasets.
+pub const N_ENERGY_SERIES: usize = 10;
+/// The energy budget's `/series` datasets (format 4; a file of format 3 has none, and a
+/// run of format 3 resumed by a later version goes on without them), in the order of
+/// [`SeriesRow::energy_values`]: E, dE/dt, then the terms of dE/dt
+/// (docs/model.md#energy-budget), losses as positive numbers, and dE/dt less their sum.
+pub const ENERGY_SERIES_NAMES: [&str; N_ENERGY_SERIES] = [
+    "fluctuation_energy",
+    "fluctuation_energy_rate",
+    "base_input",
+    "wall_loss",
+    "collisional_dissipation",
+    "viscous_heating",
+    "pressure_work",
+    "advection",
+    "inertia_floor",
+    "energy_imbalance",
+];
+
 /// Number of `/snapshots` fields.
 pub const N_SNAPSHOT: usize = 5;
 /// The `/snapshots` fields (besides `time`).
@@ -101,6 +121,51 @@ pub mod steady_attr {
     pub const ESTIMATE_COARSE_GRID: &str = "estimate_coarse_grid";
 }
 
+/// The steady energy budget's attributes of `/steady` (format 4), in the order of
+/// [`energy_values`]: the base's input (m g d sqrt(g/d)), then every other term of
+/// dE/dt, dE/dt itself and the imbalance as fractions of it.
+pub const ENERGY_ATTRS: [&str; 9] = [
+    "energy_base_input",
+    "energy_wall_loss_fraction",
+    "energy_collisional_dissipation_fraction",
+    "energy_viscous_heating_fraction",
+    "energy_pressure_work_fraction",
+    "energy_advection_fraction",
+    "energy_inertia_floor_fraction",
+    "energy_rate_fraction",
+    "energy_imbalance_fraction",
+];
+
+/// [`EnergyFractions`] in the order of [`ENERGY_ATTRS`].
+pub fn energy_values(f: &EnergyFractions) -> [f64; 9] {
+    [
+        f.base_input,
+        f.wall_loss,
+        f.collisional_dissipation,
+        f.viscous_heating,
+        f.pressure_work,
+        f.advection,
+        f.inertia_floor,
+        f.rate,
+        f.imbalance,
+    ]
+}
+
+/// The inverse of [`energy_values`].
+pub fn energy_fractions(v: [f64; 9]) -> EnergyFractions {
+    EnergyFractions {
+        base_input: v[0],
+        wall_loss: v[1],
+        collisional_dissipation: v[2],
+        viscous_heating: v[3],
+        pressure_work: v[4],
+        advection: v[5],
+        inertia_floor: v[6],
+        rate: v[7],
+        imbalance: v[8],
+    }
+}
+
 /// The attributes every complete `/steady` has, in the order they are written.
 pub const STEADY_ATTRS: [&str; 11] = [
     steady_attr::CONVERGED,
@@ -148,6 +213,8 @@ pub fn cf(group: &str, name: &str) -> Option<(&'static str, &'static str)> {
     const TIME_UNIT: &str = "sqrt(d/g)";
     const RATE: &str = "sqrt(g/d)";
     const VELOCITY: &str = "sqrt(g d)";
+    const ENERGY: &str = "m g d";
+    const POWER: &str = "m g d sqrt(g/d)";
     Some(match (group, name) {
         (GRID, GRID_R) => (LENGTH, "radius of the cell centres"),
         (GRID, GRID_Z) => (LENGTH, "height of the cell centres"),
@@ -169,6 +236,30 @@ pub fn cf(group: &str, name: &str) -> Option<(&'static str, &'static str)> {
         (SERIES, "eta_contrast_z1") => ("1", "eta at the wall minus eta on the axis at z* = 1"),
         (SERIES, "eta_contrast_z3") => ("1", "eta at the wall minus eta on the axis at z* = 3"),
         (SERIES, "eta_contrast_z5") => ("1", "eta at the wall minus eta on the axis at z* = 5"),
+        (SERIES, "fluctuation_energy") => {
+            (ENERGY, "total fluctuation energy E = 2 pi sum V (3/2) n T")
+        }
+        (SERIES, "fluctuation_energy_rate") => (POWER, "dE/dt from the right-hand side"),
+        (SERIES, "base_input") => (POWER, "energy flux into the bed through the base"),
+        (SERIES, "wall_loss") => (POWER, "energy flux out of the bed through the sidewall"),
+        (SERIES, "collisional_dissipation") => (
+            POWER,
+            "collisional loss of fluctuation energy, integral of gamma",
+        ),
+        (SERIES, "viscous_heating") => (POWER, "viscous part of the stress work, sigma:E"),
+        (SERIES, "pressure_work") => (POWER, "pressure work on the fluctuations, -P div u"),
+        (SERIES, "advection") => (
+            POWER,
+            "energy the discrete transport of n and T does not conserve (donor cap, flux floor)",
+        ),
+        (SERIES, "inertia_floor") => (
+            POWER,
+            "heating the near-vacuum inertia floor does not store",
+        ),
+        (SERIES, "energy_imbalance") => (
+            POWER,
+            "dE/dt less base_input - wall_loss - collisional_dissipation + viscous_heating + pressure_work + advection + inertia_floor",
+        ),
         (SNAPSHOTS | STEADY, "eta") => ("1", "packing fraction eta = pi n / 6"),
         (SNAPSHOTS | STEADY, "T") => ("m g d", "granular temperature"),
         (SNAPSHOTS | STEADY, "u_r") => (VELOCITY, "radial mean velocity at the cell centres"),
@@ -250,6 +341,8 @@ pub struct SeriesRow {
     pub omega: f64,
     /// eta_wall - eta_axis at z* = 1, 3, 5 ([`crate::diagnostics::CONTRAST_HEIGHTS`]).
     pub eta_contrast: [f64; 3],
+    /// The energy budget of the row's state.
+    pub energy: EnergyBudget,
 }
 
 impl SeriesRow {
@@ -266,6 +359,23 @@ impl SeriesRow {
             self.eta_contrast[0],
             self.eta_contrast[1],
             self.eta_contrast[2],
+        ]
+    }
+
+    /// The row's energy budget in the order of [`ENERGY_SERIES_NAMES`].
+    pub fn energy_values(&self) -> [f64; N_ENERGY_SERIES] {
+        let e = &self.energy;
+        [
+            e.energy,
+            e.rate,
+            e.base_input,
+            e.wall_loss,
+            e.collisional_dissipation,
+            e.viscous_heating,
+            e.pressure_work,
+            e.advection,
+            e.inertia_floor,
+            e.imbalance(),
         ]
     }
 }
@@ -291,6 +401,9 @@ pub struct SteadyInfo {
     pub reason: String,
     /// The grid-error estimate (`run.error_estimate`), when one was made.
     pub estimate: Option<Estimate>,
+    /// The energy budget of the final state as fractions of the base's input (none in a
+    /// file of format 3).
+    pub energy: Option<EnergyFractions>,
 }
 
 #[cfg(test)]
@@ -371,6 +484,28 @@ mod tests {
                 .collect();
             assert_eq!(ds.read_raw::<f64>().unwrap(), expected, "{name}");
         }
+        for (k, name) in ENERGY_SERIES_NAMES.into_iter().enumerate() {
+            let ds = file.dataset(&format!("series/{name}")).unwrap();
+            assert!(ds.is_chunked() && ds.is_resizable(), "{name}");
+            let expected: Vec<f64> = rows.iter().map(|r| r.energy_values()[k]).collect();
+            assert_eq!(ds.read_raw::<f64>().unwrap(), expected, "{name}");
+        }
+        let b = rows[1].energy;
+        assert_eq!(
+            rows[1].energy_values(),
+            [
+                b.energy,
+                b.rate,
+                b.base_input,
+                b.wall_loss,
+                b.collisional_dissipation,
+                b.viscous_heating,
+                b.pressure_work,
+                b.advection,
+                b.inertia_floor,
+                0.5
+            ]
+        );
 
         let st = file.dataset("snapshots/time").unwrap();
         assert!(st.is_resizable());
@@ -408,6 +543,12 @@ mod tests {
         let e = steady_info().estimate.unwrap();
         assert_eq!(attr::<f64>(&g, "omega_error"), e.omega_error);
         assert_eq!(str_attr(&g, "estimate_coarse_grid"), "2x3");
+        let fractions = steady_info().energy.unwrap();
+        assert_eq!(attr::<f64>(&g, "energy_base_input"), 52.0);
+        assert_eq!(attr::<f64>(&g, "energy_wall_loss_fraction"), 20.0 / 52.0);
+        for (name, v) in ENERGY_ATTRS.into_iter().zip(energy_values(&fractions)) {
+            assert_eq!(attr::<f64>(&g, name), v, "{name}");
+        }
         assert_eq!(str_attr(&g, "reason"), "steady state reached");
 
         // coordinates: every array has units and a long name; the scales are marked, and

@@ -16,9 +16,9 @@ use super::h5::{
     read_str_attr, require_dataset, require_group,
 };
 use super::layout::{
-    ESTIMATE_ATTRS, GRID, GRID_R, GRID_R_FACES, GRID_Z, GRID_Z_FACES, N_SERIES, SERIES,
-    SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS, SteadyInfo,
-    TIME, root, steady_attr, steady_shapes,
+    ENERGY_ATTRS, ENERGY_SERIES_NAMES, ESTIMATE_ATTRS, GRID, GRID_R, GRID_R_FACES, GRID_Z,
+    GRID_Z_FACES, SERIES, SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOTS, STEADY, STEADY_ATTRS,
+    STEADY_FIELDS, SteadyInfo, TIME, energy_fractions, root, steady_attr, steady_shapes,
 };
 use super::summary::{self as names};
 use super::{Context, OutputError, invalid};
@@ -55,9 +55,28 @@ pub struct Series {
     pub omega: Vec<f64>,
     /// eta_wall - eta_axis at z* = 1, 3, 5.
     pub eta_contrast: [Vec<f64>; 3],
-    /// The length of each dataset as stored, in the order of [`SERIES_NAMES`]: they differ
-    /// only in a file whose run was killed while appending a row.
-    pub lengths: [usize; N_SERIES],
+    /// The energy budget's columns (none in a file of format 3).
+    pub energy: Option<EnergySeries>,
+    /// The name and length of each dataset as stored, in the order of [`SERIES_NAMES`] and
+    /// then [`ENERGY_SERIES_NAMES`]: they differ only in a file whose run was killed while
+    /// appending a row.
+    pub lengths: Vec<(&'static str, usize)>,
+}
+
+/// The energy budget's `/series` columns (format 4), in the order of
+/// [`ENERGY_SERIES_NAMES`]; see [`crate::discretization::balances::EnergyBudget`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnergySeries {
+    pub fluctuation_energy: Vec<f64>,
+    pub fluctuation_energy_rate: Vec<f64>,
+    pub base_input: Vec<f64>,
+    pub wall_loss: Vec<f64>,
+    pub collisional_dissipation: Vec<f64>,
+    pub viscous_heating: Vec<f64>,
+    pub pressure_work: Vec<f64>,
+    pub advection: Vec<f64>,
+    pub inertia_floor: Vec<f64>,
+    pub imbalance: Vec<f64>,
 }
 
 impl Series {
@@ -69,6 +88,8 @@ impl Series {
 
 /// `/steady` as found in a file.
 #[derive(Clone, Debug, PartialEq)]
+// one per file read: the size of the complete variant does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum StoredSteady {
     /// No `/steady`: the run has not ended (or was killed).
     Absent,
@@ -146,6 +167,21 @@ fn read_estimate(steady: &Group, path: &Path) -> Result<Option<Estimate>, Output
     }))
 }
 
+/// The steady energy budget stored in `/steady`, if it has all of it (format 4).
+fn read_energy(
+    steady: &Group,
+    path: &Path,
+) -> Result<Option<crate::discretization::balances::EnergyFractions>, OutputError> {
+    if !ENERGY_ATTRS.into_iter().all(|a| has_attr(steady, a)) {
+        return Ok(None);
+    }
+    let mut v = [0.0; ENERGY_ATTRS.len()];
+    for (x, name) in v.iter_mut().zip(ENERGY_ATTRS) {
+        *x = read_num_attr(steady, path, name)?;
+    }
+    Ok(Some(energy_fractions(v)))
+}
+
 impl OutputFile {
     /// Opens a run file read-only and checks its `/grid`.
     pub fn open(path: &Path) -> Result<OutputFile, OutputError> {
@@ -214,18 +250,25 @@ impl OutputFile {
         })
     }
 
-    /// All the series, checked to exist and be 1-D before any is read.
+    /// All the series, checked to exist and be 1-D before any is read; the energy
+    /// budget's when the file has every one of them.
     pub fn series(&self) -> Result<Series, OutputError> {
         let group = require_group(&self.file, &self.path, SERIES)?;
-        let mut datasets = Vec::with_capacity(N_SERIES);
-        let mut lengths = [0; N_SERIES];
-        for (name, len) in SERIES_NAMES.into_iter().zip(&mut lengths) {
+        let has_energy = ENERGY_SERIES_NAMES
+            .into_iter()
+            .all(|name| group.link_exists(name));
+        let names = SERIES_NAMES
+            .into_iter()
+            .chain(ENERGY_SERIES_NAMES.into_iter().filter(|_| has_energy));
+        let mut datasets = Vec::new();
+        let mut lengths = Vec::new();
+        for name in names {
             let ds = require_dataset(&group, &self.path, name)?;
-            *len = dataset_len(&ds, &self.path)?;
+            lengths.push((name, dataset_len(&ds, &self.path)?));
             datasets.push(ds);
         }
-        let rows = lengths.iter().copied().min().unwrap_or(0);
-        let mut columns = Vec::with_capacity(N_SERIES);
+        let rows = lengths.iter().map(|l| l.1).min().unwrap_or(0);
+        let mut columns = Vec::with_capacity(datasets.len());
         for ds in &datasets {
             let mut v: Vec<f64> = read_1d(ds, &self.path)?;
             v.truncate(rows);
@@ -242,6 +285,18 @@ impl OutputFile {
             eye_z: next(),
             omega: next(),
             eta_contrast: [next(), next(), next()],
+            energy: has_energy.then(|| EnergySeries {
+                fluctuation_energy: next(),
+                fluctuation_energy_rate: next(),
+                base_input: next(),
+                wall_loss: next(),
+                collisional_dissipation: next(),
+                viscous_heating: next(),
+                pressure_work: next(),
+                advection: next(),
+                inertia_floor: next(),
+                imbalance: next(),
+            }),
             lengths,
         })
     }
@@ -281,6 +336,7 @@ impl OutputFile {
             max_speed_ratio: f64_attr(a::MAX_SPEED_RATIO)?,
             formation_time: f64_attr(a::FORMATION_TIME)?,
             estimate: read_estimate(g, path)?,
+            energy: read_energy(g, path)?,
         }))
     }
 
@@ -486,7 +542,7 @@ mod tests {
         assert_eq!(f.case_name().unwrap().as_deref(), Some("test \"bed\""));
         assert_eq!(f.closure().unwrap(), "garzo-dufty");
         assert_eq!(f.version().unwrap(), "0.1.0");
-        assert_eq!(f.format().unwrap().as_deref(), Some("3"));
+        assert_eq!(f.format().unwrap().as_deref(), Some("4"));
         assert!(f.complete().unwrap());
         let grid = f.grid().unwrap();
         assert_eq!(
@@ -494,7 +550,16 @@ mod tests {
             (m.r, m.z, m.r_faces, m.z_faces)
         );
         let s = f.series().unwrap();
-        assert_eq!((s.rows(), s.lengths), (3, [3; N_SERIES]));
+        assert_eq!(s.rows(), 3);
+        let names: Vec<&str> = SERIES_NAMES
+            .into_iter()
+            .chain(ENERGY_SERIES_NAMES)
+            .collect();
+        assert_eq!(
+            s.lengths,
+            names.into_iter().map(|n| (n, 3)).collect::<Vec<_>>()
+        );
+        let e = s.energy.as_ref().unwrap();
         for (i, r) in (0..3).map(|i| (i, row(i))) {
             let got = [
                 s.time[i],
@@ -509,6 +574,20 @@ mod tests {
                 s.eta_contrast[2][i],
             ];
             assert_eq!(got, r.values());
+            let energy = [
+                e.fluctuation_energy[i],
+                e.fluctuation_energy_rate[i],
+                e.base_input[i],
+                e.wall_loss[i],
+                e.collisional_dissipation[i],
+                e.viscous_heating[i],
+                e.pressure_work[i],
+                e.advection[i],
+                e.inertia_floor[i],
+                e.imbalance[i],
+            ];
+            assert_eq!(energy, r.energy_values());
+            assert_eq!(e.imbalance[i], 0.5);
         }
         assert_eq!(f.snapshot_times().unwrap(), [0.25, 0.75]);
         assert_eq!(f.steady().unwrap(), StoredSteady::Complete(steady_info()));

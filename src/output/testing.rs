@@ -8,6 +8,7 @@ use ndarray::Array2;
 use super::{Meta, SeriesRow, SteadyInfo, Writer};
 use crate::diagnostics::FieldSet;
 use crate::diagnostics::estimate::Estimate;
+use crate::discretization::balances::EnergyBudget;
 
 pub const NR: usize = 4;
 pub const NZ: usize = 3;
@@ -58,6 +59,24 @@ pub fn row(i: usize) -> SeriesRow {
         eye_z: 2.0,
         omega: 0.01 * i as f64,
         eta_contrast: [0.1, 0.2 + i as f64, 0.3],
+        energy: energy(i),
+    }
+}
+
+/// An energy budget with distinct values, depending on `i`, whose imbalance is 0.5.
+pub fn energy(i: usize) -> EnergyBudget {
+    let x = i as f64;
+    EnergyBudget {
+        energy: 100.0 + x,
+        base_input: 50.0 + x,
+        wall_loss: 20.0,
+        collisional_dissipation: 30.0,
+        viscous_heating: 0.25,
+        pressure_work: -0.125,
+        advection: 0.0625,
+        inertia_floor: 0.03125,
+        rate: x + 0.25 - 0.125 + 0.0625 + 0.03125 + 0.5,
+        ..Default::default()
     }
 }
 
@@ -79,6 +98,7 @@ pub fn steady_info() -> SteadyInfo {
             [10.0, 3.0, 0.02],
             [9.4, 3.3, 0.017],
         )),
+        energy: Some(energy(2).fractions()),
     }
 }
 

@@ -9,18 +9,26 @@ use ndarray::Array2;
 use super::claim::{Claim, Taken};
 use super::h5::{check_shape, clear_status_flags, varlen, write_scalar_attr, write_string_attr};
 use super::layout::{
-    self, ESTIMATE_ATTRS, FORMAT_VERSION, GRID, GRID_R, GRID_R_FACES, GRID_Z, GRID_Z_FACES, Meta,
-    N_SERIES, N_SNAPSHOT, SERIES, SERIES_CHUNK, SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOT_TIME_CHUNK,
-    SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS, SeriesRow, SteadyInfo, TIME, root, steady_attr,
-    steady_scales, steady_shapes,
+    self, ENERGY_ATTRS, ENERGY_SERIES_NAMES, ESTIMATE_ATTRS, FORMAT_VERSION, GRID, GRID_R,
+    GRID_R_FACES, GRID_Z, GRID_Z_FACES, Meta, N_SNAPSHOT, SERIES, SERIES_CHUNK, SERIES_NAMES,
+    SNAPSHOT_FIELDS, SNAPSHOT_TIME_CHUNK, SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS,
+    SeriesRow, SteadyInfo, TIME, root, steady_attr, steady_scales, steady_shapes,
 };
 use super::scales::{attach, describe, set_scale};
 use super::{Context, OutputError, invalid, not_vibrobed, xdmf};
 use crate::diagnostics::FieldSet;
 
+/// The names of the `/series` datasets in the order [`Appended`] holds them: those of
+/// every format, then the energy budget's (format 4).
+fn series_names() -> impl Iterator<Item = &'static str> {
+    SERIES_NAMES.into_iter().chain(ENERGY_SERIES_NAMES)
+}
+
 /// The datasets a run appends to.
 struct Appended {
-    series: [Dataset; N_SERIES],
+    /// The `/series` datasets in the order of [`series_names`]: without the energy
+    /// budget's in a file of format 3.
+    series: Vec<Dataset>,
     snapshot_time: Dataset,
     snapshot_fields: [Dataset; N_SNAPSHOT],
 }
@@ -34,10 +42,12 @@ impl Appended {
         let all = |group, names: &[&str]| -> Result<Vec<Dataset>, OutputError> {
             names.iter().map(|name| open(group, name)).collect()
         };
+        let mut series = all(SERIES, &SERIES_NAMES)?;
+        if let Ok(energy) = all(SERIES, &ENERGY_SERIES_NAMES) {
+            series.extend(energy);
+        }
         Ok(Appended {
-            series: all(SERIES, &SERIES_NAMES)?
-                .try_into()
-                .expect("one dataset per series name"),
+            series,
             snapshot_time: open(SNAPSHOTS, TIME)?,
             snapshot_fields: all(SNAPSHOTS, &SNAPSHOT_FIELDS)?
                 .try_into()
@@ -277,8 +287,7 @@ impl Writer {
         let series_group = file
             .create_group(SERIES)
             .ctx(path, || format!("creating /{SERIES}"))?;
-        let series: Vec<Dataset> = SERIES_NAMES
-            .iter()
+        let series: Vec<Dataset> = series_names()
             .map(|name| extendable(&series_group, path, name, &[SERIES_CHUNK], &[]))
             .collect::<Result<_, _>>()?;
         set_scale(&series[0], path, TIME)?;
@@ -440,22 +449,18 @@ impl Writer {
             .ctx(&self.path, || "flushing the file".into())
     }
 
-    /// Appends one row to every `/series` dataset and flushes the file.
+    /// Appends one row to every `/series` dataset and flushes the file (in a file of
+    /// format 3, resumed, to those it has: without the energy budget).
     pub fn append_series(&mut self, row: &SeriesRow) -> Result<(), OutputError> {
         let i = self.n_series;
         // Resize all first so the lengths stay equal; if a write fails the
         // next append resizes to the same length and overwrites this row.
-        for (ds, name) in self.data().series.iter().zip(SERIES_NAMES) {
+        for (ds, name) in self.data().series.iter().zip(series_names()) {
             ds.resize(i + 1)
                 .ctx(&self.path, || format!("extending /{SERIES}/{name}"))?;
         }
-        for ((ds, name), v) in self
-            .data()
-            .series
-            .iter()
-            .zip(SERIES_NAMES)
-            .zip(row.values())
-        {
+        let values = row.values().into_iter().chain(row.energy_values());
+        for ((ds, name), v) in self.data().series.iter().zip(series_names()).zip(values) {
             ds.write_slice(&[v][..], i..i + 1).ctx(&self.path, || {
                 format!("writing row {i} of /{SERIES}/{name}")
             })?;
@@ -637,6 +642,11 @@ impl Writer {
                 write_scalar_attr(&group, path, name, &v)?;
             }
         }
+        if let Some(e) = &info.energy {
+            for (name, v) in ENERGY_ATTRS.into_iter().zip(layout::energy_values(e)) {
+                write_scalar_attr(&group, path, name, &v)?;
+            }
+        }
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, a::REASON, &reason)?;
         self.flush()?;
@@ -659,9 +669,9 @@ impl Writer {
     /// The rows written so far of the series `name` (e.g. `"omega"`), earlier runs' rows
     /// included when the file was reopened by [`Writer::open_append`].
     pub fn read_series(&self, name: &str) -> Result<Vec<f64>, OutputError> {
-        let k = SERIES_NAMES
-            .iter()
-            .position(|n| *n == name)
+        let k = series_names()
+            .position(|n| n == name)
+            .filter(|&k| k < self.data().series.len())
             .ok_or_else(|| invalid(&self.path, format!("no series named {name}")))?;
         self.data().series[k]
             .read_slice_1d::<f64, _>(0..self.n_series)

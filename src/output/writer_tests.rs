@@ -32,6 +32,7 @@ fn write_steady_twice_overwrites() {
         formation_time: -1.0,
         reason: "solver diverged: NaN in T".into(),
         estimate: None,
+        energy: None,
     };
     w.write_steady(&second, &failed).unwrap();
     w.finish().unwrap();

@@ -12,7 +12,7 @@ use crate::diagnostics::{
     CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
     roll_drift,
 };
-use crate::discretization::balances::Model;
+use crate::discretization::balances::{EnergyBudget, Model};
 use crate::discretization::grid::{Dir, Grid};
 use crate::model::case::{Case, Initial};
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
@@ -79,6 +79,8 @@ pub struct Report {
     /// For a run that did not converge but has a roll: since when, and by how much at most
     /// (relative), Omega* has differed from its last value ([`roll_drift`]).
     pub roll_drift: Option<(f64, f64)>,
+    /// The energy budget of the final state (docs/model.md#energy-budget).
+    pub energy: EnergyBudget,
     pub model: Model,
 }
 
@@ -94,6 +96,7 @@ fn series_row(model: &Model, time: f64, residual: f64, y: &[f64]) -> SeriesRow {
         eye_z: r.eye_z,
         omega: r.omega,
         eta_contrast: CONTRAST_HEIGHTS.map(|z| eta_contrast(model, y, z)),
+        energy: model.energy_budget(y),
     }
 }
 
@@ -477,6 +480,7 @@ fn finish(
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
     let reason = crate::output::reason(outcome.failure.as_ref());
     let roll = roll(&model, &outcome.y);
+    let energy = model.energy_budget(&outcome.y);
     let residual = reportable(outcome.residual);
     let has_roll = roll.max_speed_ratio >= crate::diagnostics::AT_REST;
     let estimate = if !case.run.error_estimate {
@@ -533,6 +537,7 @@ fn finish(
                 formation_time: formation.unwrap_or(-1.0),
                 reason,
                 estimate: estimate.clone().ok(),
+                energy: Some(energy.fractions()),
             },
         )
         .map_err(|e| runtime(e.into()))?;
@@ -547,6 +552,7 @@ fn finish(
         roll,
         formation_time: formation,
         roll_drift: drift,
+        energy,
         estimate,
         error_estimate_requested: case.run.error_estimate,
         model,

@@ -24,6 +24,10 @@ DIMS = {
         for name in [
             "time", "residual", "mass", "mean_flow_energy", "eye_r", "eye_z", "omega",
             "eta_contrast_z1", "eta_contrast_z3", "eta_contrast_z5",
+            # the energy budget (format 4)
+            "fluctuation_energy", "fluctuation_energy_rate", "base_input", "wall_loss",
+            "collisional_dissipation", "viscous_heating", "pressure_work", "advection",
+            "inertia_floor", "energy_imbalance",
         ]
     },
     "snapshots": {"time": ("time",), **{n: ("time", "z", "r") for n in ["eta", "T", "u_r", "u_z", "Kn"]}},
@@ -36,7 +40,8 @@ DIMS = {
 UNITS = {
     "r": "d", "z": "d", "r_faces": "d", "z_faces": "d", "time": "sqrt(d/g)", "eta": "1",
     "T": "m g d", "u_r": "sqrt(g d)", "u_z": "sqrt(g d)", "Kn": "1", "omega": "sqrt(g/d)",
-    "eye_r": "d", "mass": "1",
+    "eye_r": "d", "mass": "1", "fluctuation_energy": "m g d", "base_input": "m g d sqrt(g/d)",
+    "energy_imbalance": "m g d sqrt(g/d)",
 }
 
 with h5py.File(path, "r") as f:
