@@ -348,8 +348,8 @@ impl Writer {
         }
         .ctx(path, || "opening for appending".into())?;
         // files of format 1 and 2 have the earliest file format, which SWMR cannot use
-        let swmr_able =
-            super::h5::read_str_attr(&file, path, root::FORMAT).is_ok_and(|f| f == FORMAT_VERSION);
+        let swmr_able = super::h5::read_str_attr(&file, path, root::FORMAT)
+            .is_ok_and(|f| f.parse::<u32>().is_ok_and(|f| f >= 3));
         let grid = file
             .group(GRID)
             .map_err(|_| not_vibrobed(path, format!("no /{GRID}")))?;

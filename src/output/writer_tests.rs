@@ -159,6 +159,39 @@ fn transposed_input_is_written_in_z_r_order() {
     assert_eq!(read_last_state(&path).unwrap().fields.eta, eta);
 }
 
+/// A file of format 3 (without the energy budget) resumed: its rows are appended to the
+/// series it has, in SWMR mode as before, and /steady gains the budget's attributes.
+#[test]
+fn a_file_of_format_3_resumes_without_the_budget_series() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    w.append_series(&row(0)).unwrap();
+    drop(w);
+    {
+        let f = File::open_rw(&path).unwrap();
+        for name in ENERGY_SERIES_NAMES {
+            f.unlink(&format!("series/{name}")).unwrap();
+        }
+        write_string_attr(&f, &path, root::FORMAT, "3").unwrap();
+    }
+    let mut w = Writer::open_append(&path).unwrap();
+    assert!(w.swmr);
+    w.append_series(&row(1)).unwrap();
+    assert_eq!(w.read_series("time").unwrap(), [0.0, 0.5]);
+    assert!(w.read_series("base_input").is_err());
+    w.write_steady(&fields(NR, NZ, 1.0), &steady_info())
+        .unwrap();
+    w.finish().unwrap();
+    let f = crate::output::OutputFile::open(&path).unwrap();
+    assert_eq!(f.format().unwrap().as_deref(), Some("3"));
+    let s = f.series().unwrap();
+    assert_eq!((s.rows(), s.energy), (2, None));
+    let steady = f.steady().unwrap();
+    assert_eq!(steady.complete().unwrap().energy, steady_info().energy);
+}
+
 #[test]
 fn reopened_file_appends_after_its_rows() {
     let _files = files_shared();
@@ -171,6 +204,10 @@ fn reopened_file_appends_after_its_rows() {
     w.append_series(&row(3)).unwrap();
     w.write_snapshot(2.0, &fields(NR, NZ, 0.0)).unwrap();
     assert_eq!(w.read_series("omega").unwrap(), [0.0, 0.01, 0.02, 0.03]);
+    assert_eq!(
+        w.read_series("base_input").unwrap(),
+        [50.0, 51.0, 52.0, 53.0]
+    );
     assert!(w.read_series("nonsense").is_err());
     drop(w);
     let text = info(&path).unwrap();
