@@ -322,8 +322,8 @@ fn failed(e: &RunError) -> ExitCode {
     ExitCode::from(e.exit_code())
 }
 
-/// The last lines of a run: where the file is, residual, steps, wall time, the roll (and
-/// with `--profile`, where the time went).
+/// The last lines of a run: where the file is, residual, steps, wall time, the roll, the
+/// energy budget of the final state (and with `--profile`, where the time went).
 fn summary(report: &Report, profile: bool) -> ExitCode {
     let o = &report.outcome;
     let status = vibrobed::output::reason(o.failure.as_ref());

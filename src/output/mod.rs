@@ -37,6 +37,13 @@
 //!   have the same length: every dataset is resized before any is written.
 //!   Their fill value is NaN, so a row cut short by a crash shows as NaN
 //!   rather than as a plausible zero.
+//! - `/series/fluctuation_energy`, `/series/fluctuation_energy_rate`,
+//!   `/series/base_input`, `/series/wall_loss`, `/series/collisional_dissipation`,
+//!   `/series/viscous_heating`, `/series/pressure_work`, `/series/advection`,
+//!   `/series/inertia_floor`, `/series/energy_imbalance` (format 4): the energy budget of
+//!   each row's state ([`EnergyBudget`](crate::discretization::balances::EnergyBudget),
+//!   docs/model.md#energy-budget), written like the other series. A file of format 3 has
+//!   none of them, and a run of format 3 resumed goes on without them.
 //! - `/snapshots/time` (k) and `/snapshots/eta`, `/snapshots/T`,
 //!   `/snapshots/u_r`, `/snapshots/u_z`, `/snapshots/Kn` (local Knudsen number) (k, nz, nr): chunked one snapshot per
 //!   chunk, unlimited along k. [`Writer::write_snapshot`] writes (and
@@ -55,7 +62,9 @@
 //!   with `run.error_estimate` also `estimate_coarse_grid` (string, e.g. `"5x18"`),
 //!   `eye_r_extrapolated`, `eye_z_extrapolated`, `omega_extrapolated`,
 //!   `eye_r_error`, `eye_z_error`, `omega_error` (f64: Richardson values and
-//!   estimated absolute errors, see [`Estimate`](crate::diagnostics::estimate::Estimate)), and last `reason` (string: why
+//!   estimated absolute errors, see [`Estimate`](crate::diagnostics::estimate::Estimate)),
+//!   `energy_base_input` and the rest of the final state's energy budget as fractions of
+//!   it ([`layout::ENERGY_ATTRS`]; format 4), and last `reason` (string: why
 //!   the run stopped, `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
 //!   overwritten), so `/steady` is complete only when all its attributes are
@@ -72,6 +81,11 @@
 //! scales of `/grid` (the same datasets under a second name), since netCDF looks for a
 //! dimension in the array's own group or its parents. Every array has the CF attributes
 //! `units` and `long_name` ([`layout::cf`]). Nothing of format 2 changed name or meaning.
+//!
+//! # The energy budget (format 4)
+//!
+//! Format 4 adds the energy budget's `/series` datasets and `/steady` attributes above;
+//! nothing of format 3 changed name or meaning.
 //!
 //! # Crash safety, and reading a file while its run writes it (SWMR)
 //!

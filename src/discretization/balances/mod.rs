@@ -11,6 +11,8 @@
 //! momentum equations of both directions ([`momentum`]) and the energy equation
 //! ([`energy`]). Work arrays live where [`Grid`] says: cells at [`Grid::cell`], faces of a
 //! direction (boundaries included) at [`Grid::face`], corners at [`Grid::corner`].
+//! [`Model::energy_budget`] (`budget.rs`) sums the energy equation's own terms over the bed:
+//! where the energy goes, with dE/dt from the right-hand side (docs/model.md#energy-budget).
 
 mod budget;
 mod energy;
