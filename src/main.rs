@@ -322,8 +322,8 @@ fn failed(e: &RunError) -> ExitCode {
     ExitCode::from(e.exit_code())
 }
 
-/// The last lines of a run: where the file is, residual, steps, wall time, the roll (and
-/// with `--profile`, where the time went).
+/// The last lines of a run: where the file is, residual, steps, wall time, the roll, the
+/// energy budget of the final state (and with `--profile`, where the time went).
 fn summary(report: &Report, profile: bool) -> ExitCode {
     let o = &report.outcome;
     let status = vibrobed::output::reason(o.failure.as_ref());
@@ -398,6 +398,10 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
         }
         Err(_) => String::new(),
     };
+    let energy = format!(
+        "  energy    {}\n",
+        vibrobed::output::format::energy(&report.energy.fractions())
+    );
     let note = if report.reduced {
         "  model     elastic sidewall and a radially uniform start: solved on one radial column (exact)\n"
     } else {
@@ -414,7 +418,7 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     // a closed stdout (e.g. piped into head) is not an error of the run
     let _ = write!(
         std::io::stdout(),
-        "{text}{formation}{finish}{drift}{estimate}{note}{profile}"
+        "{text}{formation}{finish}{drift}{estimate}{energy}{note}{profile}"
     );
     if o.converged() {
         ExitCode::SUCCESS

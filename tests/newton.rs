@@ -38,6 +38,8 @@ fn paper_vb114() -> &'static Marched {
         let mut settings = run::settings(&case);
         settings.steady_tol = MARCH_STEADY_TOL;
         settings.rtol = MARCH_RTOL;
+        // the march alone, so that Newton's answer is compared with an independent one
+        settings.finish = vibrobed::solver::march::Finish::March;
         let march = integrate(&model, y0.clone(), t0, &settings, &mut Silent);
         assert!(march.converged(), "time march: {:?}", march.failure);
         Marched {
@@ -118,6 +120,7 @@ fn options(particles: f64, tol: f64) -> NewtonOptions {
         tol,
         max_iterations: 50,
         particles,
+        min_contraction: 1.0,
     }
 }
 

@@ -8,10 +8,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::format::num;
-use super::layout::SERIES_NAMES;
+use super::format::{energy, num};
 use super::reader::{OutputFile, StoredSteady};
 use super::{OutputError, SteadyInfo};
+use crate::discretization::balances::EnergyFractions;
 
 /// The facts `vibrobed info` gives about a file. In JSON, a value the file does not have
 /// (no rows, no formation time, no drift, no estimate) is `null`, as is a NaN.
@@ -94,6 +94,9 @@ pub struct Ended {
     pub estimate: Option<Estimate>,
     /// Set when Newton's method found the steady state (a Newton finish of the march).
     pub newton_finish: Option<NewtonFinish>,
+    /// The energy budget of the final state, the terms as fractions of the base's input
+    /// (none in a file of format 3).
+    pub energy: Option<EnergyFractions>,
 }
 
 /// Where Newton's method started from, and how many iterations it took.
@@ -153,8 +156,8 @@ impl Info {
                 lengths: series
                     .lengths
                     .iter()
-                    .any(|&n| n != rows)
-                    .then(|| SERIES_NAMES.into_iter().zip(series.lengths).collect()),
+                    .any(|&(_, n)| n != rows)
+                    .then(|| series.lengths.iter().copied().collect()),
             },
             snapshots: Snapshots {
                 count: snapshots.len(),
@@ -293,6 +296,7 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
             from_residual: f.from_residual,
             iterations: f.iterations,
         }),
+        energy: s.energy,
     }
 }
 
@@ -345,6 +349,9 @@ fn ended_text(w: &mut String, s: &Ended) {
             num(e.omega_extrapolated)
         );
     }
+    if let Some(e) = &s.energy {
+        let _ = writeln!(w, "  energy:       {}", energy(e));
+    }
 }
 
 #[cfg(test)]
@@ -364,7 +371,7 @@ mod tests {
             "file:        {}
 case:        test \"bed\"
 closure:     garzo-dufty
-version:     0.1.0 (file format 3)
+version:     0.1.0 (file format 4)
 complete:    yes
 grid:        nr x nz = 4 x 3
 series:      3 rows, t = 0 .. 1
@@ -381,6 +388,7 @@ steady:
   formation:    t* = 10000
   finish:       Newton's method from t = 12 (residual 0.006), 5 iterations
   estimate:     Omega* +- 0.001 (extrapolated 0.021)
+  energy:       input 52: wall 38.5%, collisions 57.7%, viscous heating 0.481%, pressure work -0.240%, advection 0.120%, inertia floor 6.0e-2%; dE/dt 5.2e-2 and imbalance 9.6e-3 of the input
 ",
             path.display()
         );

@@ -57,6 +57,13 @@ pub struct NewtonTry {
     pub failure: Option<String>,
 }
 
+/// A try of the Newton finish stops as soon as a step cuts the merit by less than this
+/// factor: damped steps mean the march's state is not yet in Newton's fast basin.
+pub const FINISH_CONTRACTION: f64 = 0.5;
+
+/// Most tries of the Newton finish in one run; after them the march goes on alone.
+pub const FINISH_TRIES: usize = 3;
+
 /// How a run that converged by a Newton finish got there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonFinish {
@@ -355,7 +362,7 @@ pub fn integrate(
         if let Err(e) = observed {
             break (y, time, residual, Some(Failure::Observer(e.to_string())));
         }
-        if settings.finish == Finish::Newton && found.is_none() {
+        if settings.finish == Finish::Newton && found.is_none() && tries < FINISH_TRIES {
             peak = peak.max(residual);
             if residual <= HANDOVER_DROP * peak && residual >= settings.steady_tol {
                 tries += 1;
@@ -363,6 +370,7 @@ pub fn integrate(
                     tol: settings.steady_tol,
                     max_iterations: FINISH_ITERATIONS,
                     particles,
+                    min_contraction: FINISH_CONTRACTION,
                 };
                 let finish_start = Instant::now();
                 let n = solve_steady(model, &y, &opts);

@@ -73,6 +73,10 @@ pub struct NewtonOptions {
     pub max_iterations: usize,
     /// The particle number N the steady state holds.
     pub particles: f64,
+    /// Give up when an accepted step cuts the merit by less than this factor (1: never):
+    /// a Newton finish that must be damped is not near its solution, and the march is
+    /// the cheaper way on.
+    pub min_contraction: f64,
 }
 
 impl NewtonOptions {
@@ -82,6 +86,7 @@ impl NewtonOptions {
             tol: 1e-8,
             max_iterations: 50,
             particles,
+            min_contraction: 1.0,
         }
     }
 }
@@ -296,6 +301,9 @@ struct Eval {
     f: Vec<f64>,
     residual: f64,
     mass_error: f64,
+    /// The weights of the scaled residual at this state, m_k / (s_k^2 sum m): residual^2
+    /// = sum w_k f_k^2.
+    weights: Vec<f64>,
 }
 
 impl Eval {
@@ -303,15 +311,33 @@ impl Eval {
         let mut f = vec![0.0; y.len()];
         sys.model.rhs(y, &mut f);
         let residual = sys.model.scaled_residual(y, &f);
+        let (s, m) = (sys.model.scales(y), sys.model.masses(y));
+        let total: f64 = m.iter().sum();
+        let weights = m.iter().zip(&s).map(|(m, s)| m / (s * s * total)).collect();
         Self {
             f,
             residual,
             mass_error: sys.mass_error(y),
+            weights,
         }
     }
     /// The line search's merit: the scaled residual of f and the relative mass error.
     fn merit(&self) -> f64 {
         self.residual.hypot(self.mass_error)
+    }
+    /// The merit of another state with this state's weights. The scaled residual's own
+    /// weights move with the state (a density's scale is the density), so that a Newton
+    /// step, which lowers every fixed weighting of |F| at first, may raise it through
+    /// cells of almost no mass whose density it changes by orders of magnitude; the line
+    /// search judges steps with the weights frozen at the iterate.
+    fn frozen_merit(&self, other: &Eval) -> f64 {
+        let sum: f64 = self
+            .weights
+            .iter()
+            .zip(&other.f)
+            .map(|(w, f)| w * f * f)
+            .sum();
+        sum.sqrt().hypot(other.mass_error)
     }
 }
 
@@ -405,7 +431,8 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
                 last_rejection = format!("not physical ({f})");
             } else {
                 let e = Eval::new(&sys, &trial);
-                if e.merit().is_finite() && e.merit() <= (1.0 - ARMIJO * lambda) * merit {
+                let m = eval.frozen_merit(&e);
+                if m.is_finite() && e.merit().is_finite() && m <= (1.0 - ARMIJO * lambda) * merit {
                     accepted = Some((trial, e));
                     break;
                 }
@@ -430,6 +457,16 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
                 y = trial;
                 eval = e;
                 out.iterations += 1;
+                let c = contraction.unwrap_or(1.0);
+                if c > opts.min_contraction {
+                    out.residual = eval.residual;
+                    out.y = y;
+                    let msg = format!(
+                        "Newton iteration {}: the merit fell only by a factor {c:.2} (step length {lambda}); not near the solution",
+                        out.iterations
+                    );
+                    return finish(out, Some(msg));
+                }
             }
             None => {
                 let msg = format!(

@@ -1,0 +1,115 @@
+//! The Newton finish (`run.finish = "newton"`, the default) against the march to the end
+//! (`run.finish = "march"`): the same steady state to the steady tolerance, the same
+//! start-up in the series up to the roll's formation, in fewer steps and factorizations;
+//! and where the tries fail, the march goes on to the same answer it reaches alone.
+
+use std::path::Path;
+use std::process::Command;
+
+#[path = "common/h5.rs"]
+mod h5;
+use h5::{attr, attr_str, read};
+
+/// Run the Fig. 9 case on its paper grid (no error estimate) with `extra` settings; the
+/// summary it printed.
+fn fig9(file: &Path, extra: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
+        .arg(file)
+        .args(["--set", "run.error_estimate=false"])
+        .args(extra.iter().flat_map(|s| ["--set", s]))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+/// Largest difference of two fields relative to the largest magnitude of the first.
+fn relative(a: &[f64], b: &[f64]) -> f64 {
+    let size = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let gap = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    gap / size
+}
+
+#[test]
+fn newton_finish_reaches_the_marched_steady_state_with_its_start_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let (newton, march) = (dir.path().join("n.h5"), dir.path().join("m.h5"));
+    let summary = fig9(&newton, &[]);
+    fig9(&march, &["run.finish=march"]);
+    assert_eq!(attr_str(&newton, "steady", "finish"), "newton");
+    assert_eq!(attr_str(&march, "steady", "finish"), "march");
+    assert!(summary.contains("  finish    Newton's method from the state at t = "));
+    // the steady state: the march stops at a residual of 1e-8 per unit time, so its
+    // fields are within about that times the slowest decay time of the exact one
+    for field in ["eta", "T", "u_r_faces", "u_z_faces"] {
+        let (a, b) = (
+            read(&march, &format!("steady/{field}")),
+            read(&newton, &format!("steady/{field}")),
+        );
+        let d = relative(&a, &b);
+        assert!(d < 1e-5, "{field}: {d:e}");
+    }
+    for key in ["eye_r", "eye_z", "omega"] {
+        let (a, b) = (attr(&march, "steady", key), attr(&newton, "steady", key));
+        assert!((a - b).abs() <= 1e-6 * a.abs(), "{key}: {a} vs {b}");
+    }
+    // both converged to the tolerance; Newton's state by its own measure
+    assert!(attr(&newton, "steady", "residual") < 1e-8);
+    // the start-up is the same run up to where Newton took over (to the steady tolerance
+    // of the initial column, itself found by a Newton finish in one and marched in the
+    // other), and holds the formation
+    let from = attr(&newton, "steady", "finish_from_time");
+    let formation = attr(&newton, "steady", "formation_time");
+    assert!(formation > 1.0 && formation < from, "{formation} {from}");
+    let marched_formation = attr(&march, "steady", "formation_time");
+    assert!((formation / marched_formation - 1.0).abs() < 1e-6);
+    let (tn, tm) = (read(&newton, "series/time"), read(&march, "series/time"));
+    assert_eq!(*tn.last().unwrap(), from);
+    assert!(relative(&tm[..tn.len()], &tn) < 1e-5);
+    let (wn, wm) = (read(&newton, "series/omega"), read(&march, "series/omega"));
+    assert!(relative(&wm[..tn.len()], &wn) < 1e-5);
+    // in far fewer steps
+    let (sn, sm) = (attr_u64(&newton, "steps"), attr_u64(&march, "steps"));
+    assert!(2 * sn < sm, "{sn} steps against {sm}");
+}
+
+/// Where every try fails (the Garzo-Dufty Fig. 9 bed: its Newton steps from the march's
+/// states must be damped), the run marches on and ends as the march alone does.
+#[test]
+fn failed_tries_leave_the_march_to_finish() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tried, march) = (dir.path().join("t.h5"), dir.path().join("m.h5"));
+    fig9(&tried, &["model.closure=garzo-dufty"]);
+    fig9(&march, &["model.closure=garzo-dufty", "run.finish=march"]);
+    assert_eq!(attr_str(&tried, "steady", "finish"), "march");
+    assert_eq!(attr(&tried, "steady", "converged"), 1.0);
+    // a failed try changes nothing of the march (the initial columns, one found by a
+    // Newton finish, agree to round-off)
+    let d = relative(&read(&march, "steady/eta"), &read(&tried, "steady/eta"));
+    assert!(d < 1e-10, "{d:e}");
+    assert_eq!(
+        attr_u64(&tried, "steps"),
+        attr_u64(&march, "steps"),
+        "the same steps"
+    );
+}
+
+fn attr_u64(file: &Path, name: &str) -> u64 {
+    hdf5::File::open(file)
+        .unwrap()
+        .group("steady")
+        .unwrap()
+        .attr(name)
+        .unwrap()
+        .read_scalar()
+        .unwrap()
+}
