@@ -147,10 +147,13 @@ fn newton_agrees_with_the_time_march_on_paper_vb114() {
         "Newton from the quiescent column did not converge: {:?}",
         cold.failure
     );
+    // factorizations: the chord steps between them (an old factorization used again
+    // while it cuts the residual at least twofold) cost no Jacobian and no LU
     assert!(
-        cold.iterations <= COLD_ITERATIONS,
-        "cold start: {} iterations (at most {COLD_ITERATIONS} expected)",
-        cold.iterations
+        cold.factorizations <= COLD_ITERATIONS && cold.iterations <= 4 * COLD_ITERATIONS,
+        "cold start: {} iterations, {} factorizations (at most {COLD_ITERATIONS} expected)",
+        cold.iterations,
+        cold.factorizations
     );
     assert!(
         cold.residual < 1e-10,

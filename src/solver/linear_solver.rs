@@ -20,22 +20,64 @@ use faer::sparse::linalg::lu::{
 };
 use faer::{Conj, Par};
 use std::cell::RefCell;
+use std::rc::Rc;
 use std::time::Instant;
 
 struct Factors {
     a: FaerSparseMat<f64>,
     symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
-    factor_scratch: MemBuffer,
-    solve_scratch: RefCell<MemBuffer>,
+    /// The numeric factors of `a` and their scratch: `None` once released
+    /// ([`LuHandle::release`]), until the next solve factorizes `a` again.
+    numeric: Option<(NumericLu<usize, f64>, MemBuffer)>,
+    solve_scratch: MemBuffer,
+}
+
+impl Factors {
+    /// Factorize `a` into `numeric`, recorded in `profile`.
+    fn factorize(&mut self, profile: &Recorder) {
+        let start = Instant::now();
+        let (numeric, scratch) = self.numeric.get_or_insert_with(|| {
+            let req = self
+                .symbolic
+                .factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
+            (NumericLu::new(), MemBuffer::new(req))
+        });
+        self.symbolic
+            .factorize_numeric_lu(
+                numeric,
+                self.a.inner()[0].rb(),
+                Par::Seq,
+                MemStack::new(scratch),
+                Default::default(),
+            )
+            .expect("numeric LU");
+        profile.timed(start, |p, s| {
+            p.factorizations += 1;
+            p.factor_seconds += s;
+        });
+    }
 }
 
 /// Sparse LU with the supernodal numeric factorization (faer), for `diffsol::Bdf`. It
 /// records its factorizations and solves in its run's profile.
 #[derive(Default)]
 pub struct SupernodalLu {
-    factors: Option<Factors>,
+    factors: Rc<RefCell<Option<Factors>>>,
     profile: Recorder,
+}
+
+/// A handle on a [`SupernodalLu`] that diffsol owns: [`LuHandle::release`] frees its
+/// numeric factors (most of its memory) while something else needs the memory, e.g. the
+/// Newton finish's own factorization; the next solve factorizes the same matrix again.
+#[derive(Clone)]
+pub struct LuHandle(Rc<RefCell<Option<Factors>>>);
+
+impl LuHandle {
+    pub fn release(&self) {
+        if let Some(f) = self.0.borrow_mut().as_mut() {
+            f.numeric = None;
+        }
+    }
 }
 
 impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
@@ -53,19 +95,15 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
         };
         let symbolic = factorize_symbolic_lu(a.inner()[0].symbolic(), params)
             .expect("symbolic LU of the stencil");
-        let factor_scratch = MemBuffer::new(
-            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
-        );
-        let solve_scratch = RefCell::new(MemBuffer::new(
+        let solve_scratch = MemBuffer::new(
             symbolic
                 .solve_in_place_scratch::<f64>(1, Par::Seq)
                 .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq)),
-        ));
-        self.factors = Some(Factors {
+        );
+        *self.factors.borrow_mut() = Some(Factors {
             a,
             symbolic,
-            numeric: NumericLu::new(),
-            factor_scratch,
+            numeric: None,
             solve_scratch,
         });
     }
@@ -76,25 +114,15 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
         &mut self,
         op: &C,
     ) {
-        let f = self
-            .factors
+        let mut factors = self.factors.borrow_mut();
+        let f = factors
             .as_mut()
             .expect("set_sparsity before set_linearisation");
         let start = Instant::now();
         op.matrix_inplace(&mut f.a);
-        f.symbolic
-            .factorize_numeric_lu(
-                &mut f.numeric,
-                f.a.inner()[0].rb(),
-                Par::Seq,
-                MemStack::new(&mut f.factor_scratch),
-                Default::default(),
-            )
-            .expect("numeric LU");
-        self.profile.timed(start, |p, s| {
-            p.factorizations += 1;
-            p.factor_seconds += s;
-        });
+        // the assembly of the iteration matrix counts with its factorization
+        self.profile.timed(start, |p, s| p.factor_seconds += s);
+        f.factorize(&self.profile);
     }
 
     fn solve_in_place(&self, x: &mut FaerVec<f64>) -> Result<(), LaError> {
@@ -110,23 +138,37 @@ impl SupernodalLu {
     /// A solver that records into `profile`.
     pub fn recording(profile: Recorder) -> Self {
         SupernodalLu {
-            factors: None,
+            factors: Rc::default(),
             profile,
         }
     }
 
+    /// A handle that can release the factors while diffsol owns the solver.
+    pub fn handle(&self) -> LuHandle {
+        LuHandle(self.factors.clone())
+    }
+
     fn solve(&self, x: &mut FaerVec<f64>, transpose: bool) -> Result<(), LaError> {
-        let f = self
-            .factors
-            .as_ref()
+        let mut factors = self.factors.borrow_mut();
+        let f = factors
+            .as_mut()
             .ok_or(LinearSolverError::LuNotInitialized)?;
+        if f.numeric.is_none() {
+            f.factorize(&self.profile);
+        }
         let start = Instant::now();
-        let lu = LuRef::new_unchecked(&f.symbolic, &f.numeric);
-        let mut scratch = f.solve_scratch.borrow_mut();
+        let Factors {
+            symbolic,
+            numeric,
+            solve_scratch,
+            ..
+        } = f;
+        let numeric = &numeric.as_ref().expect("factorized above").0;
+        let lu = LuRef::new_unchecked(symbolic, numeric);
         let mut data = diffsol::Vector::inner_mut(x).rb_mut();
         for col in 0..data.ncols() {
             let rhs = data.rb_mut().col_mut(col).as_mat_mut();
-            let stack = MemStack::new(&mut scratch);
+            let stack = MemStack::new(solve_scratch);
             if transpose {
                 lu.solve_transpose_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
             } else {

@@ -39,9 +39,10 @@ pub struct Settings {
 /// again each time it falls by this factor more, after a failed try).
 pub const HANDOVER_DROP: f64 = 0.1;
 
-/// Most iterations of a Newton finish: from a state past the start-up it converges in a
-/// few, and a try that needs more is better left to the march.
-pub const FINISH_ITERATIONS: usize = 12;
+/// Most iterations of a Newton finish: from a state past the start-up it converges in about
+/// ten (most of the later ones chord steps, which cost no factorization), and a try that
+/// needs more is better left to the march.
+pub const FINISH_ITERATIONS: usize = 30;
 
 /// One try of a Newton finish, as the observer sees it.
 #[derive(Clone, Debug)]
@@ -249,6 +250,7 @@ pub fn integrate(
     problem.ode_options.min_timestep = 1e-12;
     problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
     let linear_solver = SupernodalLu::recording(recorder.clone());
+    let factors = linear_solver.handle();
     let built = problem.bdf_state::<SupernodalLu>().and_then(|state| {
         diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(&problem, state, linear_solver)
     });
@@ -373,6 +375,9 @@ pub fn integrate(
                     min_contraction: FINISH_CONTRACTION,
                 };
                 let finish_start = Instant::now();
+                // the march's factors make room for Newton's (if Newton fails, the march's
+                // next solve factorizes its matrix again)
+                factors.release();
                 let n = solve_steady(model, &y, &opts);
                 recorder.timed(finish_start, |p, s| {
                     p.jacobians += n.jacobians;

@@ -54,7 +54,7 @@ pub const MAX_HALVINGS: usize = 10;
 /// A factorization is used again for the next step (a chord step) while the last full step
 /// cut the merit by at least this factor; a chord step that does worse is redone with a
 /// fresh Jacobian.
-pub const REUSE_CONTRACTION: f64 = 0.25;
+pub const REUSE_CONTRACTION: f64 = 0.5;
 
 /// Relative error of the particle number below which the mass constraint counts as held.
 pub const MASS_TOL: f64 = 1e-12;
@@ -458,7 +458,7 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
                 eval = e;
                 out.iterations += 1;
                 let c = contraction.unwrap_or(1.0);
-                if c > opts.min_contraction {
+                if !chord && c > opts.min_contraction {
                     out.residual = eval.residual;
                     out.y = y;
                     let msg = format!(
