@@ -11,8 +11,11 @@ use crate::discretization::balances::Model;
 use crate::discretization::grid::Field;
 use crate::scalar::{Dual, Real};
 
-/// How far (in cells/faces) an unknown influences the right-hand side.
-pub const REACH: usize = 3;
+/// How far (in cell or face indices, diagonals included) an unknown influences the
+/// right-hand side: one. The unit test below compares the probed pattern with a
+/// column-by-column probe on grids large enough for a longer reach to alias, and fails
+/// (the probe finds no candidate column) with a reach of 0.
+pub const REACH: usize = 1;
 const K: usize = 2 * REACH + 1;
 
 /// J(x) v, exactly, by one evaluation in dual numbers.
@@ -118,6 +121,9 @@ mod tests {
             (2, 11, Closure::Jenkins, None),
             (5, 6, Closure::Jenkins, Some(2.5)),
             (9, 3, Closure::GarzoDufty, Some(2.5)),
+            // grids wide and tall enough for any reach beyond REACH to alias
+            (11, 12, Closure::GarzoDufty, None),
+            (12, 11, Closure::Jenkins, Some(2.5)),
         ] {
             let physics = Physics {
                 closure,
