@@ -62,6 +62,11 @@ pub struct NewtonTry {
 /// factor: damped steps mean the march's state is not yet in Newton's fast basin.
 pub const FINISH_CONTRACTION: f64 = 0.5;
 
+/// From this many unknowns on, the march's LU factors are freed while a Newton finish
+/// holds its own (at 128 x 256 each takes most of a GiB); below, keeping them saves the
+/// march a factorization after a failed try.
+pub const RELEASE_FACTORS_ABOVE: usize = 20_000;
+
 /// Most tries of the Newton finish in one run; after them the march goes on alone.
 pub const FINISH_TRIES: usize = 3;
 
@@ -375,9 +380,11 @@ pub fn integrate(
                     min_contraction: FINISH_CONTRACTION,
                 };
                 let finish_start = Instant::now();
-                // the march's factors make room for Newton's (if Newton fails, the march's
-                // next solve factorizes its matrix again)
-                factors.release();
+                // on a large grid the march's factors make room for Newton's (if Newton
+                // fails, the march's next solve factorizes its matrix again)
+                if y.len() >= RELEASE_FACTORS_ABOVE {
+                    factors.release();
+                }
                 let n = solve_steady(model, &y, &opts);
                 recorder.timed(finish_start, |p, s| {
                     p.jacobians += n.jacobians;
