@@ -64,7 +64,10 @@
 //!   `eye_r_error`, `eye_z_error`, `omega_error` (f64: Richardson values and
 //!   estimated absolute errors, see [`Estimate`](crate::diagnostics::estimate::Estimate)),
 //!   `energy_base_input` and the rest of the final state's energy budget as fractions of
-//!   it ([`layout::ENERGY_ATTRS`]; format 4), and last `reason` (string: why
+//!   it ([`layout::ENERGY_ATTRS`]; format 4), `finish` (string: `"newton"` when a Newton
+//!   finish found the steady state, with `finish_from_time`, `finish_from_residual` (f64)
+//!   and `finish_iterations` (u64), `time` being then the march's last time; `"march"`
+//!   otherwise), and last `reason` (string: why
 //!   the run stopped, `"steady state reached"` or the failure). The attributes are written
 //!   after the datasets (and removed before an existing `/steady` is
 //!   overwritten), so `/steady` is complete only when all its attributes are
