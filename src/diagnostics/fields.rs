@@ -56,7 +56,8 @@ pub fn field_set(model: &Model, y: &[f64]) -> FieldSet {
 }
 
 /// The cell-centred velocity component of direction d, [z, r]: the mean of the two faces
-/// of each cell across d (`faces` is a face array of d, boundaries included).
+/// of each cell across d (`faces` is a face array of d, boundaries included), the centre
+/// being their midpoint.
 fn centre_velocity(g: &Grid, d: Dir, faces: &[f64]) -> Array2<f64> {
     Array2::from_shape_fn((g.nz, g.nr), |(j, i)| {
         let (ju, iu) = d.up(j, i);
@@ -74,7 +75,10 @@ pub const CONTRAST_HEIGHTS: [f64; 3] = [1.0, 3.0, 5.0];
 /// it is under a dissipative wall with the roll down there. Zero on a single column.
 pub fn eta_contrast(model: &Model, y: &[f64], z: f64) -> f64 {
     let g = &model.grid;
-    let x = ((z / g.dz) - 0.5).clamp(0.0, (g.nz - 1) as f64);
+    let x = g
+        .spacing(Dir::Z)
+        .centre_index(z)
+        .clamp(0.0, (g.nz - 1) as f64);
     let j0 = (x.floor() as usize).min(g.nz.saturating_sub(2));
     let j1 = (j0 + 1).min(g.nz - 1);
     let t = x - j0 as f64;
@@ -85,8 +89,8 @@ pub fn eta_contrast(model: &Model, y: &[f64], z: f64) -> f64 {
 /// The local Knudsen number at the cell centres, indexed [z, r]: the mean free path
 /// lambda = 1 / (sqrt(2) pi n g0(eta)) (Chapman & Cowling's dense-gas value, d = 1) over
 /// the shorter of the two gradient lengths, T / |grad T| and n / |grad n|:
-/// Kn = lambda max(|grad ln T|, |grad ln n|). Gradients are central differences between
-/// neighbouring cells, one-sided at the boundaries. Hydrodynamics is trusted where
+/// Kn = lambda max(|grad ln T|, |grad ln n|). Gradients are differences between the
+/// neighbouring cells over the distance between their centres, one-sided at the boundaries. Hydrodynamics is trusted where
 /// Kn << 1; the paper attributes its discrepancies at altitude to Kn approaching 1.
 pub fn knudsen(model: &Model, y: &[f64]) -> Array2<f64> {
     let g = &model.grid;
@@ -106,7 +110,13 @@ pub fn knudsen(model: &Model, y: &[f64]) -> Array2<f64> {
             Dir::R => a[[j, m]],
             Dir::Z => a[[m, i]],
         };
-        (at(hi) - at(lo)) / ((hi - lo) as f64 * g.spacing(d))
+        let s = g.spacing(d);
+        let distance = if s.is_uniform() {
+            (hi - lo) as f64 * s.width(0)
+        } else {
+            s.centre(hi) - s.centre(lo)
+        };
+        (at(hi) - at(lo)) / distance
     };
     Array2::from_shape_fn((nz, nr), |(j, i)| {
         let nn = n(j, i);
@@ -126,7 +136,7 @@ pub fn mean_flow_energy(model: &Model, y: &[f64]) -> f64 {
     for j in 0..g.nz {
         for i in 0..g.nr {
             let n = y[g.n_index(j, i)];
-            s += 0.5 * n * (u_r[[j, i]].powi(2) + u_z[[j, i]].powi(2)) * g.volume(i);
+            s += 0.5 * n * (u_r[[j, i]].powi(2) + u_z[[j, i]].powi(2)) * g.volume(j, i);
         }
     }
     s * 2.0 * std::f64::consts::PI

@@ -20,11 +20,12 @@ pub fn stream_function(model: &Model, y: &[f64]) -> Array2<f64> {
     let (nr, nz) = (g.nr, g.nz);
     let fl = model.fields(y);
     let mut psi = Array2::zeros((nz + 1, nr + 1));
+    let rz = g.spacing(Dir::R);
     for gz in 1..nz {
         let mut acc = 0.0;
         for i in 0..nr {
-            let n_face = 0.5 * (fl.n[g.cell(gz - 1, i)] + fl.n[g.cell(gz, i)]);
-            acc += g.r_centre(i) * g.dr * n_face * fl.u.z[g.face(Dir::Z, gz, i)];
+            let n_face = g.interpolate(Dir::Z, gz, fl.n[g.cell(gz - 1, i)], fl.n[g.cell(gz, i)]);
+            acc += g.r_centre(i) * rz.width(i) * n_face * fl.u.z[g.face(Dir::Z, gz, i)];
             psi[[gz, i + 1]] = acc;
         }
         for f in 1..=nr {
@@ -152,7 +153,7 @@ pub fn vorticity(model: &Model, y: &[f64]) -> Array2<f64> {
             let [a, b] = Dir::BOTH.map(|d| {
                 let t = d.other();
                 let (jd, id) = t.down(gz, f);
-                (u[d][g.face(d, gz, f)] - u[d][g.face(d, jd, id)]) / g.spacing(t)
+                (u[d][g.face(d, gz, f)] - u[d][g.face(d, jd, id)]) / g.gap(t, t.along(gz, f))
             });
             w[[gz, f]] = a - b;
         }
@@ -185,8 +186,9 @@ pub fn roll(model: &Model, y: &[f64]) -> Roll {
     }
     // sub-cell: the peak of the bicubic interpolant of psi (boundary corners hold psi = 0)
     let (fr, fz) = peak_of_interpolant(&psi, gz, f, v.signum());
-    let eye_r = fr * g.dr;
-    let eye_z = fz * g.dz;
+    // fractional corner indices to coordinates, on the grid's own mapping
+    let eye_r = g.spacing(Dir::R).position(fr);
+    let eye_z = g.spacing(Dir::Z).position(fz);
     // the corner vorticity (zero on the boundary: free slip and symmetry), interpolated
     // the same way
     let vort = interpolate_corners(&vorticity(model, y), fr, fz);

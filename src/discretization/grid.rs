@@ -11,9 +11,12 @@
 //!
 //! Work arrays of the balances hold every face of a direction, boundaries included, at
 //! [`Grid::face`]; cell arrays at [`Grid::cell`]; corner arrays at [`Grid::corner`]. The
-//! balances ask the grid for spacings and metric factors ([`Grid::spacing`],
-//! [`Grid::face_metric`], [`Grid::centre_metric`]) instead of using dr and dz themselves.
+//! balances ask the grid for every distance, weight and metric factor ([`Grid::width`],
+//! [`Grid::gap`], [`Grid::interpolate`], [`Grid::cell_difference`],
+//! [`Grid::face_difference`], ...), precomputed by its [`Spacing`]s, instead of using cell
+//! sizes themselves: a stretched grid changes the grid, not the balances.
 
+pub use crate::discretization::spacing::Spacing;
 use crate::scalar::Real;
 
 /// Which field an unknown belongs to.
@@ -140,37 +143,127 @@ impl<T> std::ops::IndexMut<Dir> for PerDir<T> {
     }
 }
 
-/// A uniform cylindrical grid of nr x nz cells on [0, radius] x [0, height].
+/// A cylindrical grid of nr x nz cells on [0, radius] x [0, height], each direction a
+/// [`Spacing`] (uniform, or widths in geometric progression), with the radial metric of the
+/// axisymmetric finite volumes precomputed.
 #[derive(Clone, Debug)]
 pub struct Grid {
     pub nr: usize,
     pub nz: usize,
     pub radius: f64,
     pub height: f64,
-    pub dr: f64,
-    pub dz: f64,
+    spacing: PerDir<Spacing>,
+    /// The radial metric of each cell column and each radial face.
+    radial_cells: Vec<RadialCell>,
+    radial_faces: Vec<RadialFace>,
+}
+
+/// The radial metric of cell column i: its faces' radii and r_i w_i, the radial part of
+/// its volume over 2 pi and the denominator of the radial finite-volume divergence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RadialCell {
+    inner: f64,
+    outer: f64,
+    measure: f64,
+}
+
+/// The radial metric of radial face f's control volume, from centre to centre: the two
+/// centres' radii, their mean rbar_f (the face radius on a uniform grid) and rbar_f g_f, g_f
+/// their distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RadialFace {
+    below: f64,
+    above: f64,
+    mean: f64,
+    measure: f64,
 }
 
 impl Grid {
+    /// The uniform grid.
     pub fn new(nr: usize, nz: usize, radius: f64, height: f64) -> Self {
+        Self::stretched(nr, nz, radius, height, 1.0, 1.0)
+    }
+
+    /// The grid whose wall column is `r_ratio` times as wide as the axis column and whose
+    /// top row is `z_ratio` times as tall as the bottom row (1, 1: uniform).
+    pub fn stretched(
+        nr: usize,
+        nz: usize,
+        radius: f64,
+        height: f64,
+        r_ratio: f64,
+        z_ratio: f64,
+    ) -> Self {
+        Self::of_spacings(
+            Spacing::geometric(nr, radius, r_ratio),
+            Spacing::geometric(nz, height, z_ratio),
+        )
+    }
+
+    /// The grid of two spacings, radial and axial.
+    pub fn of_spacings(r: Spacing, z: Spacing) -> Self {
+        let (nr, nz) = (r.count(), z.count());
+        let radial_cells = (0..nr)
+            .map(|i| RadialCell {
+                inner: r.face(i),
+                outer: r.face(i + 1),
+                measure: r.centre(i) * r.width(i),
+            })
+            .collect();
+        let radial_faces = (0..=nr)
+            .map(|f| {
+                let mean = if r.is_uniform() || f == 0 || f == nr {
+                    r.face(f)
+                } else {
+                    0.5 * (r.centre(f - 1) + r.centre(f))
+                };
+                RadialFace {
+                    below: if f > 0 { r.centre(f - 1) } else { 0.0 },
+                    above: if f < nr { r.centre(f) } else { r.length() },
+                    mean,
+                    measure: mean * r.gap(f),
+                }
+            })
+            .collect();
         Self {
             nr,
             nz,
-            radius,
-            height,
-            dr: radius / nr as f64,
-            dz: height / nz as f64,
+            radius: r.length(),
+            height: z.length(),
+            spacing: PerDir { r, z },
+            radial_cells,
+            radial_faces,
         }
     }
 
-    /// The grid of a case: `grid.nr` x `grid.nz` cells on the bed's radius and height.
+    /// The grid of a case: `grid.nr` x `grid.nz` cells on the bed's radius and height,
+    /// stretched by `grid.r_ratio` and `grid.z_ratio`.
     pub fn for_case(case: &crate::model::case::Case) -> Self {
-        Self::new(
+        Self::stretched(
             case.grid.nr as usize,
             case.grid.nz as usize,
             case.bed.radius,
             case.bed.height,
+            case.grid.r_ratio,
+            case.grid.z_ratio,
         )
+    }
+
+    /// Pairs of cells merged in both directions (nr, nz even): the half grid of the error
+    /// estimate, whose faces are every other face of this one.
+    pub fn coarsened(&self) -> Self {
+        Self::of_spacings(self.spacing.r.coarsened(), self.spacing.z.coarsened())
+    }
+
+    /// One radial cell over the whole radius, with this grid's axial spacing: the grid of
+    /// the one-column model.
+    pub fn column(&self) -> Self {
+        Self::of_spacings(Spacing::uniform(1, self.radius), self.spacing.z.clone())
+    }
+
+    /// Both directions uniform.
+    pub fn is_uniform(&self) -> bool {
+        self.spacing.r.is_uniform() && self.spacing.z.is_uniform()
     }
 
     pub fn cells(&self) -> usize {
@@ -188,28 +281,44 @@ impl Grid {
         2 * self.cells() + self.radial_faces() + self.axial_faces()
     }
 
-    /// Radius of the centre of cell column i.
+    /// Radius of the centre of cell column i (the midpoint of its faces).
     #[inline]
     pub fn r_centre(&self, i: usize) -> f64 {
-        (i as f64 + 0.5) * self.dr
+        self.spacing.r.centre(i)
     }
     /// Radius of radial face f.
     #[inline]
     pub fn r_face(&self, f: usize) -> f64 {
-        f as f64 * self.dr
+        self.spacing.r.face(f)
     }
     #[inline]
     pub fn z_centre(&self, j: usize) -> f64 {
-        (j as f64 + 0.5) * self.dz
+        self.spacing.z.centre(j)
     }
     #[inline]
     pub fn z_face(&self, g: usize) -> f64 {
-        g as f64 * self.dz
+        self.spacing.z.face(g)
     }
-    /// Cell volume over 2 pi: r_i dr dz (exact for the annulus).
+    /// Cell volume over 2 pi: r_i w_i h_j, exact for the annulus ((r_f+1^2 - r_f^2) / 2 = r_i w_i,
+    /// the centre being the midpoint).
     #[inline]
-    pub fn volume(&self, i: usize) -> f64 {
-        self.r_centre(i) * self.dr * self.dz
+    pub fn volume(&self, j: usize, i: usize) -> f64 {
+        self.radial_cell(i).2 * self.spacing.z.width(j)
+    }
+
+    /// The radial metric of cell column i: (r_face(i), r_face(i+1), r_i w_i).
+    #[inline]
+    fn radial_cell(&self, i: usize) -> (f64, f64, f64) {
+        let c = &self.radial_cells[i];
+        (c.inner, c.outer, c.measure)
+    }
+
+    /// The radial metric of radial face f's control volume: (r_(f-1), r_f, rbar_f,
+    /// rbar_f g_f).
+    #[inline]
+    fn radial_face(&self, f: usize) -> (f64, f64, f64, f64) {
+        let c = &self.radial_faces[f];
+        (c.below, c.above, c.mean, c.measure)
     }
 
     // ----- directions -----
@@ -223,58 +332,102 @@ impl Grid {
         }
     }
 
-    /// Width of a cell along d, and distance between neighbouring centres (uniform: dr, dz).
+    /// The cells along d: faces, centres, widths, gaps, weights.
     #[inline]
-    pub fn spacing(&self, d: Dir) -> f64 {
-        match d {
-            Dir::R => self.dr,
-            Dir::Z => self.dz,
-        }
+    pub fn spacing(&self, d: Dir) -> &Spacing {
+        &self.spacing[d]
     }
 
-    /// Metric factor of the axisymmetric divergence at face index k along d: the radius
-    /// r_face(k) along r, 1 along z.
+    /// Width of cell k along d.
     #[inline]
-    pub fn face_metric(&self, d: Dir, k: usize) -> f64 {
-        match d {
-            Dir::R => self.r_face(k),
-            Dir::Z => 1.0,
-        }
+    pub fn width(&self, d: Dir, k: usize) -> f64 {
+        self.spacing[d].width(k)
     }
 
-    /// Metric factor at cell-centre index k along d: r_centre(k) along r, 1 along z.
+    /// Distance between the centres beside interior face k along d.
     #[inline]
-    pub fn centre_metric(&self, d: Dir, k: usize) -> f64 {
-        match d {
-            Dir::R => self.r_centre(k),
-            Dir::Z => 1.0,
-        }
+    pub fn gap(&self, d: Dir, k: usize) -> f64 {
+        self.spacing[d].gap(k)
     }
 
-    /// (1/m) d(m a)/dx over the cell of index k along d, from the values on its two faces:
-    /// (a_up m_face(k+1) - a_down m_face(k)) / (m_centre(k) h). The finite-volume
-    /// divergence along r and the axial derivative alike.
+    /// Weights (lower cell, upper cell) interpolating linearly to interior face k along d.
+    #[inline]
+    pub fn weights(&self, d: Dir, k: usize) -> (f64, f64) {
+        self.spacing[d].weights(k)
+    }
+
+    /// The value at interior face k along d interpolated linearly from the cells below
+    /// (`down`) and above (`up`) it (their mean on a uniform spacing, to the bit).
+    #[inline]
+    pub fn interpolate<S: Real>(&self, d: Dir, k: usize, down: S, up: S) -> S {
+        let (wd, wu) = self.weights(d, k);
+        down * wd + up * wu
+    }
+
+    /// The radius the hoop term of radial face f divides by: the mean radius of the two
+    /// centres beside it, the centre of its control volume (docs/model.md#hoop-term).
+    #[inline]
+    pub fn hoop_radius(&self, f: usize) -> f64 {
+        self.radial_face(f).2
+    }
+
+    /// (1/m) d(m a)/dx over the cell of index k along d, from the values on its two faces,
+    /// m the metric factor (r along r, 1 along z): (a_up m_face(k+1) - a_down m_face(k)) /
+    /// (m_centre(k) w_k). The finite-volume divergence along r and the axial derivative
+    /// alike.
     #[inline]
     pub fn cell_difference<S: Real>(&self, d: Dir, k: usize, down: S, up: S) -> S {
-        (up * self.face_metric(d, k + 1) - down * self.face_metric(d, k))
-            / (self.centre_metric(d, k) * self.spacing(d))
+        match d {
+            Dir::R => {
+                let (inner, outer, measure) = self.radial_cell(k);
+                (up * outer - down * inner) / measure
+            }
+            Dir::Z => (up - down) / self.spacing.z.width(k),
+        }
     }
 
-    /// (1/m) d(m a)/dx at the face of index k along d, from the values in its two cells:
-    /// (a_up m_centre(k) - a_down m_centre(k-1)) / (m_face(k) h).
+    /// (1/m) d(m a)/dx over the control volume of face k along d (centre to centre), from
+    /// the values in its two cells: (a_up m_centre(k) - a_down m_centre(k-1)) / (mbar_k g_k),
+    /// mbar_k the mean of the two centres' metric (the face radius on a uniform grid).
     #[inline]
     pub fn face_difference<S: Real>(&self, d: Dir, k: usize, down: S, up: S) -> S {
-        (up * self.centre_metric(d, k) - down * self.centre_metric(d, k - 1))
-            / (self.face_metric(d, k) * self.spacing(d))
+        match d {
+            Dir::R => {
+                let (below, above, _, measure) = self.radial_face(k);
+                (up * above - down * below) / measure
+            }
+            Dir::Z => (up - down) / self.spacing.z.gap(k),
+        }
     }
 
     /// Volume (over 2 pi) of the control volume of interior face (j, i) of direction d:
     /// from centre to centre along d, the cell's extent across it.
     #[inline]
-    pub fn face_volume(&self, d: Dir, _j: usize, i: usize) -> f64 {
+    pub fn face_volume(&self, d: Dir, j: usize, i: usize) -> f64 {
         match d {
-            Dir::R => self.r_face(i) * self.dr * self.dz,
-            Dir::Z => self.volume(i),
+            Dir::R => self.radial_face(i).3 * self.spacing.z.width(j),
+            Dir::Z => self.radial_cell(i).2 * self.spacing.z.gap(j),
+        }
+    }
+
+    /// The interpolation weights of the four cells around interior corner (j, i), in the
+    /// order of [`Grid::cells_around_corner`]: bilinear, 1/4 each on a uniform grid.
+    #[inline]
+    pub fn corner_weights(&self, j: usize, i: usize) -> [f64; 4] {
+        let (zl, zu) = self.weights(Dir::Z, j);
+        let (rl, ru) = self.weights(Dir::R, i);
+        [zl * rl, zl * ru, zu * rl, zu * ru]
+    }
+
+    /// The interpolation weights of the four faces of [`Grid::faces_around`] to interior
+    /// face (j, i) of direction d: linear along d between the two cells beside the face,
+    /// the mean across it (the face lies midway between its cell's two faces there).
+    #[inline]
+    pub fn around_weights(&self, d: Dir, j: usize, i: usize) -> [f64; 4] {
+        let (lo, up) = self.weights(d, d.along(j, i));
+        match d {
+            Dir::R => [0.5 * lo, 0.5 * up, 0.5 * lo, 0.5 * up],
+            Dir::Z => [lo * 0.5, lo * 0.5, up * 0.5, up * 0.5],
         }
     }
 
@@ -503,12 +656,75 @@ mod tests {
 
     #[test]
     fn volumes_add_up_to_cylinder() {
-        let g = Grid::new(7, 5, 2.0, 3.0);
-        let v: f64 = (0..g.nz)
-            .flat_map(|_| (0..g.nr).map(|i| g.volume(i)))
-            .sum::<f64>()
-            * 2.0
-            * std::f64::consts::PI;
-        assert!((v - std::f64::consts::PI * 4.0 * 3.0).abs() < 1e-12);
+        for g in [
+            Grid::new(7, 5, 2.0, 3.0),
+            Grid::stretched(7, 5, 2.0, 3.0, 0.5, 4.0),
+        ] {
+            let v: f64 = g.cell_positions().map(|(j, i)| g.volume(j, i)).sum::<f64>()
+                * 2.0
+                * std::f64::consts::PI;
+            assert!((v - std::f64::consts::PI * 4.0 * 3.0).abs() < 1e-12);
+        }
+    }
+
+    /// On a stretched grid every measure is that of its annulus: a cell's r w is
+    /// (r_out^2 - r_in^2) / 2, a radial face's control volume runs from centre to centre,
+    /// and the control volumes of the interior radial faces with the two half cells at the
+    /// axis and the wall tile the radius.
+    #[test]
+    fn stretched_measures_are_those_of_the_annuli() {
+        let g = Grid::stretched(6, 4, 14.5, 30.0, 0.5, 3.0);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        let annulus = |a: f64, b: f64| 0.5 * (b * b - a * a);
+        for i in 0..g.nr {
+            let v = g.volume(2, i) / g.width(Dir::Z, 2);
+            assert!(close(v, annulus(g.r_face(i), g.r_face(i + 1))), "cell {i}");
+        }
+        let mut tiled = annulus(0.0, g.r_centre(0)) + annulus(g.r_centre(g.nr - 1), g.radius);
+        for f in 1..g.nr {
+            let v = g.face_volume(Dir::R, 1, f) / g.width(Dir::Z, 1);
+            assert!(
+                close(v, annulus(g.r_centre(f - 1), g.r_centre(f))),
+                "face {f}"
+            );
+            assert!(close(g.hoop_radius(f) * g.gap(Dir::R, f), v));
+            tiled += v;
+        }
+        assert!(close(tiled, annulus(0.0, g.radius)));
+        // the merged grid keeps every other face; the column keeps the axial spacing
+        let coarse = g.coarsened();
+        assert_eq!((coarse.nr, coarse.nz), (3, 2));
+        assert_eq!(coarse.r_face(1), g.r_face(2));
+        assert_eq!(coarse.z_face(1), g.z_face(2));
+        let column = g.column();
+        assert_eq!((column.nr, column.r_face(1)), (1, 14.5));
+        assert_eq!(column.spacing(Dir::Z), g.spacing(Dir::Z));
+        // bilinear weights at a corner add up to 1 and reproduce the corner's coordinates
+        let (j, i) = (2, 3);
+        let w = g.corner_weights(j, i);
+        assert!(close(w.iter().sum::<f64>(), 1.0));
+        let cells = [(j - 1, i - 1), (j - 1, i), (j, i - 1), (j, i)];
+        let at = |f: &dyn Fn(usize, usize) -> f64| -> f64 {
+            cells.iter().zip(w).map(|(&(a, b), w)| w * f(a, b)).sum()
+        };
+        assert!(close(at(&|_, b| g.r_centre(b)), g.r_face(i)));
+        assert!(close(at(&|a, _| g.z_centre(a)), g.z_face(j)));
+    }
+
+    /// The uniform grid's measures are the products of the uniform code, bit for bit.
+    #[test]
+    fn uniform_measures_are_the_products_of_dr_and_dz() {
+        let g = Grid::new(10, 36, 14.5, 30.0);
+        let (dr, dz) = (14.5 / 10.0, 30.0 / 36.0);
+        for i in 0..10 {
+            assert_eq!(g.volume(3, i), (i as f64 + 0.5) * dr * dr * dz);
+            assert_eq!(g.face_volume(Dir::Z, 3, i), (i as f64 + 0.5) * dr * dr * dz);
+        }
+        for f in 1..10 {
+            assert_eq!(g.hoop_radius(f), f as f64 * dr);
+            assert_eq!(g.face_volume(Dir::R, 3, f), f as f64 * dr * dr * dz);
+        }
+        assert_eq!(g.corner_weights(2, 2), [0.25; 4]);
+        assert_eq!(g.around_weights(Dir::R, 2, 2), [0.25; 4]);
     }
 }

@@ -108,16 +108,19 @@ mod tests {
     use crate::model::closure::Closure;
 
     /// Every entry that a column-by-column probe finds is in the box-coloured pattern, and
-    /// nothing else is: checked on small grids, both closures, with a lossy wall, and with
-    /// the rarefied-viscosity limit (pointwise: the same pattern as without it).
+    /// nothing else is: checked on small grids, both closures, with a lossy wall, with the
+    /// rarefied-viscosity limit (pointwise: the same pattern as without it), and on
+    /// stretched grids (the same stencil: the pattern of the uniform grid).
     #[test]
     fn box_coloured_pattern_equals_column_by_column_probe() {
-        for (nr, nz, closure, limit) in [
-            (5, 6, Closure::Jenkins, None),
-            (9, 3, Closure::GarzoDufty, None),
-            (2, 11, Closure::Jenkins, None),
-            (5, 6, Closure::Jenkins, Some(2.5)),
-            (9, 3, Closure::GarzoDufty, Some(2.5)),
+        for (nr, nz, closure, limit, ratios) in [
+            (5, 6, Closure::Jenkins, None, (1.0, 1.0)),
+            (9, 3, Closure::GarzoDufty, None, (1.0, 1.0)),
+            (2, 11, Closure::Jenkins, None, (1.0, 1.0)),
+            (5, 6, Closure::Jenkins, Some(2.5), (1.0, 1.0)),
+            (9, 3, Closure::GarzoDufty, Some(2.5), (1.0, 1.0)),
+            (5, 6, Closure::Jenkins, None, (0.5, 4.0)),
+            (9, 3, Closure::GarzoDufty, Some(2.5), (0.3, 1.0)),
         ] {
             let physics = Physics {
                 closure,
@@ -129,7 +132,8 @@ mod tests {
                 particles: 700.0,
                 mean_free_path_limit: limit,
             };
-            let model = Model::new(Grid::new(nr, nz, 3.0, 4.0), physics.clone());
+            let grid = Grid::stretched(nr, nz, 3.0, 4.0, ratios.0, ratios.1);
+            let model = Model::new(grid, physics.clone());
             let pattern = sparsity_pattern(&model);
             let paper = Physics {
                 mean_free_path_limit: None,
@@ -154,20 +158,24 @@ mod tests {
                 );
             }
             brute.sort_unstable_by_key(|&(r, c)| (c, r));
-            assert_eq!(pattern, brute, "{nr} x {nz} {closure:?} {limit:?}");
+            assert_eq!(
+                pattern, brute,
+                "{nr} x {nz} {closure:?} {limit:?} {ratios:?}"
+            );
         }
     }
 
     /// The dual-number directional derivative agrees with central differences, with and
-    /// without the rarefied-viscosity limit.
+    /// without the rarefied-viscosity limit, on a uniform and a stretched grid.
     #[test]
     fn jvp_matches_finite_differences() {
         for limit in [None, Some(2.5)] {
-            jvp_matches_finite_differences_at(limit);
+            jvp_matches_finite_differences_at(limit, (1.0, 1.0));
         }
+        jvp_matches_finite_differences_at(None, (0.5, 4.0));
     }
 
-    fn jvp_matches_finite_differences_at(limit: Option<f64>) {
+    fn jvp_matches_finite_differences_at(limit: Option<f64>, ratios: (f64, f64)) {
         let physics = Physics {
             closure: Closure::GarzoDufty,
             restitution: 0.9,
@@ -178,7 +186,7 @@ mod tests {
             particles: 700.0,
             mean_free_path_limit: limit,
         };
-        let model = Model::new(Grid::new(4, 5, 3.0, 4.0), physics);
+        let model = Model::new(Grid::stretched(4, 5, 3.0, 4.0, ratios.0, ratios.1), physics);
         let x = probe_state(&model);
         let nu = x.len();
         let v: Vec<f64> = (0..nu)

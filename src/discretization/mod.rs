@@ -3,4 +3,6 @@
 pub mod balances;
 pub mod grid;
 pub mod jacobian;
+pub mod metric;
 pub mod operators;
+pub mod spacing;

@@ -1,8 +1,10 @@
-//! Interpolation operators of the staggered grid: face and corner means of cell values,
-//! and the donor-capped face value the mass and energy fluxes carry. The difference
-//! operators, which need the grid's spacings and metric, are [`Grid::cell_difference`] and
-//! [`Grid::face_difference`].
+//! Interpolation operators of the staggered grid: means, weighted sums of four values, and
+//! the donor-capped face value the mass and energy fluxes carry. The weights, distances and
+//! difference operators come from the grid ([`Grid::interpolate`], [`Grid::corner_weights`],
+//! [`Grid::cell_difference`], [`Grid::face_difference`]).
 //!
+//! [`Grid::interpolate`]: crate::discretization::grid::Grid::interpolate
+//! [`Grid::corner_weights`]: crate::discretization::grid::Grid::corner_weights
 //! [`Grid::cell_difference`]: crate::discretization::grid::Grid::cell_difference
 //! [`Grid::face_difference`]: crate::discretization::grid::Grid::face_difference
 
@@ -15,10 +17,18 @@ pub fn mean<S: Real>(a: S, b: S) -> S {
 }
 
 /// The mean of `f` at four places, summed in the order given (z-major around a corner or
-/// a face).
+/// a face): the value at a cell centre from its four corners, which it lies midway between.
 #[inline(always)]
 pub fn mean4<S: Real, I: Copy>(at: [I; 4], f: impl Fn(I) -> S) -> S {
     (f(at[0]) + f(at[1]) + f(at[2]) + f(at[3])) * 0.25
+}
+
+/// `f` at four places weighted by `w`, summed in the order given: a bilinear interpolation
+/// with the grid's weights. With every weight 1/4 it is [`mean4`] bit for bit (a product by
+/// a power of 2 is exact).
+#[inline(always)]
+pub fn weighted4<S: Real, I: Copy>(at: [I; 4], w: [f64; 4], f: impl Fn(I) -> S) -> S {
+    f(at[0]) * w[0] + f(at[1]) * w[1] + f(at[2]) * w[2] + f(at[3]) * w[3]
 }
 
 /// The arithmetic mean `m` of two positive cell values, capped smoothly at twice the cell
@@ -35,9 +45,11 @@ pub fn capped_mean<S: Real>(m: S, d: S) -> S {
 }
 
 /// Face value of a positive cell field carried by a normal velocity `u` from the cell
-/// `lower` (smaller index) toward `upper` when u > 0: the arithmetic mean, capped smoothly
-/// at twice the donor cell (the one the flow leaves), see [`capped_mean`]. Where neighbours
-/// are close this is the (second-order) mean; at a free surface or in the dilute top the
+/// `lower` (smaller index) toward `upper` when u > 0: `face`, the two cells' value
+/// interpolated linearly to the face ([`Grid::interpolate`], the arithmetic mean on a
+/// uniform grid), capped smoothly at twice the donor cell (the one the flow leaves), see
+/// [`capped_mean`]. Where neighbours
+/// are close this is the (second-order) interpolation; at a free surface or in the dilute top the
 /// outflow of a nearly empty cell vanishes with it, so no cell is emptied below zero, while
 /// inflow into it is not held back.
 ///
@@ -46,7 +58,7 @@ pub fn capped_mean<S: Real>(m: S, d: S) -> S {
 /// (dz = 1.25 and T ~ 1: weak drives, strong dissipation), and the BDF's Newton iterations
 /// chattered across it (e = 0.7 with eb = 0.91 crawled at steps of a few time units).
 #[inline]
-pub fn donor_limited<S: Real>(lower: S, upper: S, u: S) -> S {
+pub fn donor_limited<S: Real>(lower: S, upper: S, face: S, u: S) -> S {
     let donor = if u.value() >= 0.0 { lower } else { upper };
-    capped_mean(mean(lower, upper), donor)
+    capped_mean(face, donor)
 }

@@ -11,11 +11,14 @@ use std::f64::consts::PI;
 
 /// Value of a positive cell field on the boundary face next to cell `a0`, from the two
 /// cells nearest the boundary (`a1` one further in): second-order extrapolation of
-/// ln a, a0 (a0 / a1)^(1/2), which stays positive. With one cell only, the cell value.
+/// ln a, a0 (a0 / a1)^s, which stays positive. `s` is the face's distance from the first
+/// centre over the distance between the two centres, w0 / (w0 + w1) for cells of widths
+/// w0, w1: 1/2 (a square root) on a uniform grid. With one cell only, the cell value.
 #[inline]
-pub fn extrapolate_to_face<S: Real>(a0: S, a1: Option<S>) -> S {
+pub fn extrapolate_to_face<S: Real>(a0: S, a1: Option<S>, s: f64) -> S {
     match a1 {
-        Some(a1) => a0 * (a0 / a1).sqrt(),
+        Some(a1) if s == 0.5 => a0 * (a0 / a1).sqrt(),
+        Some(a1) => a0 * ((a0 / a1).ln() * s).exp(),
         None => a0,
     }
 }
@@ -61,7 +64,10 @@ mod tests {
     #[test]
     fn extrapolation_is_exact_for_exponentials() {
         // a(x) = exp(-x): cells at x = 0.5, 1.5, face at 0
-        let a = extrapolate_to_face((-0.5f64).exp(), Some((-1.5f64).exp()));
+        let a = extrapolate_to_face((-0.5f64).exp(), Some((-1.5f64).exp()), 0.5);
         assert!((a - 1.0).abs() < 1e-14);
+        // unequal cells of widths 1 and 3: centres at 0.5 and 2.5, s = 1 / 4
+        let a = extrapolate_to_face((-0.5f64).exp(), Some((-2.5f64).exp()), 0.25);
+        assert!((a - 1.0).abs() < 1e-14, "{a}");
     }
 }

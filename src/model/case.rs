@@ -21,6 +21,11 @@ pub const MAX_SNAPSHOTS_PER_DECADE: i64 = 100;
 /// the next its Omega* changes by at most 13% of the steady value.
 pub const DEFAULT_SNAPSHOTS_PER_DECADE: i64 = 10;
 
+/// The smallest and largest stretching a case may ask for (`grid.r_ratio`, `grid.z_ratio`,
+/// the width of the last cell over the first): beyond them a grid of a few cells has
+/// neighbours of very different sizes.
+pub const RATIO_RANGE: (f64, f64) = (0.01, 100.0);
+
 /// A user-facing error in a case: it names the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
@@ -148,6 +153,15 @@ pub struct GridOptions {
     /// Axial cells (default 24).
     #[serde(default = "default_nz")]
     pub nz: i64,
+    /// Width of the wall column over the axis column, the widths in geometric progression
+    /// (default 1: uniform; below 1 refines toward the wall). Left out of the stored case
+    /// when 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub r_ratio: f64,
+    /// Height of the top row over the bottom row, in geometric progression (default 1:
+    /// uniform; above 1 refines toward the base). Left out of the stored case when 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub z_ratio: f64,
 }
 
 fn default_nr() -> i64 {
@@ -156,12 +170,17 @@ fn default_nr() -> i64 {
 fn default_nz() -> i64 {
     24
 }
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
 
 impl Default for GridOptions {
     fn default() -> Self {
         Self {
             nr: default_nr(),
             nz: default_nz(),
+            r_ratio: 1.0,
+            z_ratio: 1.0,
         }
     }
 }
@@ -398,6 +417,27 @@ impl Case {
         }
         if self.grid.nr * self.grid.nz > 4_000_000 {
             return Err(invalid("grid.nr", self.grid.nr, "nr * nz <= 4,000,000"));
+        }
+        let (lo, hi) = RATIO_RANGE;
+        for (key, ratio, what) in [
+            (
+                "grid.r_ratio",
+                self.grid.r_ratio,
+                "the wall column over the axis column",
+            ),
+            (
+                "grid.z_ratio",
+                self.grid.z_ratio,
+                "the top row over the bottom row",
+            ),
+        ] {
+            if !(ratio.is_finite() && (lo..=hi).contains(&ratio)) {
+                return Err(invalid(
+                    key,
+                    ratio,
+                    &format!("a number from {lo} to {hi}: the width of {what} (1 = uniform)"),
+                ));
+            }
         }
         let capacity =
             RANDOM_CLOSE_PACKING * PI * self.bed.radius.powi(2) * self.bed.height / (PI / 6.0);

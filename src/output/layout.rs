@@ -33,6 +33,12 @@ pub const GRID_R: &str = "r";
 pub const GRID_Z: &str = "z";
 pub const GRID_R_FACES: &str = "r_faces";
 pub const GRID_Z_FACES: &str = "z_faces";
+/// Attributes of `/grid` of a stretched grid (`grid.r_ratio`, `grid.z_ratio`): the width of
+/// the last cell over the first, radially and axially. Written only when not 1, so a file
+/// without them (every file of a uniform grid, and those written before grids could
+/// stretch) has a uniform grid.
+pub const GRID_R_RATIO: &str = "r_ratio";
+pub const GRID_Z_RATIO: &str = "z_ratio";
 
 /// The time of every row of `/series` and of every snapshot of `/snapshots`.
 pub const TIME: &str = "time";
@@ -235,6 +241,10 @@ pub struct Meta {
     pub r_faces: Vec<f64>,
     /// Vertical faces (nz+1).
     pub z_faces: Vec<f64>,
+    /// The widths of the wall column over the axis column and of the top row over the
+    /// bottom row (1, 1: uniform).
+    pub r_ratio: f64,
+    pub z_ratio: f64,
 }
 
 /// One row of the `/series` datasets.

@@ -16,9 +16,9 @@ use super::h5::{
     read_str_attr, require_dataset, require_group,
 };
 use super::layout::{
-    ESTIMATE_ATTRS, GRID, GRID_R, GRID_R_FACES, GRID_Z, GRID_Z_FACES, N_SERIES, SERIES,
-    SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS, SteadyInfo,
-    TIME, root, steady_attr, steady_shapes,
+    ESTIMATE_ATTRS, GRID, GRID_R, GRID_R_FACES, GRID_R_RATIO, GRID_Z, GRID_Z_FACES, GRID_Z_RATIO,
+    N_SERIES, SERIES, SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOTS, STEADY, STEADY_ATTRS,
+    STEADY_FIELDS, SteadyInfo, TIME, root, steady_attr, steady_shapes,
 };
 use super::summary::{self as names};
 use super::{Context, OutputError, invalid};
@@ -33,13 +33,17 @@ pub struct OutputFile {
     nz: usize,
 }
 
-/// The cell centres and faces of `/grid`.
+/// The cell centres and faces of `/grid`, and its stretching.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StoredGrid {
     pub r: Vec<f64>,
     pub z: Vec<f64>,
     pub r_faces: Vec<f64>,
     pub z_faces: Vec<f64>,
+    /// The width of the wall column over the axis column, and of the top row over the
+    /// bottom row: the attributes `r_ratio`, `z_ratio` of `/grid`, 1 where absent.
+    pub r_ratio: f64,
+    pub z_ratio: f64,
 }
 
 /// The `/series` columns (see [`crate::output::SeriesRow`]), cut to the rows that every
@@ -100,6 +104,8 @@ pub struct StoredState {
     pub case_toml: String,
     pub nr: usize,
     pub nz: usize,
+    /// The file's `/grid`: the state lives on these cells.
+    pub grid: StoredGrid,
 }
 
 /// Names of the missing parts of `/steady`, empty if it is complete.
@@ -206,11 +212,20 @@ impl OutputFile {
     pub fn grid(&self) -> Result<StoredGrid, OutputError> {
         let grid = require_group(&self.file, &self.path, GRID)?;
         let read = |name| read_1d(&require_dataset(&grid, &self.path, name)?, &self.path);
+        let ratio = |name| {
+            if has_attr(&grid, name) {
+                read_num_attr::<f64>(&grid, &self.path, name)
+            } else {
+                Ok(1.0)
+            }
+        };
         Ok(StoredGrid {
             r: read(GRID_R)?,
             z: read(GRID_Z)?,
             r_faces: read(GRID_R_FACES)?,
             z_faces: read(GRID_Z_FACES)?,
+            r_ratio: ratio(GRID_R_RATIO)?,
+            z_ratio: ratio(GRID_Z_RATIO)?,
         })
     }
 
@@ -296,12 +311,14 @@ impl OutputFile {
     pub fn last_state(&self) -> Result<StoredState, OutputError> {
         let (path, nr, nz) = (&*self.path, self.nr, self.nz);
         let case_toml = self.case_toml()?;
+        let grid = self.grid()?;
         let state = |fields, time| StoredState {
             fields,
             time,
             case_toml: case_toml.clone(),
             nr,
             nz,
+            grid: grid.clone(),
         };
 
         let mut steady_problem = None;

@@ -26,6 +26,8 @@ pub fn meta(nr: usize, nz: usize) -> Meta {
             .collect(),
         r_faces: (0..=nr).map(|i| i as f64 / nr as f64).collect(),
         z_faces: (0..=nz).map(|j| j as f64 * 2.0 / nz as f64).collect(),
+        r_ratio: 1.0,
+        z_ratio: 1.0,
     }
 }
 

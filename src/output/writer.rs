@@ -9,10 +9,10 @@ use ndarray::Array2;
 use super::claim::{Claim, Taken};
 use super::h5::{check_shape, clear_status_flags, varlen, write_scalar_attr, write_string_attr};
 use super::layout::{
-    self, ESTIMATE_ATTRS, FORMAT_VERSION, GRID, GRID_R, GRID_R_FACES, GRID_Z, GRID_Z_FACES, Meta,
-    N_SERIES, N_SNAPSHOT, SERIES, SERIES_CHUNK, SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOT_TIME_CHUNK,
-    SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS, SeriesRow, SteadyInfo, TIME, root, steady_attr,
-    steady_scales, steady_shapes,
+    self, ESTIMATE_ATTRS, FORMAT_VERSION, GRID, GRID_R, GRID_R_FACES, GRID_R_RATIO, GRID_Z,
+    GRID_Z_FACES, GRID_Z_RATIO, Meta, N_SERIES, N_SNAPSHOT, SERIES, SERIES_CHUNK, SERIES_NAMES,
+    SNAPSHOT_FIELDS, SNAPSHOT_TIME_CHUNK, SNAPSHOTS, STEADY, STEADY_ATTRS, STEADY_FIELDS,
+    SeriesRow, SteadyInfo, TIME, root, steady_attr, steady_scales, steady_shapes,
 };
 use super::scales::{attach, describe, set_scale};
 use super::{Context, OutputError, invalid, not_vibrobed, xdmf};
@@ -267,6 +267,11 @@ impl Writer {
                 .ctx(path, || format!("writing /{GRID}/{name}"))?;
             set_scale(&ds, path, name)?;
             describe(&ds, path, GRID, name)?;
+        }
+        for (name, ratio) in [(GRID_R_RATIO, meta.r_ratio), (GRID_Z_RATIO, meta.z_ratio)] {
+            if ratio != 1.0 {
+                write_scalar_attr(&grid, path, name, &ratio)?;
+            }
         }
         let scale = |name: &str| {
             grid.dataset(name)

@@ -2,7 +2,7 @@
 //! column (the ew = 1 steady state of the same case, solved on a single radial cell).
 
 use crate::discretization::balances::Model;
-use crate::discretization::grid::Grid;
+use crate::discretization::grid::{Dir, Grid};
 use crate::model::boundary::base_flux_in;
 use crate::model::case::RANDOM_CLOSE_PACKING;
 use crate::model::closure::{compressibility, packing};
@@ -117,11 +117,11 @@ fn balanced_temperature(model: &Model, per_area: f64) -> Option<f64> {
     let imbalance = |t: f64| {
         let (n_base, n) = isothermal_column(t, p.restitution, g.height, per_area, &z);
         let input = base_flux_in(n_base, t, p.vb, p.restitution_base, p.flux_factor);
-        let cooling: f64 = n
+        let gamma: Vec<f64> = n
             .iter()
             .map(|&n| p.closure.transport(n, t, p.restitution).gamma)
-            .sum::<f64>()
-            * g.dz;
+            .collect();
+        let cooling = g.spacing(Dir::Z).integrate(&gamma);
         input - cooling
     };
     let vb2 = p.vb * p.vb;
@@ -160,11 +160,9 @@ pub fn rest(model: &Model, particles: f64) -> Vec<f64> {
 
 /// The same model on one radial cell with an elastic sidewall: the quiescent column.
 pub fn column_model(model: &Model) -> Model {
-    let g = &model.grid;
     let mut physics = model.physics.clone();
     physics.restitution_wall = 1.0;
-    Model::new(Grid::new(1, g.nz, g.radius, g.height), physics)
-        .with_regularization(model.regularization)
+    Model::new(model.grid.column(), physics).with_regularization(model.regularization)
 }
 
 /// Copy a one-cell-wide column state (n, T, u_z) onto every radial cell of `grid`:

@@ -152,8 +152,29 @@ pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
                     g.nz
                 );
             }
+            if let Some(d) = grid_mismatch(g, &stored.grid) {
+                bail!(
+                    "run.initial = {}: the file's {d} faces are not the case's (grid.r_ratio and grid.z_ratio must match, and the bed's size)",
+                    path.display()
+                );
+            }
             Ok((state_from_fields(g, &stored.fields), stored.time))
         }
+    }
+}
+
+/// The direction ("radial" or "axial") whose stored faces differ from the grid's by more
+/// than round-off, if any.
+fn grid_mismatch(g: &Grid, stored: &crate::output::reader::StoredGrid) -> Option<&'static str> {
+    let differ = |a: &[f64], b: &[f64], scale: f64| {
+        a.len() != b.len() || a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-12 * scale)
+    };
+    if differ(g.spacing(Dir::R).faces(), &stored.r_faces, g.radius) {
+        Some("radial")
+    } else if differ(g.spacing(Dir::Z).faces(), &stored.z_faces, g.height) {
+        Some("axial")
+    } else {
+        None
     }
 }
 
@@ -250,10 +271,12 @@ fn meta(case: &Case, g: &Grid) -> Meta {
         case_toml: case.to_toml(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         closure: case.model.closure.name().to_string(),
-        r: (0..g.nr).map(|i| g.r_centre(i)).collect(),
-        z: (0..g.nz).map(|j| g.z_centre(j)).collect(),
-        r_faces: (0..=g.nr).map(|f| g.r_face(f)).collect(),
-        z_faces: (0..=g.nz).map(|k| g.z_face(k)).collect(),
+        r: g.spacing(Dir::R).centres().to_vec(),
+        z: g.spacing(Dir::Z).centres().to_vec(),
+        r_faces: g.spacing(Dir::R).faces().to_vec(),
+        z_faces: g.spacing(Dir::Z).faces().to_vec(),
+        r_ratio: g.spacing(Dir::R).ratio(),
+        z_ratio: g.spacing(Dir::Z).ratio(),
     }
 }
 
@@ -360,8 +383,15 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
             g.nz
         )));
     }
+    if let Some(d) = grid_mismatch(g, &stored.grid) {
+        return Err(input(anyhow!(
+            "--resume {}: the file's {d} faces are not those of its case",
+            path.display()
+        )));
+    }
     let mut fields = stored.fields;
-    // a snapshot stores cell-centred velocities only: rebuild the face values from them
+    // a snapshot stores cell-centred velocities only: rebuild the face values from them,
+    // interpolated linearly to the faces
     if fields.u_r_faces.iter().all(|&v| v == 0.0) && fields.u_r.iter().any(|&v| v != 0.0) {
         for d in Dir::BOTH {
             let (centres, faces) = match d {
@@ -370,7 +400,7 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
             };
             for (j, i) in g.interior_faces(d) {
                 let (jd, id) = d.down(j, i);
-                faces[[j, i]] = 0.5 * (centres[[jd, id]] + centres[[j, i]]);
+                faces[[j, i]] = g.interpolate(d, d.along(j, i), centres[[jd, id]], centres[[j, i]]);
             }
         }
     }
@@ -436,14 +466,18 @@ fn march(
 }
 
 /// `run.error_estimate`: solve the case again, from its own initial state and in memory, on
-/// the grid half as fine, and compare the roll's eye and Omega*.
-fn estimate_error(case: &Case, fine: &Roll) -> Result<Estimate, String> {
+/// the grid half as fine (pairs of cells merged: on a stretched grid, every other face of
+/// the case's grid), and compare the roll's eye and Omega*.
+fn estimate_error(case: &Case, grid: &Grid, fine: &Roll) -> Result<Estimate, String> {
+    let half = grid.coarsened();
     let mut coarse = case.clone();
     coarse.grid.nr /= 2;
     coarse.grid.nz /= 2;
+    coarse.grid.r_ratio = half.spacing(Dir::R).ratio();
+    coarse.grid.z_ratio = half.spacing(Dir::Z).ratio();
     coarse.run.error_estimate = false;
     let (nr, nz) = (coarse.grid.nr as usize, coarse.grid.nz as usize);
-    let model = model_of(&coarse);
+    let model = Model::new(half, coarse.physics());
     let (y0, t0) = initial_state(&coarse, &model).map_err(|e| format!("{e:#}"))?;
     let out = integrate(&model, y0, t0, &settings(&coarse), &mut Interruptible);
     if let Some(f) = out.failure {
@@ -487,7 +521,7 @@ fn finish(
         Err("no roll to estimate".to_string())
     } else {
         let start = std::time::Instant::now();
-        let e = estimate_error(case, &roll);
+        let e = estimate_error(case, &model.grid, &roll);
         outcome.wall_seconds += start.elapsed().as_secs_f64();
         e
     };

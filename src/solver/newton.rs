@@ -173,7 +173,7 @@ impl<'a> SteadySystem<'a> {
 
     /// The constraint row's value: (2 pi sum V n - N) / (2 pi V_0).
     fn constraint(&self, y: &[f64]) -> f64 {
-        (self.model.particles(y) - self.particles) / (2.0 * PI * self.model.grid.volume(0))
+        (self.model.particles(y) - self.particles) / (2.0 * PI * self.model.grid.volume(0, 0))
     }
 
     /// Assemble J_F at `y` into `values`.
@@ -200,13 +200,13 @@ impl<'a> SteadySystem<'a> {
                 }
             }
         }
-        // the constraint row: d F_0 / d n_(j,i) = V_i / V_0 (cell (j, i) is unknown j nr + i)
-        let v0 = g.volume(0);
+        // the constraint row: d F_0 / d n_(j,i) = V_(j,i) / V_0 (cell (j, i) is unknown j nr + i)
+        let v0 = g.volume(0, 0);
         for c in 0..g.cells() {
             let p =
                 col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].partition_point(|&r| r < self.row);
             debug_assert_eq!(row_idx[p], self.row);
-            self.values[p] = g.volume(c % g.nr) / v0;
+            self.values[p] = g.volume(c / g.nr, c % g.nr) / v0;
         }
     }
 
@@ -398,23 +398,28 @@ mod tests {
         Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
     }
 
-    /// The premise: the continuity rows weighted by the cell volumes sum to zero.
+    /// The premise: the continuity rows weighted by the cell volumes sum to zero, on a
+    /// uniform and on a stretched grid (the particle number's rate, 2 pi sum V dn/dt, is
+    /// zero to round-off).
     #[test]
     fn volume_weighted_continuity_rows_cancel() {
-        let model = model();
-        let g = &model.grid;
-        let y = probe_state(&model);
-        let mut f = vec![0.0; y.len()];
-        model.rhs(&y, &mut f);
-        let (mut sum, mut size) = (0.0, 0.0);
-        for j in 0..g.nz {
-            for i in 0..g.nr {
-                let term = g.volume(i) * f[g.n_index(j, i)];
-                sum += term;
-                size += term.abs();
+        let stretched = Model::new(Grid::stretched(5, 6, 3.0, 4.0, 0.4, 5.0), model().physics);
+        for model in [model(), stretched] {
+            let g = &model.grid;
+            let y = probe_state(&model);
+            let mut f = vec![0.0; y.len()];
+            model.rhs(&y, &mut f);
+            let (mut sum, mut size) = (0.0, 0.0);
+            for j in 0..g.nz {
+                for i in 0..g.nr {
+                    let term = g.volume(j, i) * f[g.n_index(j, i)];
+                    sum += term;
+                    size += term.abs();
+                }
             }
+            assert!(size > 0.0);
+            assert!(sum.abs() < 1e-14 * size, "{sum:e} of {size:e}");
         }
-        assert!(sum.abs() < 1e-14 * size, "{sum:e} of {size:e}");
     }
 
     /// The coloured assembly is the dual-number Jacobian, with the mass row in row 0.
@@ -437,7 +442,7 @@ mod tests {
         let mut exact = vec![0.0; n];
         jvp(&model, &y, &v, &mut exact);
         exact[sys.row] = (0..g.cells())
-            .map(|c| g.volume(c % g.nr) / g.volume(0) * v[c])
+            .map(|c| g.volume(c / g.nr, c % g.nr) / g.volume(0, 0) * v[c])
             .sum();
         for k in 0..n {
             assert!(

@@ -46,7 +46,7 @@ impl Model {
         let mut m = vec![0.0; y.len()];
         for (j, i) in g.cell_positions() {
             let c = g.cell(j, i);
-            m[c] = n[c] * g.volume(i);
+            m[c] = n[c] * g.volume(j, i);
             m[nc + c] = m[c];
         }
         for d in Dir::BOTH {

@@ -1,35 +1,39 @@
 //! The energy balance (2.5) per particle, at cell centres (docs/model.md#discrete-balances).
 //!
 //! (3/2) n dT/dt = -div J + sigma:E - gamma - (3/2) n u . grad T, with the heat flux
-//! J = -kappa grad T - mu_e grad n on interior faces (face means of the coefficients), the
+//! J = -kappa grad T - mu_e grad n on interior faces (the coefficients interpolated to the
+//! face, the gradients over the distance between the two centres), the
 //! boundary fluxes (2.40)-(2.44) on the base and the sidewall from the values reconstructed
 //! on the boundary face (docs/model.md#boundary-fluxes), none through the axis or the top.
 
 use super::strain::Strain;
 use super::{Fields, Model};
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
-use crate::discretization::operators::{mean, mean4};
+use crate::discretization::metric::Metric;
+use crate::discretization::operators::mean4;
 use crate::model::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
 use crate::model::closure::Transport;
 use crate::scalar::Real;
 
 impl Model {
     /// The heat flux J along +d through every face of each direction.
-    fn heat_fluxes<S: Real>(
+    fn heat_fluxes<S: Real, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         carried: &[S],
     ) -> PerDir<Vec<S>> {
         PerDir {
-            r: self.heat_flux::<S, AlongR>(fl, tr, carried),
-            z: self.heat_flux::<S, AlongZ>(fl, tr, carried),
+            r: self.heat_flux::<S, AlongR, M>(m, fl, tr, carried),
+            z: self.heat_flux::<S, AlongZ, M>(m, fl, tr, carried),
         }
     }
 
     /// [`Model::heat_fluxes`] through the faces of direction `D`.
-    fn heat_flux<S: Real, D: Direction>(
+    fn heat_flux<S: Real, D: Direction, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         carried: &[S],
@@ -40,18 +44,20 @@ impl Model {
         // n and T on the boundary face at the lower or upper end of line `line` along d
         let boundary_state = |line: usize, upper: bool| {
             let (c0, c1) = g.boundary_cells(d, line, upper);
+            let reach = m.boundary_reach(d, upper);
             (
-                extrapolate_to_face(carried[c0], c1.map(|c| carried[c])),
-                extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c])),
+                extrapolate_to_face(carried[c0], c1.map(|c| carried[c]), reach),
+                extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c]), reach),
             )
         };
         let mut heat = vec![S::zero(); g.face_slots(d)];
         g.for_each_interior_face(d, |j, i| {
             let (a, b) = g.cells_beside(d, j, i);
-            let kappa = mean(tr[a].kappa, tr[b].kappa);
-            let mu_e = mean(tr[a].mu_e, tr[b].mu_e);
+            let k = d.along(j, i);
+            let kappa = m.interpolate(d, k, tr[a].kappa, tr[b].kappa);
+            let mu_e = m.interpolate(d, k, tr[a].mu_e, tr[b].mu_e);
             heat[g.face(d, j, i)] =
-                -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / g.spacing(d);
+                -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / m.gap(d, k);
         });
         // the flux into the bed through each end of each line across d: J there is
         // +inflow at the lower end and -inflow at the upper end
@@ -88,8 +94,10 @@ impl Model {
         heat
     }
 
-    pub(super) fn energy<S: Real>(
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn energy<S: Real, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         e: &Strain<S>,
@@ -98,8 +106,8 @@ impl Model {
         dy: &mut [S],
     ) {
         let g = &self.grid;
-        let heat = self.heat_fluxes(fl, tr, carried);
-        let convected = self.advective_fluxes(&fl.t, fl);
+        let heat = self.heat_fluxes(m, fl, tr, carried);
+        let convected = self.advective_fluxes(m, &fl.t, fl);
         g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
             let shear2 = mean4(g.corners_of_cell(j, i), |k| e.shear[k].powi(2));
@@ -110,9 +118,9 @@ impl Model {
                 + (tr[c].lambda - tr[c].mu * (2.0 / 3.0)) * e.div[c].powi(2)
                 + tr[c].mu * e_e * 2.0;
             let cooling = tr[c].gamma + tr[c].gamma_div * e.div[c];
-            let conducted = -self.divergence(&heat, j, i);
+            let conducted = -self.divergence(m, &heat, j, i);
             // u . grad T = div(u T) - T div u
-            let advection = self.divergence(&convected, j, i) - fl.t[c] * e.div[c];
+            let advection = self.divergence(m, &convected, j, i) - fl.t[c] * e.div[c];
             dy[g.t_index(j, i)] = (conducted + work - cooling) / (inertial[c] * 1.5) - advection;
         });
     }

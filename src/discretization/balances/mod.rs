@@ -17,6 +17,7 @@ mod momentum;
 mod strain;
 
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, Field, Grid, PerDir};
+use crate::discretization::metric::{Metric, Uniform};
 use crate::discretization::operators::donor_limited;
 use crate::model::closure::Transport;
 use crate::model::{Physics, Regularization};
@@ -142,11 +143,17 @@ impl Model {
     /// Divergence of a face-normal flux field at cell (j, i):
     /// (1/r) d(r F_r)/dr + dF_z/dz in finite-volume form.
     #[inline]
-    fn divergence<S: Real>(&self, flux: &PerDir<Vec<S>>, j: usize, i: usize) -> S {
+    fn divergence<S: Real, M: Metric>(
+        &self,
+        m: &M,
+        flux: &PerDir<Vec<S>>,
+        j: usize,
+        i: usize,
+    ) -> S {
         let g = &self.grid;
         let along = |d: Dir| {
             let (ju, iu) = d.up(j, i);
-            g.cell_difference(
+            m.cell_difference(
                 d,
                 d.along(j, i),
                 flux[d][g.face(d, j, i)],
@@ -158,23 +165,34 @@ impl Model {
 
     /// Face values of a positive cell field times the normal velocity, on every face (zero
     /// on the boundary faces, where the normal velocity is zero). See [`donor_limited`]:
-    /// the arithmetic mean, capped at twice the cell the flow leaves.
-    fn advective_fluxes<S: Real>(&self, cell: &[S], fl: &Fields<S>) -> PerDir<Vec<S>> {
+    /// the linear interpolation to the face, capped at twice the cell the flow leaves.
+    fn advective_fluxes<S: Real, M: Metric>(
+        &self,
+        m: &M,
+        cell: &[S],
+        fl: &Fields<S>,
+    ) -> PerDir<Vec<S>> {
         PerDir {
-            r: self.advective_flux::<S, AlongR>(cell, fl),
-            z: self.advective_flux::<S, AlongZ>(cell, fl),
+            r: self.advective_flux::<S, AlongR, M>(m, cell, fl),
+            z: self.advective_flux::<S, AlongZ, M>(m, cell, fl),
         }
     }
 
     /// [`Model::advective_fluxes`] through the faces of direction `D`.
-    fn advective_flux<S: Real, D: Direction>(&self, cell: &[S], fl: &Fields<S>) -> Vec<S> {
+    fn advective_flux<S: Real, D: Direction, M: Metric>(
+        &self,
+        m: &M,
+        cell: &[S],
+        fl: &Fields<S>,
+    ) -> Vec<S> {
         let (g, d) = (&self.grid, D::DIR);
         let mut flux = vec![S::zero(); g.face_slots(d)];
         g.for_each_interior_face(d, |j, i| {
             let k = g.face(d, j, i);
             let u = fl.u[d][k];
             let (down, up) = g.cells_beside(d, j, i);
-            flux[k] = donor_limited(cell[down], cell[up], u) * u;
+            let face = m.interpolate(d, d.along(j, i), cell[down], cell[up]);
+            flux[k] = donor_limited(cell[down], cell[up], face, u) * u;
         });
         flux
     }
@@ -196,29 +214,38 @@ impl Model {
             .collect()
     }
 
-    /// The right-hand side f(y) of dy/dt = f(y).
+    /// The right-hand side f(y) of dy/dt = f(y): the balances over the [`Uniform`] metric on
+    /// a uniform grid, over the grid's tables otherwise (see [`Metric`]).
     pub fn rhs<S: Real>(&self, y: &[S], dy: &mut [S]) {
+        match Uniform::of(&self.grid) {
+            Some(uniform) => self.rhs_on(&uniform, y, dy),
+            None => self.rhs_on(&self.grid, y, dy),
+        }
+    }
+
+    /// [`Model::rhs`] with the distances and weights of `m`.
+    fn rhs_on<S: Real, M: Metric>(&self, m: &M, y: &[S], dy: &mut [S]) {
         let g = &self.grid;
         let reg = &self.regularization;
         let fl = self.fields(y);
         let tr = self.transport(&fl);
-        let strain = self.strain(&fl);
-        let stress = self.stress(&tr, &strain);
+        let strain = self.strain(m, &fl);
+        let stress = self.stress(m, &tr, &strain);
         // the densities the mass fluxes carry and the boundary fluxes see, and those the
         // per-particle equations divide by (see `Regularization`)
         let carried: Vec<S> = fl.n.iter().map(|&n| reg.carried_density(n)).collect();
         let inertial: Vec<S> = fl.n.iter().map(|&n| reg.inertial_density(n)).collect();
 
         // ---- continuity (2.3), conservative ----
-        let mass = self.advective_fluxes(&carried, &fl);
+        let mass = self.advective_fluxes(m, &carried, &fl);
         g.for_each_cell(|j, i| {
-            dy[g.n_index(j, i)] = -self.divergence(&mass, j, i);
+            dy[g.n_index(j, i)] = -self.divergence(m, &mass, j, i);
         });
         // ---- momentum (2.4) on the interior faces of each direction ----
-        self.momentum::<S, AlongR>(&fl, &stress, &inertial, dy);
-        self.momentum::<S, AlongZ>(&fl, &stress, &inertial, dy);
+        self.momentum::<S, AlongR, M>(m, &fl, &stress, &inertial, dy);
+        self.momentum::<S, AlongZ, M>(m, &fl, &stress, &inertial, dy);
         // ---- energy (2.5) per particle ----
-        self.energy(&fl, &tr, &strain, &carried, &inertial, dy);
+        self.energy(m, &fl, &tr, &strain, &carried, &inertial, dy);
         self.add_forcing(dy);
     }
 
@@ -227,7 +254,7 @@ impl Model {
         let g = &self.grid;
         let mut s = 0.0;
         g.for_each_cell(|j, i| {
-            s += y[g.n_index(j, i)] * g.volume(i);
+            s += y[g.n_index(j, i)] * g.volume(j, i);
         });
         s * 2.0 * std::f64::consts::PI
     }
@@ -282,6 +309,43 @@ mod tests {
             .map(|(k, v)| (g.locate(k), *v))
             .collect();
         assert!(bad.is_empty(), "finite with the floors: {bad:?}");
+    }
+
+    /// On a stretched grid, a bed at rest with a radially varying pressure feels exactly
+    /// -dP/dr at every radial face, the pressure difference over the distance between the
+    /// centres: the hoop term cancels the -P/r of (1/r) d(r sigma_rr)/dr over the face's
+    /// control volume (docs/model.md#hoop-term). A radially uniform bed feels nothing.
+    #[test]
+    fn bed_at_rest_feels_minus_the_pressure_gradient_on_a_stretched_grid() {
+        let grid = Grid::stretched(6, 4, 3.0, 6.0, 0.4, 3.0);
+        let model =
+            Model::new(grid, Physics::for_tests()).with_regularization(Regularization::NONE);
+        let g = &model.grid;
+        let e = model.physics.restitution;
+        for radial in [true, false] {
+            let mut y = vec![0.0; g.unknowns()];
+            for (j, i) in g.cell_positions() {
+                let r = g.r_centre(i);
+                y[g.n_index(j, i)] = 0.05 * (1.0 + if radial { 0.3 * r } else { 0.0 });
+                y[g.t_index(j, i)] = 1.3;
+            }
+            let mut dy = vec![0.0; y.len()];
+            model.rhs(&y, &mut dy);
+            for (j, f) in g.interior_faces(Dir::R) {
+                let (a, b) = g.cells_beside(Dir::R, j, f);
+                let p = |c: usize| crate::model::closure::pressure(y[c], 1.3, e);
+                let n_face = g.interpolate(Dir::R, f, y[a], y[b]);
+                let expected = -(p(b) - p(a)) / g.gap(Dir::R, f) / n_face;
+                let got = dy[g.u_r_face_index(j, f)];
+                assert!(
+                    (got - expected).abs() <= 1e-12 * (1.0 + expected.abs()),
+                    "face ({j}, {f}): {got} against {expected}"
+                );
+                if !radial {
+                    assert!(got.abs() < 1e-12, "uniform bed, face ({j}, {f}): {got}");
+                }
+            }
+        }
     }
 
     /// Model::new regularizes at the bed's mean density, so what tests build is what runs.

@@ -4,11 +4,14 @@
 //! E_rz = (du_r/dz + du_z/dr)/2 at corners, zero on every boundary corner (free slip at the
 //! walls, symmetry at the axis). The stress sigma = -P I + (lambda - 2 mu/3)(div u) I +
 //! 2 mu E: its normal components at cell centres, its shear component at corners with the
-//! mean of the four surrounding cells' viscosity.
+//! viscosity interpolated bilinearly from the four surrounding cells (their mean on a
+//! uniform grid). Differences of face velocities divide by the distance between the faces:
+//! a cell's width along its own direction, the gap between centres across the other.
 
 use super::{Fields, Model};
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
-use crate::discretization::operators::{mean, mean4};
+use crate::discretization::metric::Metric;
+use crate::discretization::operators::mean;
 use crate::model::closure::Transport;
 use crate::scalar::Real;
 
@@ -35,7 +38,7 @@ pub(super) struct Stress<S> {
 }
 
 impl Model {
-    pub(super) fn strain<S: Real>(&self, fl: &Fields<S>) -> Strain<S> {
+    pub(super) fn strain<S: Real, M: Metric>(&self, m: &M, fl: &Fields<S>) -> Strain<S> {
         let g = &self.grid;
         let nc = g.cells();
         let u = &fl.u;
@@ -44,12 +47,12 @@ impl Model {
         let mut hoop = vec![S::zero(); nc];
         g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
-            div[c] = self.divergence(u, j, i);
+            div[c] = self.divergence(m, u, j, i);
             let (out, inn) = (u.r[g.face(Dir::R, j, i + 1)], u.r[g.face(Dir::R, j, i)]);
-            hoop[c] = mean(out, inn) / g.r_centre(i);
+            hoop[c] = mean(out, inn) / m.r_centre(i);
         });
-        self.normal_rate::<S, AlongR>(&u.r, &mut normal.r);
-        self.normal_rate::<S, AlongZ>(&u.z, &mut normal.z);
+        self.normal_rate::<S, AlongR, M>(m, &u.r, &mut normal.r);
+        self.normal_rate::<S, AlongZ, M>(m, &u.z, &mut normal.z);
         let mut shear = vec![S::zero(); g.corner_slots()];
         for j in 1..g.nz {
             for i in 1..g.nr {
@@ -57,7 +60,7 @@ impl Model {
                 let across = |d: Dir| {
                     let t = d.other();
                     let (jd, id) = t.down(j, i);
-                    (u[d][g.face(d, j, i)] - u[d][g.face(d, jd, id)]) / g.spacing(t)
+                    (u[d][g.face(d, j, i)] - u[d][g.face(d, jd, id)]) / m.gap(t, t.along(j, i))
                 };
                 shear[g.corner(j, i)] = (across(Dir::R) + across(Dir::Z)) * 0.5;
             }
@@ -72,22 +75,28 @@ impl Model {
 
     /// The normal rate of strain du_d/dx_d of direction `D` at every cell, from the face
     /// velocities `u` of that direction.
-    fn normal_rate<S: Real, D: Direction>(&self, u: &[S], rate: &mut [S]) {
+    fn normal_rate<S: Real, D: Direction, M: Metric>(&self, m: &M, u: &[S], rate: &mut [S]) {
         let (g, d) = (&self.grid, D::DIR);
         g.for_each_cell(|j, i| {
             let (ju, iu) = d.up(j, i);
-            rate[g.cell(j, i)] = (u[g.face(d, ju, iu)] - u[g.face(d, j, i)]) / g.spacing(d);
+            rate[g.cell(j, i)] =
+                (u[g.face(d, ju, iu)] - u[g.face(d, j, i)]) / m.width(d, d.along(j, i));
         });
     }
 
-    pub(super) fn stress<S: Real>(&self, tr: &[Transport<S>], e: &Strain<S>) -> Stress<S> {
+    pub(super) fn stress<S: Real, M: Metric>(
+        &self,
+        m: &M,
+        tr: &[Transport<S>],
+        e: &Strain<S>,
+    ) -> Stress<S> {
         let g = &self.grid;
         let nc = g.cells();
         let mut shear = vec![S::zero(); g.corner_slots()];
         for j in 1..g.nz {
             for i in 1..g.nr {
                 let k = g.corner(j, i);
-                let mu = mean4(g.cells_around_corner(j, i), |c| tr[c].mu);
+                let mu = m.at_corner(j, i, g.cells_around_corner(j, i).map(|c| tr[c].mu));
                 shear[k] = mu * e.shear[k] * 2.0;
             }
         }
