@@ -23,7 +23,7 @@ use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 use std::sync::Arc;
 use std::time::Instant;
 use vibrobed::discretization::balances::{Forcing, Model};
-use vibrobed::discretization::grid::{Field, Grid};
+use vibrobed::discretization::grid::{Dir, Field, Grid};
 use vibrobed::model::Physics;
 use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
@@ -421,19 +421,12 @@ struct Manufactured {
     wall: Vec<f64>,
 }
 
-/// Index of the cell (centre at (k + 1/2) h) or face (at k h) at coordinate x.
-fn cell_at(x: f64, h: f64) -> usize {
-    let k = (x / h - 0.5).round();
-    assert!(
-        (x - (k + 0.5) * h).abs() < 1e-9 * h,
-        "{x} is no cell centre"
-    );
-    k as usize
-}
-fn face_at(x: f64, h: f64) -> usize {
-    let k = (x / h).round();
-    assert!((x - k * h).abs() < 1e-9 * h, "{x} is no face");
-    k as usize
+/// Index of the coordinate x among the grid's cell centres or faces `at` (the model asks
+/// the forcing at the grid's own coordinates, so x is one of them exactly).
+fn index_at(at: &[f64], x: f64) -> usize {
+    let k = at.partition_point(|&c| c < x);
+    assert!(k < at.len() && at[k] == x, "{x} is no grid coordinate");
+    k
 }
 
 /// Location (r, z) of unknown k.
@@ -487,8 +480,8 @@ impl Manufactured {
         let (mut sum, mut volume) = (0.0, 0.0);
         for j in 0..g.nz {
             for i in 0..g.nr {
-                sum += rates[g.n_index(j, i)] * g.volume(i);
-                volume += g.volume(i);
+                sum += rates[g.n_index(j, i)] * g.volume(j, i);
+                volume += g.volume(j, i);
             }
         }
         for j in 0..g.nz {
@@ -541,21 +534,24 @@ impl Manufactured {
 impl Forcing for Manufactured {
     fn rate(&self, field: Field, r: f64, z: f64) -> f64 {
         let g = &self.grid;
+        let (sr, sz) = (g.spacing(Dir::R), g.spacing(Dir::Z));
         let (a, b) = match field {
-            Field::Density | Field::Temperature => (cell_at(z, g.dz), cell_at(r, g.dr)),
-            Field::RadialVelocity => (cell_at(z, g.dz), face_at(r, g.dr)),
-            Field::AxialVelocity => (face_at(z, g.dz), cell_at(r, g.dr)),
+            Field::Density | Field::Temperature => {
+                (index_at(sz.centres(), z), index_at(sr.centres(), r))
+            }
+            Field::RadialVelocity => (index_at(sz.centres(), z), index_at(sr.faces(), r)),
+            Field::AxialVelocity => (index_at(sz.faces(), z), index_at(sr.centres(), r)),
         };
         self.rates[g.index_of(field, a, b).expect("an unknown")]
     }
     fn base_heat_in(&self, r: f64) -> f64 {
-        self.base[cell_at(r, self.grid.dr)]
+        self.base[index_at(self.grid.spacing(Dir::R).centres(), r)]
     }
     fn top_heat_in(&self, r: f64) -> f64 {
-        self.top[cell_at(r, self.grid.dr)]
+        self.top[index_at(self.grid.spacing(Dir::R).centres(), r)]
     }
     fn wall_heat_in(&self, z: f64) -> f64 {
-        self.wall[cell_at(z, self.grid.dz)]
+        self.wall[index_at(self.grid.spacing(Dir::Z).centres(), z)]
     }
 }
 
@@ -589,7 +585,9 @@ const FIELDS: [Field; 4] = [
 ];
 const NAMES: [&str; 4] = ["n", "T", "u_r", "u_z"];
 
-/// Relative volume-weighted L2 errors of the four fields of y against the exact fields.
+/// Relative volume-weighted L2 errors of the four fields of y against the exact fields:
+/// each unknown weighted by its control volume (a cell's, or a face's from centre to
+/// centre).
 fn errors(g: &Grid, y: &[f64]) -> [f64; 4] {
     let mut err = [0.0; 4];
     let mut norm = [0.0; 4];
@@ -597,17 +595,28 @@ fn errors(g: &Grid, y: &[f64]) -> [f64; 4] {
         let (field, r, z) = position(g, k);
         let exact = exact_value(field, r, z);
         let slot = FIELDS.iter().position(|&f| f == field).unwrap();
-        // weight r dr dz: cells and u_z faces at r_centre, u_r faces at r_face
-        err[slot] += r * (v - exact).powi(2);
-        norm[slot] += r * exact.powi(2);
+        let (_, a, b) = g.locate(k);
+        let volume = match field {
+            Field::Density | Field::Temperature => g.volume(a, b),
+            Field::RadialVelocity => g.face_volume(Dir::R, a, b),
+            Field::AxialVelocity => g.face_volume(Dir::Z, a, b),
+        };
+        err[slot] += volume * (v - exact).powi(2);
+        norm[slot] += volume * exact.powi(2);
     }
     std::array::from_fn(|s| (err[s] / norm[s]).sqrt())
 }
 
-/// Steady state of the forced model on an nr x nz grid: its errors and a line of log.
-fn steady_errors(physics: &Physics, nr: usize, nz: usize) -> ([f64; 4], String) {
+/// Steady state of the forced model on an nr x nz grid stretched by `ratios` (r, z; 1, 1
+/// uniform): its errors and a line of log.
+fn steady_errors(
+    physics: &Physics,
+    nr: usize,
+    nz: usize,
+    ratios: (f64, f64),
+) -> ([f64; 4], String) {
     let closure = physics.closure;
-    let grid = Grid::new(nr, nz, RADIUS, HEIGHT);
+    let grid = Grid::stretched(nr, nz, RADIUS, HEIGHT, ratios.0, ratios.1);
     let exact = Exact {
         physics: physics.clone(),
     };
@@ -638,20 +647,35 @@ fn steady_errors(physics: &Physics, nr: usize, nz: usize) -> ([f64; 4], String) 
 }
 
 fn second_order(physics: Physics) {
+    second_order_on(physics, (1.0, 1.0));
+}
+
+/// The errors fall at second order on three grids, each twice as fine as the one before,
+/// all with the end ratios `ratios` (r, z): a stretched grid's spacing varies smoothly, so
+/// refinement keeps the order.
+fn second_order_on(physics: Physics, ratios: (f64, f64)) {
     let closure = physics.closure;
     let start = Instant::now();
     let limit = match physics.mean_free_path_limit {
         Some(l) => format!(", viscosities limited at L = {l}"),
         None => String::new(),
     };
+    let stretch = if ratios == (1.0, 1.0) {
+        String::new()
+    } else {
+        format!(
+            ", grids stretched (r_ratio {}, z_ratio {})",
+            ratios.0, ratios.1
+        )
+    };
     let mut log = format!(
-        "manufactured solution, {} closure{limit}:\n",
+        "manufactured solution, {} closure{limit}{stretch}:\n",
         closure.name()
     );
     let grids = [(8, 12), (16, 24), (32, 48)];
     let mut errs = Vec::new();
     for &(nr, nz) in &grids {
-        let (e, line) = steady_errors(&physics, nr, nz);
+        let (e, line) = steady_errors(&physics, nr, nz, ratios);
         errs.push(e);
         log += &line;
     }
@@ -762,4 +786,13 @@ fn manufactured_solution_jenkins_rarefied_second_order() {
     let f = |n: f64| vibrobed::model::closure::rarefaction_factor(n, 1.0);
     assert!(f(lo) < 0.25 && f(hi) > 0.7, "{} {}", f(lo), f(hi));
     second_order(limited(Closure::Jenkins, Some(1.0)));
+}
+
+/// The same on grids refined toward the base (the top row 4 times the bottom row) and
+/// toward the sidewall (the wall column half the axis column), as a stretched case's
+/// grids are; Jenkins and Garzo-Dufty.
+#[test]
+fn manufactured_solution_stretched_grid_second_order() {
+    second_order_on(physics(Closure::Jenkins), (0.5, 4.0));
+    second_order_on(physics(Closure::GarzoDufty), (0.5, 4.0));
 }
