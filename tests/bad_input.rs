@@ -48,6 +48,22 @@ fn rows(dir: &Path) -> Vec<Row> {
     let existing = dir.join("existing.h5");
     std::fs::write(&existing, b"results of an earlier run").unwrap();
     let init = |p: &PathBuf| set(&format!("run.initial=\"{}\"", p.display()));
+    // a run of the good case on its uniform grid, to start a stretched one from
+    let uniform = dir.join("uniform.h5");
+    let case = dir.join("uniform.toml");
+    std::fs::write(&case, GOOD).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .arg("run")
+        .arg(&case)
+        .args(["-q", "--set", "run.error_estimate=false", "-o"])
+        .arg(&uniform)
+        .output()
+        .unwrap();
+    assert!(
+        uniform.is_file(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     vec![
         Row {
             what: "missing key",
@@ -156,6 +172,42 @@ fn rows(dir: &Path) -> Vec<Row> {
             case: good(),
             args: set("grid.nz=0"),
             words: &["grid.nz", ">= 2"],
+        },
+        Row {
+            what: "zero grid ratio",
+            case: good(),
+            args: set("grid.z_ratio=0"),
+            words: &["grid.z_ratio = 0", "from 0.01 to 100"],
+        },
+        Row {
+            what: "negative grid ratio",
+            case: good(),
+            args: set("grid.r_ratio=-0.5"),
+            words: &["grid.r_ratio = -0.5", "from 0.01 to 100"],
+        },
+        Row {
+            what: "infinite grid ratio",
+            case: good(),
+            args: set("grid.z_ratio=inf"),
+            words: &["grid.z_ratio = inf", "from 0.01 to 100"],
+        },
+        Row {
+            what: "grid ratio out of range",
+            case: good(),
+            args: set("grid.r_ratio=1000"),
+            words: &["grid.r_ratio = 1000", "from 0.01 to 100"],
+        },
+        Row {
+            what: "grid ratio not a number",
+            case: good(),
+            args: set("grid.z_ratio=\"steep\""),
+            words: &["z_ratio"],
+        },
+        Row {
+            what: "run.initial on another stretching",
+            case: good(),
+            args: [init(&uniform), set("grid.z_ratio=3")].concat(),
+            words: &["run.initial", "uniform.h5", "faces", "grid.z_ratio"],
         },
         Row {
             what: "more particles than fit",

@@ -423,19 +423,19 @@ impl Case {
             (
                 "grid.r_ratio",
                 self.grid.r_ratio,
-                "the wall column over the axis column",
+                "the wall column's width over the axis column's",
             ),
             (
                 "grid.z_ratio",
                 self.grid.z_ratio,
-                "the top row over the bottom row",
+                "the top row's height over the bottom row's",
             ),
         ] {
             if !(ratio.is_finite() && (lo..=hi).contains(&ratio)) {
                 return Err(invalid(
                     key,
                     ratio,
-                    &format!("a number from {lo} to {hi}: the width of {what} (1 = uniform)"),
+                    &format!("a number from {lo} to {hi}, {what} (1 = uniform)"),
                 ));
             }
         }
@@ -639,6 +639,22 @@ mod tests {
         assert_eq!(c.physics().mean_free_path_limit, Some(2.5));
         let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
         assert_eq!(again.physics().mean_free_path_limit, Some(2.5));
+    }
+
+    /// The grid's ratios default to 1 and are then left out of the stored case (a uniform
+    /// run's file is what it was); given, they reach the grid and survive the round trip.
+    #[test]
+    fn grid_ratios_are_opt_in() {
+        let c = Case::from_toml(BASE, "t", "s", &[]).unwrap();
+        assert_eq!((c.grid.r_ratio, c.grid.z_ratio), (1.0, 1.0));
+        assert!(!c.to_toml().contains("ratio"));
+        let sets = ["grid.z_ratio=4".to_string(), "grid.r_ratio=0.5".to_string()];
+        let c = Case::from_toml(BASE, "t", "s", &sets).unwrap();
+        let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
+        assert_eq!((again.grid.r_ratio, again.grid.z_ratio), (0.5, 4.0));
+        let g = crate::discretization::grid::Grid::for_case(&again);
+        let w = |k| g.width(crate::discretization::grid::Dir::Z, k);
+        assert!((w(23) / w(0) - 4.0).abs() < 1e-12);
     }
 
     #[test]
