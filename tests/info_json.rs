@@ -9,7 +9,7 @@ use serde_json::Value;
 
 #[path = "common/h5.rs"]
 mod h5;
-use h5::{attr, attr_str, read};
+use h5::{attr, attr_str, has_attr, read};
 #[path = "common/info.rs"]
 mod info;
 use info::info_json;
@@ -51,6 +51,15 @@ fn check_common(file: &Path, v: &Value) {
     assert_eq!(v["complete"], attr(file, "/", "complete") == 1.0);
     assert_eq!(v["grid"]["nr"], read(file, "grid/r").len());
     assert_eq!(v["grid"]["nz"], read(file, "grid/z").len());
+    for key in ["r_ratio", "z_ratio"] {
+        // /grid's attribute, absent (1) on a uniform grid
+        let stored = if has_attr(file, "grid", key) {
+            attr(file, "grid", key)
+        } else {
+            1.0
+        };
+        assert_eq!(f64_of(&v["grid"], key), stored, "{key}");
+    }
     let time = read(file, "series/time");
     let s = &v["series"];
     assert_eq!(s["rows"], time.len());
@@ -96,13 +105,23 @@ fn check_steady(file: &Path, steady: &Value) {
     }
 }
 
+/// On a stretched grid (its estimate on the merged pairs of cells, 3 x 6).
 #[test]
 fn converged_run_with_its_error_estimate() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("estimate.h5");
-    run(&file, &[]);
+    let stretched = ["--set", "grid.r_ratio=0.5", "--set", "grid.z_ratio=4"];
+    run(&file, &stretched);
     let v = info_json(&file);
     check_common(&file, &v);
+    assert_eq!(attr(&file, "grid", "z_ratio"), 4.0);
+    assert_eq!(f64_of(&v["grid"], "r_ratio"), 0.5);
+    let out = vibrobed().arg("info").arg(&file).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("6 x 12, stretched: r_ratio 0.5 (wall column / axis column), z_ratio 4"),
+        "{text}"
+    );
     let steady = &v["steady"];
     check_steady(&file, steady);
     assert_eq!(steady["converged"], true);
@@ -133,6 +152,7 @@ fn run_out_of_steps_with_its_drift() {
     run(&file, &budget);
     let v = info_json(&file);
     check_common(&file, &v);
+    assert!(!has_attr(&file, "grid", "z_ratio") && !has_attr(&file, "grid", "r_ratio"));
     let steady = &v["steady"];
     check_steady(&file, steady);
     assert_eq!(steady["converged"], false);

@@ -37,6 +37,10 @@ pub struct Info {
 pub struct Grid {
     pub nr: usize,
     pub nz: usize,
+    /// The wall column's width over the axis column's, and the top row's height over the
+    /// bottom row's (`/grid`'s attributes; 1, 1: uniform).
+    pub r_ratio: f64,
+    pub z_ratio: f64,
 }
 
 /// `/series`: the rows every column has, their first and last time and the last residual.
@@ -117,6 +121,7 @@ impl Info {
     pub fn read(path: &Path) -> Result<Info, OutputError> {
         let file = OutputFile::open(path)?;
         let (nr, nz) = file.dims();
+        let stored = file.grid()?;
         let series = file.series()?;
         let rows = series.rows();
         let snapshots = file.snapshot_times()?;
@@ -132,7 +137,12 @@ impl Info {
             version: file.version()?,
             format: file.format()?,
             complete: file.complete()?,
-            grid: Grid { nr, nz },
+            grid: Grid {
+                nr,
+                nz,
+                r_ratio: stored.r_ratio,
+                z_ratio: stored.z_ratio,
+            },
             series: SeriesFacts {
                 rows,
                 t_first: series.time.first().copied(),
@@ -173,11 +183,17 @@ impl Info {
             "no (still running, or stopped without finishing)"
         };
         let _ = writeln!(w, "complete:    {complete}");
-        let _ = writeln!(
-            w,
-            "grid:        nr x nz = {} x {}",
-            self.grid.nr, self.grid.nz
-        );
+        let g = &self.grid;
+        let stretched = if g.r_ratio == 1.0 && g.z_ratio == 1.0 {
+            String::new()
+        } else {
+            format!(
+                ", stretched: r_ratio {} (wall column / axis column), z_ratio {} (top row / bottom row)",
+                num(g.r_ratio),
+                num(g.z_ratio)
+            )
+        };
+        let _ = writeln!(w, "grid:        nr x nz = {} x {}{stretched}", g.nr, g.nz);
 
         let s = &self.series;
         if let (Some(t0), Some(t1), Some(residual)) = (s.t_first, s.t_last, s.residual_last) {

@@ -28,6 +28,17 @@ pub fn attr(file: &Path, group: &str, name: &str) -> f64 {
         .unwrap()
 }
 
+/// Whether a group has the attribute, e.g. `("grid", "z_ratio")`.
+pub fn has_attr(file: &Path, group: &str, name: &str) -> bool {
+    open(file)
+        .group(group)
+        .unwrap()
+        .attr_names()
+        .unwrap()
+        .iter()
+        .any(|n| n == name)
+}
+
 /// A scalar string attribute of a group, e.g. `("steady", "reason")`.
 pub fn attr_str(file: &Path, group: &str, name: &str) -> String {
     open(file)
