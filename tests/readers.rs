@@ -19,12 +19,21 @@ const SMALL: [&str; 6] = [
     "run.error_estimate=false",
 ];
 
+/// A grid refined toward the base and the sidewall.
+const STRETCHED: [&str; 4] = ["--set", "grid.z_ratio=4", "--set", "grid.r_ratio=0.5"];
+
 /// The short Fig. 9 case, run to steady state into `file`.
 fn small_run(file: &Path) {
+    small_run_with(file, &[]);
+}
+
+/// [`small_run`] with more arguments.
+fn small_run_with(file: &Path, extra: &[&str]) {
     let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
         .args(["run", CASE, "-q", "-o"])
         .arg(file)
         .args(SMALL)
+        .args(extra)
         .output()
         .unwrap();
     assert!(
@@ -51,6 +60,8 @@ fn check_with(name: &str, args: &[&Path], dir: &Path) -> String {
     format!("{stdout}{stderr}")
 }
 
+/// On a stretched grid, so that the mesh VTK builds has the cells' real, unequal sizes
+/// (the script compares its node coordinates with `/grid/r_faces` and `/grid/z_faces`).
 #[test]
 fn vtk_reads_every_array_of_the_xdmf_index_exactly() {
     if let Some(why) = python::missing(&["vtk", "h5py", "numpy"]) {
@@ -59,7 +70,15 @@ fn vtk_reads_every_array_of_the_xdmf_index_exactly() {
     }
     let dir = tempfile::tempdir().unwrap();
     let h5 = dir.path().join("run.h5");
-    small_run(&h5);
+    small_run_with(&h5, &STRETCHED);
+    let faces: Vec<f64> = hdf5::File::open(&h5)
+        .unwrap()
+        .dataset("grid/z_faces")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    let (bottom, top) = (faces[1] - faces[0], faces[12] - faces[11]);
+    assert!((top / bottom - 4.0).abs() < 1e-12, "{faces:?}");
     let output = check_with(
         "vtk_read.py",
         &[&h5.with_extension("xdmf"), &h5],

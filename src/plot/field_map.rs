@@ -28,6 +28,11 @@ pub struct FieldMap<'a> {
     /// Cell-centre coordinates, r* (len nr) and z* (len nz).
     pub r: &'a [f64],
     pub z: &'a [f64],
+    /// The cells' faces, r* (len nr + 1) and z* (len nz + 1), from 0 to the box's radius and
+    /// height: each cell is drawn with its own size, which on a stretched grid is not the
+    /// midpoint of its neighbours' centres.
+    pub r_faces: &'a [f64],
+    pub z_faces: &'a [f64],
     /// Extent of the box: r in [0, radius], z in [0, height].
     pub radius: f64,
     pub height: f64,
@@ -88,15 +93,6 @@ fn field_plot_size(radius: f64, height: f64) -> (u32, u32) {
     (w as u32, h as u32)
 }
 
-/// Cell faces from cell centres inside [lo, hi]: midpoints, and the box's walls at the ends.
-fn cell_faces(c: &[f64], lo: f64, hi: f64) -> Vec<f64> {
-    let mut e = Vec::with_capacity(c.len() + 1);
-    e.push(lo);
-    e.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-    e.push(hi);
-    e
-}
-
 /// Writes a map of `m.colour` over the r-z plane, with optional velocity arrows and eye.
 pub fn field_map(path: &Path, m: &FieldMap) -> Result<(), PlotError> {
     draw_field_map(path, m).map(|_| ())
@@ -148,6 +144,30 @@ pub(super) fn scales(path: &Path, m: &FieldMap) -> Result<Scales, PlotError> {
             path,
             "cell centres must be finite and inside the box",
         ));
+    }
+    for (name, faces, centres, wall) in [
+        ("r", m.r_faces, m.r, m.radius),
+        ("z", m.z_faces, m.z, m.height),
+    ] {
+        let ordered = faces.len() == centres.len() + 1
+            && faces.first() == Some(&0.0)
+            && faces
+                .last()
+                .is_some_and(|&f| (f - wall).abs() <= 1e-12 * wall)
+            && centres
+                .iter()
+                .enumerate()
+                .all(|(k, &c)| faces[k] < c && c < faces[k + 1]);
+        if !ordered {
+            return Err(input_error(
+                path,
+                format!(
+                    "the {} {name} faces must run from 0 to {wall} around the {} cell centres",
+                    faces.len(),
+                    centres.len()
+                ),
+            ));
+        }
     }
     if let Some((ur, uz)) = m.velocity
         && (ur.dim() != (nz, nr) || uz.dim() != (nz, nr))
@@ -244,9 +264,7 @@ impl ArrowGrid {
                 .map(|w| (w[1] - w[0]) * s)
                 .fold(f64::INFINITY, f64::min)
         };
-        let rf = cell_faces(m.r, 0.0, m.radius);
-        let zf = cell_faces(m.z, 0.0, m.height);
-        let cell_px = min_gap(&rf, sx).min(min_gap(&zf, sy));
+        let cell_px = min_gap(m.r_faces, sx).min(min_gap(m.z_faces, sy));
         // At most one arrow per ~18 px, so that fine grids stay readable.
         let stride = ((18.0 / cell_px).ceil() as usize).max(1);
         ArrowGrid {
@@ -298,8 +316,7 @@ pub(super) fn draw_on(root: &Area, m: &FieldMap, s: &Scales) -> DrawResult<Field
             .x_label_area_size(FM_BOTTOM)
             .y_label_area_size(FM_LEFT)
             .build_cartesian_2d(Axis::lin(0.0, m.radius), Axis::lin(0.0, m.height))?;
-        let rf = cell_faces(m.r, 0.0, m.radius);
-        let zf = cell_faces(m.z, 0.0, m.height);
+        let (rf, zf) = (m.r_faces, m.z_faces);
         let cell_colour = |v: f64| {
             if v.is_finite() && (!m.log_colour || v > 0.0) {
                 viridis(colour_axis.frac(v))
@@ -308,7 +325,6 @@ pub(super) fn draw_on(root: &Area, m: &FieldMap, s: &Scales) -> DrawResult<Field
             }
         };
         chart.draw_series((0..nz).flat_map(|j| {
-            let (rf, zf) = (&rf, &zf);
             (0..nr).map(move |i| {
                 Rectangle::new(
                     [(rf[i], zf[j]), (rf[i + 1], zf[j + 1])],
@@ -544,6 +560,53 @@ mod tests {
         assert!(close(img.get_pixel(x, y).0, hi, 3));
     }
 
+    /// On a stretched grid every cell is drawn with its own size: the thick top cell of a
+    /// grid refined toward the base starts at its real lower face, well below the midpoint
+    /// of its centre and the one under it (where cells built from the centres would start),
+    /// and the thin bottom row ends at its real face. Faces that do not bracket the centres
+    /// are refused.
+    #[test]
+    fn stretched_cells_are_drawn_with_their_own_sizes() {
+        let out = Out::new("field_map_stretched");
+        let b = Bed::stretched(5, 6, 12.5, 25.0, 0.5, 8.0);
+        // the top cell at the colour map's high end, the rest low; the bottom row between
+        let f = Array2::from_shape_fn((6, 5), |(j, _)| match j {
+            5 => 1.0,
+            0 => 0.5,
+            _ => 0.0,
+        });
+        let path = out.path("stretched.png");
+        let l = draw_field_map(&path, &map(&b, &f, "stretched")).unwrap();
+        let img = load(&path);
+        let (px, py) = &l.plot;
+        let pixel = |r: f64, z: f64| {
+            let x = f64::from(px.start) + r / b.radius * f64::from(px.end - px.start);
+            let y = f64::from(py.end) - z / b.height * f64::from(py.end - py.start);
+            img.get_pixel(x as u32, y as u32).0
+        };
+        let (top_face, midpoint) = (b.z_faces[5], 0.5 * (b.z[4] + b.z[5]));
+        assert!(midpoint - top_face > 0.5, "{top_face} {midpoint}");
+        let r = b.r[2];
+        let above = 0.5 * (top_face + midpoint);
+        assert!(
+            close(pixel(r, above), viridis(1.0), 3),
+            "{:?}",
+            pixel(r, above)
+        );
+        assert!(close(pixel(r, top_face - 0.3), viridis(0.0), 3));
+        // the bottom row, 0.5 of the colour scale, up to its own face
+        let bottom = b.z_faces[1];
+        assert!(close(pixel(r, 0.8 * bottom), viridis(0.5), 3));
+        assert!(close(pixel(r, bottom + 0.3), viridis(0.0), 3));
+        // and the wall column, thinner than the axis column
+        assert!(b.r_faces[5] - b.r_faces[4] < b.r_faces[1] - b.r_faces[0]);
+        let mut wrong = map(&b, &f, "wrong");
+        let shifted: Vec<f64> = b.z_faces.iter().map(|z| z * 0.5).collect();
+        wrong.z_faces = &shifted;
+        let e = field_map(&out.path("wrong.png"), &wrong).unwrap_err();
+        assert!(e.to_string().contains("z faces"), "{e}");
+    }
+
     #[test]
     fn log_colour_puts_the_geometric_mean_in_the_middle_of_the_colour_map() {
         let out = Out::new("field_map_log");
@@ -658,12 +721,7 @@ mod tests {
         // About one arrow per 18 px: (500 / 18) x (1000 / 18), not 96 x 192.
         assert!(l.arrows > 500 && l.arrows < 2500, "{} arrows", l.arrows);
 
-        let wide = Bed {
-            r: (0..40).map(|i| (f64::from(i) + 0.5) * 1.25).collect(),
-            z: (0..8).map(|j| (f64::from(j) + 0.5) * 1.25).collect(),
-            radius: 50.0,
-            height: 10.0,
-        };
+        let wide = Bed::uniform(40, 8, 50.0, 10.0);
         let f = field(&wide, |r, z| r * z);
         let path = out.path("wide.png");
         let l = draw_field_map(&path, &map(&wide, &f, "wide")).unwrap();

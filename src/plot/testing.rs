@@ -60,24 +60,45 @@ pub(super) fn dark_pixels(img: &RgbImage, cols: Range<u32>, rows: Range<u32>) ->
 pub(super) struct Bed {
     pub(super) r: Vec<f64>,
     pub(super) z: Vec<f64>,
+    pub(super) r_faces: Vec<f64>,
+    pub(super) z_faces: Vec<f64>,
     pub(super) radius: f64,
     pub(super) height: f64,
 }
 
-pub(super) fn bed(nr: usize, nz: usize) -> Bed {
-    let (radius, height) = (12.5, 25.0);
-    let r = (0..nr)
-        .map(|i| (i as f64 + 0.5) * radius / nr as f64)
-        .collect();
-    let z = (0..nz)
-        .map(|j| (j as f64 + 0.5) * height / nz as f64)
-        .collect();
-    Bed {
-        r,
-        z,
-        radius,
-        height,
+impl Bed {
+    /// nr x nz uniform cells on [0, radius] x [0, height].
+    pub(super) fn uniform(nr: usize, nz: usize, radius: f64, height: f64) -> Bed {
+        Self::stretched(nr, nz, radius, height, 1.0, 1.0)
     }
+
+    /// The same with the cells of a grid stretched by `r_ratio` and `z_ratio`.
+    pub(super) fn stretched(
+        nr: usize,
+        nz: usize,
+        radius: f64,
+        height: f64,
+        r_ratio: f64,
+        z_ratio: f64,
+    ) -> Bed {
+        use crate::discretization::spacing::Spacing;
+        let (r, z) = (
+            Spacing::geometric(nr, radius, r_ratio),
+            Spacing::geometric(nz, height, z_ratio),
+        );
+        Bed {
+            r: r.centres().to_vec(),
+            z: z.centres().to_vec(),
+            r_faces: r.faces().to_vec(),
+            z_faces: z.faces().to_vec(),
+            radius,
+            height,
+        }
+    }
+}
+
+pub(super) fn bed(nr: usize, nz: usize) -> Bed {
+    Bed::uniform(nr, nz, 12.5, 25.0)
 }
 
 pub(super) fn field(b: &Bed, f: impl Fn(f64, f64) -> f64) -> Array2<f64> {
@@ -89,6 +110,8 @@ pub(super) fn map<'a>(b: &'a Bed, colour: &'a Array2<f64>, title: &str) -> Field
         title: title.into(),
         r: &b.r,
         z: &b.z,
+        r_faces: &b.r_faces,
+        z_faces: &b.z_faces,
         radius: b.radius,
         height: b.height,
         colour,
