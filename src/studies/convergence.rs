@@ -5,12 +5,21 @@
 //! Scalars (eye position, Omega*, max |u| / sqrt(T)) are extrapolated from the two finest
 //! grids with the order observed on the three finest (or 2, the discretization's order, if
 //! fewer grids or an unclear order). Fields (eta, T) are compared on each grid's cells
-//! with the finest two grids restricted to it (cell averages of the nested finer cells),
+//! with the finest two grids restricted to it (volume averages of the nested finer cells),
 //! extrapolated with order 2.
+//!
+//! A stretched case (`grid.r_ratio`, `grid.z_ratio`) is studied on grids of its own
+//! mapping: each grid's ratios are those the case's mapping has on that many cells
+//! ([`Spacing::ratio_on`]), so that the grids are nested, each cell of one the union of
+//! four of the next, as on uniform grids.
+//!
+//! [`Spacing::ratio_on`]: crate::discretization::spacing::Spacing::ratio_on
 
 use crate::diagnostics::estimate::{ORDER, richardson};
 use crate::diagnostics::{max_speed_ratio, roll};
 use crate::discretization::balances::Model;
+use crate::discretization::grid::Dir;
+use crate::discretization::spacing::Spacing;
 use crate::model::case::Case;
 use crate::run::{initial_state, model_of, settings};
 use crate::solver::march::{Silent, integrate};
@@ -24,6 +33,9 @@ use std::time::Instant;
 pub struct GridRun {
     pub nr: usize,
     pub nz: usize,
+    /// The grid's ratios (1, 1: uniform).
+    pub r_ratio: f64,
+    pub z_ratio: f64,
     pub rtol: f64,
     pub unknowns: usize,
     pub converged: bool,
@@ -40,16 +52,45 @@ pub struct GridRun {
     /// Cell-centred eta and T, [j * nr + i].
     pub eta: Vec<f64>,
     pub temperature: Vec<f64>,
+    /// The cells' volumes over 2 pi, [j * nr + i].
+    pub volumes: Vec<f64>,
+}
+
+impl GridRun {
+    /// "10x36", with the ratios of a stretched grid: "10x36 (r 0.5, z 8)".
+    pub fn label(&self) -> String {
+        let grid = format!("{}x{}", self.nr, self.nz);
+        if self.r_ratio == 1.0 && self.z_ratio == 1.0 {
+            grid
+        } else {
+            format!("{grid} (r {:.3}, z {:.3})", self.r_ratio, self.z_ratio)
+        }
+    }
+}
+
+/// The ratios (r, z) of the case's mapping on an nr x nz grid.
+fn ratios_on(case: &Case, nr: usize, nz: usize) -> (f64, f64) {
+    let g = &case.grid;
+    (
+        Spacing::ratio_on(g.r_ratio, g.nr as usize, nr),
+        Spacing::ratio_on(g.z_ratio, g.nz as usize, nz),
+    )
 }
 
 fn run_grid(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<GridRun> {
-    let sets = [
+    let mut sets = vec![
         format!("grid.nr={nr}"),
         format!("grid.nz={nz}"),
         format!("run.rtol={rtol}"),
         // the study is the error estimate
         "run.error_estimate=false".to_string(),
     ];
+    let (r_ratio, z_ratio) = ratios_on(case, nr, nz);
+    for (key, ratio) in [("grid.r_ratio", r_ratio), ("grid.z_ratio", z_ratio)] {
+        if ratio != 1.0 {
+            sets.push(format!("{key}={ratio:?}"));
+        }
+    }
     let mut table: toml::Table = toml::from_str(&case.to_toml())?;
     crate::model::case::apply_overrides(&mut table, &sets)?;
     let text = toml::to_string(&table)?;
@@ -69,9 +110,12 @@ fn run_grid(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<GridRun> {
         .map(|c| crate::model::closure::packing(model.effective_density(out.y[c])))
         .collect();
     let temperature = out.y[g.cells()..2 * g.cells()].to_vec();
+    let volumes = g.cell_positions().map(|(j, i)| g.volume(j, i)).collect();
     Ok(GridRun {
         nr,
         nz,
+        r_ratio: g.spacing(Dir::R).ratio(),
+        z_ratio: g.spacing(Dir::Z).ratio(),
         rtol,
         unknowns: g.unknowns(),
         converged: out.converged(),
@@ -86,11 +130,20 @@ fn run_grid(case: &Case, nr: usize, nz: usize, rtol: f64) -> Result<GridRun> {
         max_speed: max_speed_ratio(&model, &out.y),
         eta,
         temperature,
+        volumes,
     })
 }
 
-/// Cell averages of a field on a grid `factor` times finer in each direction.
-fn restrict(fine: &[f64], nr_fine: usize, factor: usize, nr: usize, nz: usize) -> Vec<f64> {
+/// Volume averages of a field on a grid `factor` times finer in each direction (whose
+/// cells' volumes are `volumes`), on the nr x nz cells that each hold factor^2 of them.
+fn restrict(
+    fine: &[f64],
+    volumes: &[f64],
+    nr_fine: usize,
+    factor: usize,
+    nr: usize,
+    nz: usize,
+) -> Vec<f64> {
     let mut out = vec![0.0; nr * nz];
     for j in 0..nz {
         for i in 0..nr {
@@ -98,11 +151,9 @@ fn restrict(fine: &[f64], nr_fine: usize, factor: usize, nr: usize, nz: usize) -
             let mut w = 0.0;
             for a in 0..factor {
                 for b in 0..factor {
-                    let (jf, if_) = (j * factor + a, i * factor + b);
-                    // annular cells: weight by the fine cell's radius
-                    let r = if_ as f64 + 0.5;
-                    s += r * fine[jf * nr_fine + if_];
-                    w += r;
+                    let k = (j * factor + a) * nr_fine + i * factor + b;
+                    s += volumes[k] * fine[k];
+                    w += volumes[k];
                 }
             }
             out[j * nr + i] = s / w;
@@ -111,13 +162,12 @@ fn restrict(fine: &[f64], nr_fine: usize, factor: usize, nr: usize, nz: usize) -
     out
 }
 
-/// Relative L2 difference (volume-weighted by radius) of two fields on an nr x nz grid.
-fn l2(a: &[f64], b: &[f64], nr: usize) -> f64 {
+/// Relative L2 difference of `a` from `b`, weighted by the cells' `volumes`.
+fn l2(a: &[f64], b: &[f64], volumes: &[f64]) -> f64 {
     let (mut num, mut den) = (0.0, 0.0);
-    for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        let r = (k % nr) as f64 + 0.5;
-        num += r * (x - y).powi(2);
-        den += r * y.powi(2);
+    for ((x, y), v) in a.iter().zip(b).zip(volumes) {
+        num += v * (x - y).powi(2);
+        den += v * y.powi(2);
     }
     (num / den).sqrt()
 }
@@ -214,25 +264,26 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
                     e[4 + k] = f64::NAN;
                     continue;
                 }
+                let (fv, mv) = (&fine.volumes, &medium.volumes);
                 if p.nr == fine.nr && p.nz == fine.nz {
                     // the finest grid: its error estimate |fine - medium| / 3 on the medium cells
-                    let a = restrict(pf, fine.nr, 2, medium.nr, medium.nz);
+                    let a = restrict(pf, fv, fine.nr, 2, medium.nr, medium.nz);
                     let ext: Vec<f64> = a
                         .iter()
                         .zip(mf)
                         .map(|(&x, &y)| richardson(x, y, ORDER))
                         .collect();
-                    e[4 + k] = l2(&a, &ext, medium.nr);
+                    e[4 + k] = l2(&a, &ext, mv);
                     continue;
                 }
-                let a = restrict(pf, fine.nr, fine.nr / p.nr, p.nr, p.nz);
-                let b = restrict(mf, medium.nr, medium.nr / p.nr, p.nr, p.nz);
+                let a = restrict(pf, fv, fine.nr, fine.nr / p.nr, p.nr, p.nz);
+                let b = restrict(mf, mv, medium.nr, medium.nr / p.nr, p.nr, p.nz);
                 let ext: Vec<f64> = a
                     .iter()
                     .zip(&b)
                     .map(|(&x, &y)| richardson(x, y, ORDER))
                     .collect();
-                e[4 + k] = l2(pp, &ext, p.nr);
+                e[4 + k] = l2(pp, &ext, &p.volumes);
             }
             e
         })
@@ -256,7 +307,7 @@ impl Study {
     ) -> Result<(), crate::plot::PlotError> {
         let grid = &self.points[..self.grids];
         let wall: Vec<f64> = grid.iter().map(|p| p.wall_seconds).collect();
-        let labels: Vec<String> = grid.iter().map(|p| format!("{}x{}", p.nr, p.nz)).collect();
+        let labels: Vec<String> = grid.iter().map(GridRun::label).collect();
         let errors: Vec<Vec<f64>> = (0..3)
             .map(|q| self.errors[..self.grids].iter().map(|e| e[q]).collect())
             .collect();
@@ -283,12 +334,12 @@ impl Study {
     /// CSV: one row per run.
     pub fn csv(&self) -> String {
         let mut s = String::from(
-            "nr,nz,rtol,unknowns,converged,steps,jacobians,lu_factorizations,wall_seconds,peak_heap_mib,eye_r,eye_z,omega,max_u_over_sqrt_t,err_eye_r,err_eye_z,err_omega,err_max_u,err_l2_eta,err_l2_T\n",
+            "nr,nz,rtol,unknowns,converged,steps,jacobians,lu_factorizations,wall_seconds,peak_heap_mib,eye_r,eye_z,omega,max_u_over_sqrt_t,err_eye_r,err_eye_z,err_omega,err_max_u,err_l2_eta,err_l2_T,r_ratio,z_ratio\n",
         );
         for (p, e) in self.points.iter().zip(&self.errors) {
             let _ = writeln!(
                 s,
-                "{},{},{:e},{},{},{},{},{},{:.4},{:.2},{:.6},{:.6},{:.6e},{:.6e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e}",
+                "{},{},{:e},{},{},{},{},{},{:.4},{:.2},{:.6},{:.6},{:.6e},{:.6e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e},{:.3e},{},{}",
                 p.nr,
                 p.nz,
                 p.rtol,
@@ -308,7 +359,9 @@ impl Study {
                 e[2],
                 e[3],
                 e[4],
-                e[5]
+                e[5],
+                p.r_ratio,
+                p.z_ratio
             );
         }
         s
@@ -334,9 +387,8 @@ impl Study {
         for (p, e) in self.points.iter().zip(&self.errors) {
             let _ = writeln!(
                 s,
-                "| {}x{} | {:.0e} | {} | {} | {} | {} | {:.2} | {:.1} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
-                p.nr,
-                p.nz,
+                "| {} | {:.0e} | {} | {} | {} | {} | {:.2} | {:.1} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} |",
+                p.label(),
                 p.rtol,
                 p.unknowns,
                 p.steps,
