@@ -407,3 +407,51 @@ impl Study {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discretization::grid::Grid;
+
+    /// A stretched case's study grids share its mapping: on its own grid the case's ratios,
+    /// on the grid half as fine those of the merged pairs of cells, so each coarse cell is
+    /// four fine ones and restriction with the fine volumes keeps the integral.
+    #[test]
+    fn study_grids_of_a_stretched_case_are_nested() {
+        let text = std::fs::read_to_string("cases/paper-vb1.14.toml").unwrap();
+        let sets = [
+            "grid.nr=8".to_string(),
+            "grid.nz=30".to_string(),
+            "grid.r_ratio=0.5".to_string(),
+            "grid.z_ratio=8".to_string(),
+        ];
+        let case = Case::from_toml(&text, "t", "t", &sets).unwrap();
+        assert_eq!(ratios_on(&case, 8, 30), (0.5, 8.0));
+        let fine = Grid::for_case(&case);
+        let merged = fine.coarsened();
+        let (r4, z15) = ratios_on(&case, 4, 15);
+        let coarse = Grid::stretched(4, 15, case.bed.radius, case.bed.height, r4, z15);
+        for d in [Dir::R, Dir::Z] {
+            let (a, b) = (coarse.spacing(d).faces(), merged.spacing(d).faces());
+            assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12), "{d:?}");
+        }
+        let volumes: Vec<f64> = fine
+            .cell_positions()
+            .map(|(j, i)| fine.volume(j, i))
+            .collect();
+        let field: Vec<f64> = (0..volumes.len())
+            .map(|k| (k as f64 * 0.37).sin())
+            .collect();
+        let restricted = restrict(&field, &volumes, 8, 2, 4, 15);
+        let total = |f: &[f64], v: &[f64]| f.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+        let coarse_volumes: Vec<f64> = coarse
+            .cell_positions()
+            .map(|(j, i)| coarse.volume(j, i))
+            .collect();
+        let (a, b) = (total(&field, &volumes), total(&restricted, &coarse_volumes));
+        assert!(
+            (a - b).abs() < 1e-12 * volumes.iter().sum::<f64>(),
+            "{a} {b}"
+        );
+    }
+}
