@@ -15,11 +15,65 @@ mod tests {
     use ndarray::Array2;
     use roll::peak_of_interpolant;
 
-    use crate::discretization::grid::Grid;
+    use crate::discretization::grid::{Dir, Grid};
     use crate::model::Physics;
 
     fn model(nr: usize, nz: usize) -> Model {
         Model::new(Grid::new(nr, nz, 5.0, 20.0), Physics::for_tests())
+    }
+
+    /// The same bed on a grid refined toward the base and the wall.
+    fn stretched(nr: usize, nz: usize) -> Model {
+        let grid = Grid::stretched(nr, nz, 5.0, 20.0, 0.5, 3.0);
+        Model::new(grid, Physics::for_tests())
+    }
+
+    /// A roll of known eye and Omega*, on a uniform and a stretched grid: n = n0 and the
+    /// mass flux of the stream function psi = A r^2 (R - r)^2 z^2 (L - z)^2 (n u_z =
+    /// psi_r / r, n u_r = -psi_z / r at the faces), whose eye is (R/2, L/2) with
+    /// Omega* = A R L^2 (R^2 + L^2) / (16 n0). The eye found in corner indices and mapped
+    /// through a stretched grid's own mapping lands there as on the uniform grid (within
+    /// 0.002 on 12 x 24, Omega* within 0.4%; mapped as if uniform, the stretched grid's eye
+    /// would sit at r* = 2.04).
+    #[test]
+    fn eye_and_omega_of_a_known_roll() {
+        let (radius, height, n0, a) = (5.0, 20.0, 0.2, 1e-8);
+        let psi_r = |r: f64, z: f64| {
+            a * 2.0 * r * (radius - r) * (radius - 2.0 * r) * (z * (height - z)).powi(2)
+        };
+        let psi_z = |r: f64, z: f64| {
+            a * (r * (radius - r)).powi(2) * 2.0 * z * (height - z) * (height - 2.0 * z)
+        };
+        let omega = a * radius * height.powi(2) * (radius.powi(2) + height.powi(2)) / (16.0 * n0);
+        for m in [model(12, 24), stretched(12, 24)] {
+            let g = &m.grid;
+            let mut y = vec![0.0; g.unknowns()];
+            for (j, i) in g.cell_positions() {
+                y[g.n_index(j, i)] = n0;
+                y[g.t_index(j, i)] = 1.0;
+            }
+            for (j, f) in g.interior_faces(Dir::R) {
+                let (r, z) = (g.r_face(f), g.z_centre(j));
+                y[g.u_r_face_index(j, f)] = -psi_z(r, z) / (n0 * r);
+            }
+            for (gz, i) in g.interior_faces(Dir::Z) {
+                let (r, z) = (g.r_centre(i), g.z_face(gz));
+                y[g.u_z_face_index(gz, i)] = psi_r(r, z) / (n0 * r);
+            }
+            let roll = roll(&m, &y);
+            let uniform = g.is_uniform();
+            assert!(
+                (roll.eye_r - 2.5).abs() < 0.01 && (roll.eye_z - 10.0).abs() < 0.01,
+                "uniform {uniform}: eye ({}, {})",
+                roll.eye_r,
+                roll.eye_z
+            );
+            assert!(
+                (roll.omega / omega - 1.0).abs() < 0.01,
+                "uniform {uniform}: Omega* {} against {omega}",
+                roll.omega
+            );
+        }
     }
 
     #[test]
@@ -65,7 +119,12 @@ mod tests {
     /// differences are exact and Kn = lambda / T with lambda = 1 / (sqrt(2) pi n g0).
     #[test]
     fn knudsen_of_a_barometric_column() {
-        let m = model(3, 16);
+        for m in [model(3, 16), stretched(3, 16)] {
+            knudsen_of_a_barometric_column_on(&m);
+        }
+    }
+
+    fn knudsen_of_a_barometric_column_on(m: &Model) {
         let g = &m.grid;
         let (n0, t) = (0.4, 2.5);
         let mut y = vec![0.0; g.unknowns()];
@@ -75,7 +134,7 @@ mod tests {
                 y[g.t_index(j, i)] = t;
             }
         }
-        let kn = knudsen(&m, &y);
+        let kn = knudsen(m, &y);
         for j in 0..g.nz {
             let n = y[g.n_index(j, 0)];
             let eta = std::f64::consts::PI * n / 6.0;
@@ -92,7 +151,12 @@ mod tests {
     /// outermost and innermost cell centres, interpolated in z.
     #[test]
     fn contrast_of_a_linear_density() {
-        let m = model(5, 10);
+        for m in [model(5, 10), stretched(5, 10)] {
+            contrast_of_a_linear_density_on(&m);
+        }
+    }
+
+    fn contrast_of_a_linear_density_on(m: &Model) {
         let g = &m.grid;
         let mut y = vec![1.0; g.unknowns()];
         let n = |r: f64, z: f64| 0.3 + 0.02 * r - 0.01 * z;
@@ -104,7 +168,7 @@ mod tests {
         let (r_in, r_out) = (g.r_centre(0), g.r_centre(g.nr - 1));
         for z in [1.0, 3.0, 5.0, 7.3] {
             let expected = std::f64::consts::PI / 6.0 * (n(r_out, z) - n(r_in, z));
-            let got = eta_contrast(&m, &y, z);
+            let got = eta_contrast(m, &y, z);
             assert!(
                 (got - expected).abs() < 1e-13,
                 "z = {z}: {got} vs {expected}"
@@ -112,14 +176,19 @@ mod tests {
         }
         // below the first centre: clamped to it
         let first = std::f64::consts::PI / 6.0 * (n(r_out, g.z_centre(0)) - n(r_in, g.z_centre(0)));
-        assert!((eta_contrast(&m, &y, 0.1) - first).abs() < 1e-13);
+        assert!((eta_contrast(m, &y, 0.1 * g.z_centre(0)) - first).abs() < 1e-13);
     }
 
     /// A bed settling uniformly (the same n u_z across each row) has no circulation: psi is
     /// zero everywhere, and in general it vanishes at the wall.
     #[test]
     fn uniform_settling_is_no_roll() {
-        let m = model(6, 8);
+        for m in [model(6, 8), stretched(6, 8)] {
+            uniform_settling_is_no_roll_on(&m);
+        }
+    }
+
+    fn uniform_settling_is_no_roll_on(m: &Model) {
         let g = &m.grid;
         let mut y = vec![0.0; g.unknowns()];
         for j in 0..g.nz {
@@ -133,7 +202,7 @@ mod tests {
                 y[g.u_z_face_index(gz, i)] = -0.01 * gz as f64;
             }
         }
-        let psi = stream_function(&m, &y);
+        let psi = stream_function(m, &y);
         assert!(psi.iter().all(|p| p.abs() < 1e-15), "{psi:?}");
         // a non-uniform profile: a circulation, still zero at the wall
         for gz in 1..g.nz {
@@ -141,7 +210,7 @@ mod tests {
                 y[g.u_z_face_index(gz, i)] = 0.01 * (3.0 - i as f64);
             }
         }
-        let psi = stream_function(&m, &y);
+        let psi = stream_function(m, &y);
         assert!(psi.iter().any(|p| p.abs() > 1e-3));
         for gz in 0..=g.nz {
             assert!(psi[[gz, g.nr]].abs() < 1e-15);
