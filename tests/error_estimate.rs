@@ -85,3 +85,53 @@ fn no_estimate_without_a_roll() {
     let f = hdf5::File::open(&file).unwrap();
     assert!(f.group("steady").unwrap().attr("omega_error").is_err());
 }
+
+/// On a stretched grid the estimate's half grid is the case's grid with pairs of cells
+/// merged: its Omega* is that of a run on nr/2 x nz/2 cells with the ratios of the same
+/// mapping (not the case's own ratios, which would be another grid), and the extrapolation
+/// moves the answer toward a run on the grid twice as fine, of the same mapping again.
+#[test]
+fn stretched_estimate_merges_pairs_of_cells() {
+    use vibrobed::discretization::spacing::Spacing;
+    let dir = tempfile::tempdir().unwrap();
+    let (r, z) = (0.7, 4.0);
+    let ratios = |nr: usize, nz: usize| {
+        [
+            format!("grid.nr={nr}"),
+            format!("grid.nz={nz}"),
+            format!("grid.r_ratio={:?}", Spacing::ratio_on(r, 8, nr)),
+            format!("grid.z_ratio={:?}", Spacing::ratio_on(z, 24, nz)),
+        ]
+    };
+    let sets = |nr, nz, estimate: bool| {
+        let mut s = ratios(nr, nz).to_vec();
+        s.push(format!("run.error_estimate={estimate}"));
+        s
+    };
+    fn refs(s: &[String]) -> Vec<&str> {
+        s.iter().map(String::as_str).collect()
+    }
+    let (est, stdout) = run(dir.path(), "est.h5", &refs(&sets(8, 24, true)));
+    assert!(
+        stdout.contains("grid error estimate (vs 4 x 12)"),
+        "{stdout}"
+    );
+    let (half, _) = run(dir.path(), "half.h5", &refs(&sets(4, 12, false)));
+    let (fine, _) = run(dir.path(), "fine.h5", &refs(&sets(16, 48, false)));
+    let (h, ex) = (attr(&est, "omega"), attr(&est, "omega_extrapolated"));
+    let (h_half, h2) = (attr(&half, "omega"), attr(&fine, "omega"));
+    eprintln!("Omega*: 8x24 {h}, 4x12 {h_half}, extrapolated {ex}, 16x48 {h2}");
+    let richardson = h + (h - h_half) / 3.0;
+    assert!(
+        (ex - richardson).abs() < 1e-9 * h,
+        "the estimate's extrapolation {ex}, from the merged grid's run {richardson}"
+    );
+    assert!((ex - h2).abs() < (h - h2).abs(), "{ex} {h} {h2}");
+    // the case's own ratios on the half grid are another grid, with another answer
+    let mut other = sets(4, 12, false);
+    other[2] = format!("grid.r_ratio={r}");
+    other[3] = format!("grid.z_ratio={z}");
+    let (same_ratio, _) = run(dir.path(), "same_ratio.h5", &refs(&other));
+    let h_same = attr(&same_ratio, "omega");
+    assert!((h_same - h_half).abs() > 1e-6 * h, "{h_same} {h_half}");
+}
