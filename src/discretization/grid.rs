@@ -10,11 +10,14 @@
 //! axial faces ((nz-1) nr)]. The axis is the radial face i = 0, of zero area.
 //!
 //! Work arrays of the balances hold every face of a direction, boundaries included, at
-//! [`Grid::face`]; cell arrays at [`Grid::cell`]; corner arrays at [`Grid::corner`]. The
-//! balances ask the grid for every distance, weight and metric factor ([`Grid::width`],
+//! [`Grid::face`]; cell arrays at [`Grid::cell`]; corner arrays at [`Grid::corner`]. Each
+//! direction is a [`Spacing`] (uniform, or widths in geometric progression) whose
+//! distances and weights are precomputed; the grid adds the radial metric. The balances
+//! take every distance, weight and metric factor from a
+//! [`Metric`](crate::discretization::metric::Metric): the grid's tables ([`Grid::width`],
 //! [`Grid::gap`], [`Grid::interpolate`], [`Grid::cell_difference`],
-//! [`Grid::face_difference`], ...), precomputed by its [`Spacing`]s, instead of using cell
-//! sizes themselves: a stretched grid changes the grid, not the balances.
+//! [`Grid::face_difference`], ...) or, on a uniform grid, the same numbers computed from dr
+//! and dz. A stretched grid changes the grid, not the balances.
 
 pub use crate::discretization::spacing::Spacing;
 use crate::scalar::Real;
