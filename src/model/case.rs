@@ -21,6 +21,11 @@ pub const MAX_SNAPSHOTS_PER_DECADE: i64 = 100;
 /// the next its Omega* changes by at most 13% of the steady value.
 pub const DEFAULT_SNAPSHOTS_PER_DECADE: i64 = 10;
 
+/// The smallest and largest stretching a case may ask for (`grid.r_ratio`, `grid.z_ratio`,
+/// the width of the last cell over the first): beyond them a grid of a few cells has
+/// neighbours of very different sizes.
+pub const RATIO_RANGE: (f64, f64) = (0.01, 100.0);
+
 /// A user-facing error in a case: it names the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
@@ -148,6 +153,15 @@ pub struct GridOptions {
     /// Axial cells (default 24).
     #[serde(default = "default_nz")]
     pub nz: i64,
+    /// Width of the wall column over the axis column, the widths in geometric progression
+    /// (default 1: uniform; below 1 refines toward the wall). Left out of the stored case
+    /// when 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub r_ratio: f64,
+    /// Height of the top row over the bottom row, in geometric progression (default 1:
+    /// uniform; above 1 refines toward the base). Left out of the stored case when 1.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub z_ratio: f64,
 }
 
 fn default_nr() -> i64 {
@@ -156,12 +170,17 @@ fn default_nr() -> i64 {
 fn default_nz() -> i64 {
     24
 }
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
 
 impl Default for GridOptions {
     fn default() -> Self {
         Self {
             nr: default_nr(),
             nz: default_nz(),
+            r_ratio: 1.0,
+            z_ratio: 1.0,
         }
     }
 }
@@ -427,6 +446,27 @@ impl Case {
         if self.grid.nr * self.grid.nz > 4_000_000 {
             return Err(invalid("grid.nr", self.grid.nr, "nr * nz <= 4,000,000"));
         }
+        let (lo, hi) = RATIO_RANGE;
+        for (key, ratio, what) in [
+            (
+                "grid.r_ratio",
+                self.grid.r_ratio,
+                "the wall column's width over the axis column's",
+            ),
+            (
+                "grid.z_ratio",
+                self.grid.z_ratio,
+                "the top row's height over the bottom row's",
+            ),
+        ] {
+            if !(ratio.is_finite() && (lo..=hi).contains(&ratio)) {
+                return Err(invalid(
+                    key,
+                    ratio,
+                    &format!("a number from {lo} to {hi}, {what} (1 = uniform)"),
+                ));
+            }
+        }
         let capacity =
             RANDOM_CLOSE_PACKING * PI * self.bed.radius.powi(2) * self.bed.height / (PI / 6.0);
         if self.bed.particles > capacity {
@@ -627,6 +667,22 @@ mod tests {
         assert_eq!(c.physics().mean_free_path_limit, Some(2.5));
         let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
         assert_eq!(again.physics().mean_free_path_limit, Some(2.5));
+    }
+
+    /// The grid's ratios default to 1 and are then left out of the stored case (a uniform
+    /// run's file is what it was); given, they reach the grid and survive the round trip.
+    #[test]
+    fn grid_ratios_are_opt_in() {
+        let c = Case::from_toml(BASE, "t", "s", &[]).unwrap();
+        assert_eq!((c.grid.r_ratio, c.grid.z_ratio), (1.0, 1.0));
+        assert!(!c.to_toml().contains("ratio"));
+        let sets = ["grid.z_ratio=4".to_string(), "grid.r_ratio=0.5".to_string()];
+        let c = Case::from_toml(BASE, "t", "s", &sets).unwrap();
+        let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
+        assert_eq!((again.grid.r_ratio, again.grid.z_ratio), (0.5, 4.0));
+        let g = crate::discretization::grid::Grid::for_case(&again);
+        let w = |k| g.width(crate::discretization::grid::Dir::Z, k);
+        assert!((w(23) / w(0) - 4.0).abs() < 1e-12);
     }
 
     #[test]

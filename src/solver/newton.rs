@@ -157,7 +157,7 @@ impl<'a> SteadySystem<'a> {
         let g = &model.grid;
         let mut border = vec![0.0; n];
         for (c, b) in border.iter_mut().enumerate().take(cells) {
-            *b = g.volume(c % g.nr) / g.volume(0);
+            *b = g.volume(c / g.nr, c % g.nr) / g.volume(0, 0);
         }
         border[row] = 0.0;
         pattern.sort_unstable_by_key(|&(r, c)| (c, r));
@@ -205,7 +205,7 @@ impl<'a> SteadySystem<'a> {
 
     /// The constraint row's value: (2 pi sum V n - N) / (2 pi V_0).
     fn constraint(&self, y: &[f64]) -> f64 {
-        (self.model.particles(y) - self.particles) / (2.0 * PI * self.model.grid.volume(0))
+        (self.model.particles(y) - self.particles) / (2.0 * PI * self.model.grid.volume(0, 0))
     }
 
     /// Assemble A at `y` into `values`: J_f with the unit row in row `row`.
@@ -506,23 +506,28 @@ mod tests {
         Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
     }
 
-    /// The premise: the continuity rows weighted by the cell volumes sum to zero.
+    /// The premise: the continuity rows weighted by the cell volumes sum to zero, on a
+    /// uniform and on a stretched grid (the particle number's rate, 2 pi sum V dn/dt, is
+    /// zero to round-off).
     #[test]
     fn volume_weighted_continuity_rows_cancel() {
-        let model = model();
-        let g = &model.grid;
-        let y = probe_state(&model);
-        let mut f = vec![0.0; y.len()];
-        model.rhs(&y, &mut f);
-        let (mut sum, mut size) = (0.0, 0.0);
-        for j in 0..g.nz {
-            for i in 0..g.nr {
-                let term = g.volume(i) * f[g.n_index(j, i)];
-                sum += term;
-                size += term.abs();
+        let stretched = Model::new(Grid::stretched(5, 6, 3.0, 4.0, 0.4, 5.0), model().physics);
+        for model in [model(), stretched] {
+            let g = &model.grid;
+            let y = probe_state(&model);
+            let mut f = vec![0.0; y.len()];
+            model.rhs(&y, &mut f);
+            let (mut sum, mut size) = (0.0, 0.0);
+            for j in 0..g.nz {
+                for i in 0..g.nr {
+                    let term = g.volume(j, i) * f[g.n_index(j, i)];
+                    sum += term;
+                    size += term.abs();
+                }
             }
+            assert!(size > 0.0);
+            assert!(sum.abs() < 1e-14 * size, "{sum:e} of {size:e}");
         }
-        assert!(sum.abs() < 1e-14 * size, "{sum:e} of {size:e}");
     }
 
     /// The coloured assembly is the dual-number Jacobian with the unit row in row 0, and
@@ -541,7 +546,7 @@ mod tests {
             let mut out = vec![0.0; n];
             jvp(&model, &y, v, &mut out);
             out[row] = (0..g.cells())
-                .map(|c| g.volume(c % g.nr) / g.volume(0) * v[c])
+                .map(|c| g.volume(c / g.nr, c % g.nr) / g.volume(0, 0) * v[c])
                 .sum();
             out
         };

@@ -20,6 +20,7 @@
 
 use super::Model;
 use crate::discretization::grid::{Dir, Field};
+use crate::discretization::metric::{Metric, Uniform};
 use std::f64::consts::PI;
 
 /// The fluctuation-energy budget of one state, in units of m g d (E) and m g d sqrt(g/d)
@@ -124,24 +125,32 @@ impl Model {
         self.energy_budget_with_rates(y, &dy)
     }
 
-    /// The energy budget of the state `y` whose rates f(y) are `dy` (from [`Model::rhs`]).
+    /// The energy budget of the state `y` whose rates f(y) are `dy` (from [`Model::rhs`]),
+    /// over the metric [`Model::rhs`] uses.
     pub fn energy_budget_with_rates(&self, y: &[f64], dy: &[f64]) -> EnergyBudget {
+        match Uniform::of(&self.grid) {
+            Some(uniform) => self.energy_budget_on(&uniform, y, dy),
+            None => self.energy_budget_on(&self.grid, y, dy),
+        }
+    }
+
+    fn energy_budget_on<M: Metric>(&self, m: &M, y: &[f64], dy: &[f64]) -> EnergyBudget {
         let g = &self.grid;
         let reg = &self.regularization;
         let fl = self.fields(y);
         let tr = self.transport(&fl);
-        let strain = self.strain(&fl);
+        let strain = self.strain(m, &fl);
         let carried: Vec<f64> = fl.n.iter().map(|&n| reg.carried_density(n)).collect();
         let inertial: Vec<f64> = fl.n.iter().map(|&n| reg.inertial_density(n)).collect();
-        let mass = self.advective_fluxes(&carried, &fl);
-        let fx = self.energy_fluxes(&fl, &tr, &carried);
+        let mass = self.advective_fluxes(m, &carried, &fl);
+        let fx = self.energy_fluxes(m, &fl, &tr, &carried);
         let mut b = EnergyBudget::default();
         g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
-            let v = g.volume(i) * 2.0 * PI;
+            let v = g.volume(j, i) * 2.0 * PI;
             let (n, t) = (fl.n[c], fl.t[c]);
             let (dn, dt) = (dy[g.n_index(j, i)], dy[g.t_index(j, i)]);
-            let terms = self.cell_energy(&fx, &fl, &tr, &strain, j, i);
+            let terms = self.cell_energy(m, &fx, &fl, &tr, &strain, j, i);
             b.energy += v * 1.5 * n * t;
             b.rate += v * 1.5 * (t * dn + n * dt);
             b.collisional_dissipation += v * terms.cooling;
@@ -149,7 +158,7 @@ impl Model {
             b.pressure_work += v * terms.pressure_work;
             let heating = terms.conducted + terms.work - terms.cooling;
             b.inertia_floor += v * (n - inertial[c]) / inertial[c] * heating;
-            let transported = -self.divergence(&mass, j, i);
+            let transported = -self.divergence(m, &mass, j, i);
             b.advection += v * 1.5 * (t * transported - n * terms.advection);
             if let Some(f) = &self.forcing {
                 let (r, z) = (g.r_centre(i), g.z_centre(j));
@@ -163,11 +172,11 @@ impl Model {
         // the boundary faces: J is along +r or +z, so +inflow at the base and -inflow at
         // the sidewall and the lid; the face areas over 2 pi are R dz and r_i dr
         for j in 0..g.nz {
-            let area = g.r_face(g.nr) * g.dz * 2.0 * PI;
+            let area = g.r_face(g.nr) * g.width(Dir::Z, j) * 2.0 * PI;
             b.wall_loss += area * fx.heat.r[g.face(Dir::R, j, g.nr)];
         }
         for i in 0..g.nr {
-            let area = g.r_centre(i) * g.dr * 2.0 * PI;
+            let area = g.r_centre(i) * g.width(Dir::R, i) * 2.0 * PI;
             b.base_input += area * fx.heat.z[g.face(Dir::Z, 0, i)];
             b.lid_input -= area * fx.heat.z[g.face(Dir::Z, g.nz, i)];
         }

@@ -1,35 +1,39 @@
 //! The energy balance (2.5) per particle, at cell centres (docs/model.md#discrete-balances).
 //!
 //! (3/2) n dT/dt = -div J + sigma:E - gamma - (3/2) n u . grad T, with the heat flux
-//! J = -kappa grad T - mu_e grad n on interior faces (face means of the coefficients), the
+//! J = -kappa grad T - mu_e grad n on interior faces (the coefficients interpolated to the
+//! face, the gradients over the distance between the two centres), the
 //! boundary fluxes (2.40)-(2.44) on the base and the sidewall from the values reconstructed
 //! on the boundary face (docs/model.md#boundary-fluxes), none through the axis or the top.
 
 use super::strain::Strain;
 use super::{Fields, Model};
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, PerDir};
-use crate::discretization::operators::{mean, mean4};
+use crate::discretization::metric::Metric;
+use crate::discretization::operators::mean4;
 use crate::model::boundary::{base_flux_in, extrapolate_to_face, wall_flux_in};
 use crate::model::closure::Transport;
 use crate::scalar::Real;
 
 impl Model {
     /// The heat flux J along +d through every face of each direction.
-    fn heat_fluxes<S: Real>(
+    fn heat_fluxes<S: Real, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         carried: &[S],
     ) -> PerDir<Vec<S>> {
         PerDir {
-            r: self.heat_flux::<S, AlongR>(fl, tr, carried),
-            z: self.heat_flux::<S, AlongZ>(fl, tr, carried),
+            r: self.heat_flux::<S, AlongR, M>(m, fl, tr, carried),
+            z: self.heat_flux::<S, AlongZ, M>(m, fl, tr, carried),
         }
     }
 
     /// [`Model::heat_fluxes`] through the faces of direction `D`.
-    fn heat_flux<S: Real, D: Direction>(
+    fn heat_flux<S: Real, D: Direction, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         carried: &[S],
@@ -40,18 +44,20 @@ impl Model {
         // n and T on the boundary face at the lower or upper end of line `line` along d
         let boundary_state = |line: usize, upper: bool| {
             let (c0, c1) = g.boundary_cells(d, line, upper);
+            let reach = m.boundary_reach(d, upper);
             (
-                extrapolate_to_face(carried[c0], c1.map(|c| carried[c])),
-                extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c])),
+                extrapolate_to_face(carried[c0], c1.map(|c| carried[c]), reach),
+                extrapolate_to_face(fl.t[c0], c1.map(|c| fl.t[c]), reach),
             )
         };
         let mut heat = vec![S::zero(); g.face_slots(d)];
         g.for_each_interior_face(d, |j, i| {
             let (a, b) = g.cells_beside(d, j, i);
-            let kappa = mean(tr[a].kappa, tr[b].kappa);
-            let mu_e = mean(tr[a].mu_e, tr[b].mu_e);
+            let k = d.along(j, i);
+            let kappa = m.interpolate(d, k, tr[a].kappa, tr[b].kappa);
+            let mu_e = m.interpolate(d, k, tr[a].mu_e, tr[b].mu_e);
             heat[g.face(d, j, i)] =
-                -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / g.spacing(d);
+                -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / m.gap(d, k);
         });
         // the flux into the bed through each end of each line across d: J there is
         // +inflow at the lower end and -inflow at the upper end
@@ -90,23 +96,26 @@ impl Model {
 
     /// The fluxes of a state's energy balance: the heat fluxes and the advective fluxes of
     /// T through every face.
-    pub(super) fn energy_fluxes<S: Real>(
+    pub(super) fn energy_fluxes<S: Real, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         carried: &[S],
     ) -> EnergyFluxes<S> {
         EnergyFluxes {
-            heat: self.heat_fluxes(fl, tr, carried),
-            convected: self.advective_fluxes(&fl.t, fl),
+            heat: self.heat_fluxes(m, fl, tr, carried),
+            convected: self.advective_fluxes(m, &fl.t, fl),
         }
     }
 
     /// The terms of the energy balance of cell (j, i), per unit volume: what
     /// [`Model::energy`] combines into dT/dt and [`Model::energy_budget`] sums over the bed.
     #[inline(always)]
-    pub(super) fn cell_energy<S: Real>(
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn cell_energy<S: Real, M: Metric>(
         &self,
+        m: &M,
         fx: &EnergyFluxes<S>,
         fl: &Fields<S>,
         tr: &[Transport<S>],
@@ -123,18 +132,20 @@ impl Model {
         let bulk = (tr[c].lambda - tr[c].mu * (2.0 / 3.0)) * e.div[c].powi(2);
         let shear = tr[c].mu * e_e * 2.0;
         CellEnergy {
-            conducted: -self.divergence(&fx.heat, j, i),
+            conducted: -self.divergence(m, &fx.heat, j, i),
             pressure_work,
             viscous: bulk + shear,
             work: pressure_work + bulk + shear,
             cooling: tr[c].gamma + tr[c].gamma_div * e.div[c],
             // u . grad T = div(u T) - T div u
-            advection: self.divergence(&fx.convected, j, i) - fl.t[c] * e.div[c],
+            advection: self.divergence(m, &fx.convected, j, i) - fl.t[c] * e.div[c],
         }
     }
 
-    pub(super) fn energy<S: Real>(
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn energy<S: Real, M: Metric>(
         &self,
+        m: &M,
         fl: &Fields<S>,
         tr: &[Transport<S>],
         e: &Strain<S>,
@@ -143,10 +154,10 @@ impl Model {
         dy: &mut [S],
     ) {
         let g = &self.grid;
-        let fx = self.energy_fluxes(fl, tr, carried);
+        let fx = self.energy_fluxes(m, fl, tr, carried);
         g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
-            let t = self.cell_energy(&fx, fl, tr, e, j, i);
+            let t = self.cell_energy(m, &fx, fl, tr, e, j, i);
             dy[g.t_index(j, i)] =
                 (t.conducted + t.work - t.cooling) / (inertial[c] * 1.5) - t.advection;
         });
