@@ -45,14 +45,16 @@ impl Model {
         let mut div = vec![S::zero(); nc];
         let mut normal = PerDir::from_fn(|_| vec![S::zero(); nc]);
         let mut hoop = vec![S::zero(); nc];
+        // one pass over the cells: separate passes per rate cost more (in branch
+        // mispredictions at their loop exits) than their arithmetic on the grids runs use
         g.for_each_cell(|j, i| {
             let c = g.cell(j, i);
             div[c] = self.divergence(m, u, j, i);
             let (out, inn) = (u.r[g.face(Dir::R, j, i + 1)], u.r[g.face(Dir::R, j, i)]);
             hoop[c] = mean(out, inn) / m.r_centre(i);
+            normal.r[c] = self.normal_rate::<S, AlongR, M>(m, &u.r, j, i);
+            normal.z[c] = self.normal_rate::<S, AlongZ, M>(m, &u.z, j, i);
         });
-        self.normal_rate::<S, AlongR, M>(m, &u.r, &mut normal.r);
-        self.normal_rate::<S, AlongZ, M>(m, &u.z, &mut normal.z);
         let mut shear = vec![S::zero(); g.corner_slots()];
         for j in 1..g.nz {
             for i in 1..g.nr {
@@ -73,15 +75,19 @@ impl Model {
         }
     }
 
-    /// The normal rate of strain du_d/dx_d of direction `D` at every cell, from the face
+    /// The normal rate of strain du_d/dx_d of direction `D` at cell (j, i), from the face
     /// velocities `u` of that direction.
-    fn normal_rate<S: Real, D: Direction, M: Metric>(&self, m: &M, u: &[S], rate: &mut [S]) {
+    #[inline(always)]
+    fn normal_rate<S: Real, D: Direction, M: Metric>(
+        &self,
+        m: &M,
+        u: &[S],
+        j: usize,
+        i: usize,
+    ) -> S {
         let (g, d) = (&self.grid, D::DIR);
-        g.for_each_cell(|j, i| {
-            let (ju, iu) = d.up(j, i);
-            rate[g.cell(j, i)] =
-                (u[g.face(d, ju, iu)] - u[g.face(d, j, i)]) / m.width(d, d.along(j, i));
-        });
+        let (ju, iu) = d.up(j, i);
+        (u[g.face(d, ju, iu)] - u[g.face(d, j, i)]) / m.width(d, d.along(j, i))
     }
 
     pub(super) fn stress<S: Real, M: Metric>(
