@@ -62,6 +62,11 @@ for entry in "${runs[@]}"; do
     # shellcheck disable=SC2086
     "$new" run "$case" "${args[@]}" ${RUN_ARGS:-} -o "$work/b/$name.h5" --force --quiet >/dev/null 2>&1; eb=$?
     set -e
+    if [ "$ea" = 2 ] && [ "$eb" != 2 ]; then
+        # bad input to the old binary (e.g. a case with keys it does not know): nothing to
+        # compare, and not a change of outcome
+        echo "$name: the old binary rejects the case (exit 2); not compared"; continue
+    fi
     if [ "$ea" != "$eb" ]; then
         echo "$name: exit code $ea before, $eb now"; status=1; continue
     fi
