@@ -4,7 +4,6 @@
 //! the change of the fluctuation energy computed here from the stored fields.
 
 use std::path::Path;
-use std::process::Command;
 
 use vibrobed::output::OutputFile;
 use vibrobed::output::reader::EnergySeries;
@@ -12,22 +11,17 @@ use vibrobed::output::reader::EnergySeries;
 const CASE: &str = "cases/paper-vb1.14.toml";
 const STEADY_TOL: f64 = 1e-8;
 
+#[path = "common/run.rs"]
+mod runs;
+
 /// Runs the Fig. 9 case (without the error estimate's second solve) into `file` with
 /// `extra` settings; its summary.
 fn run(file: &Path, extra: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .args(["run", CASE, "-q", "-o"])
-        .arg(file)
-        .args(["--set", "run.error_estimate=false"])
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    let args: Vec<&str> = ["--set", "run.error_estimate=false"]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect();
+    runs::run_case(CASE, file, &args)
 }
 
 /// E = 2 pi sum r_i dr dz (3/2) n T of stored fields (n = 6 eta / pi), from the file's grid.

@@ -4,39 +4,22 @@
 //! and where the tries fail, the march goes on to the same answer it reaches alone.
 
 use std::path::Path;
-use std::process::Command;
+use vibrobed::output::diff::relative_difference as relative;
 
 #[path = "common/h5.rs"]
 mod h5;
 use h5::{attr, attr_str, read};
+#[path = "common/run.rs"]
+mod runs;
 
 /// Run the Fig. 9 case on its paper grid (no error estimate) with `extra` settings; the
 /// summary it printed.
 fn fig9(file: &Path, extra: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
-        .arg(file)
-        .args(["--set", "run.error_estimate=false"])
-        .args(extra.iter().flat_map(|s| ["--set", s]))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    stdout
-}
-
-/// Largest difference of two fields relative to the largest magnitude of the first.
-fn relative(a: &[f64], b: &[f64]) -> f64 {
-    let size = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let gap = a
-        .iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-    gap / size
+    let sets: Vec<&str> = ["run.error_estimate=false"]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect();
+    runs::run_case("cases/paper-vb1.14.toml", file, &runs::sets(&sets))
 }
 
 #[test]

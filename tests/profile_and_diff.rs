@@ -5,6 +5,8 @@ use std::process::Command;
 use vibrobed::model::case::Case;
 use vibrobed::run::{initial_state, model_of, settings};
 use vibrobed::solver::march::{Silent, integrate};
+#[path = "common/run.rs"]
+mod runs;
 
 fn vibrobed() -> Command {
     Command::new(env!("CARGO_BIN_EXE_vibrobed"))
@@ -123,19 +125,8 @@ fn profiles_are_per_run_when_runs_share_the_process() {
 }
 
 fn run_to(file: &std::path::Path, extra: &[&str]) {
-    let out = vibrobed()
-        .args(["run", "cases/paper-vb1.14.toml", "--quiet"])
-        .args(COARSE)
-        .args(extra)
-        .arg("-o")
-        .arg(file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let args: Vec<&str> = COARSE.iter().chain(extra).copied().collect();
+    runs::run_case("cases/paper-vb1.14.toml", file, &args);
 }
 
 #[test]

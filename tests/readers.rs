@@ -4,7 +4,8 @@
 //! so plainly, where python3 lacks the modules it needs.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "common/run.rs"]
+mod runs;
 
 #[path = "common/python.rs"]
 mod python;
@@ -29,18 +30,8 @@ fn small_run(file: &Path) {
 
 /// [`small_run`] with more arguments.
 fn small_run_with(file: &Path, extra: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .args(["run", CASE, "-q", "-o"])
-        .arg(file)
-        .args(SMALL)
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let args: Vec<&str> = SMALL.iter().chain(extra).copied().collect();
+    runs::run_case(CASE, file, &args);
 }
 
 fn script(name: &str) -> PathBuf {

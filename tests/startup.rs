@@ -3,27 +3,22 @@
 //! they are every `run.snapshot_every` from the start, as before.
 
 use std::path::Path;
-use std::process::Command;
 
 #[path = "common/h5.rs"]
 mod h5;
 use h5::{attr, read};
 
+#[path = "common/run.rs"]
+mod runs;
+
 /// Run the Fig. 9 case (without the error estimate's second solve, which does not change
 /// the run's file but for its estimate) with `extra` settings.
 fn fig9(file: &Path, extra: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
-        .arg(file)
-        .args(["--set", "run.error_estimate=false"])
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let args: Vec<&str> = ["--set", "run.error_estimate=false"]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect();
+    runs::run_case("cases/paper-vb1.14.toml", file, &args);
 }
 
 /// The largest |u_z| of each snapshot.

@@ -266,4 +266,15 @@ mod tests {
         let t = formation_time(&time, &[0.0, f64::NAN, 1.0], 1.0).unwrap();
         assert!((t - 1.8).abs() < 1e-12, "{t}");
     }
+
+    /// A series that starts at half the steady Omega* or more (after NaN rows) had its roll
+    /// before it started; one that starts below it, or of the other sign, did not.
+    #[test]
+    fn formed_before_reads_the_first_finite_row() {
+        assert!(formed_before(&[f64::NAN, 0.6, 1.0], 1.0));
+        assert!(formed_before(&[0.5, 1.0], 1.0));
+        assert!(!formed_before(&[0.49, 1.0], 1.0));
+        assert!(!formed_before(&[-0.8, 1.0], 1.0));
+        assert!(!formed_before(&[], 1.0));
+    }
 }

@@ -233,6 +233,16 @@ pub fn formation_time(time: &[f64], omega: &[f64], steady: f64) -> Option<f64> {
     None
 }
 
+/// Whether a series starts with the roll already there: its first Omega* is at least half
+/// of the `steady` value (a continuation from a rolling state), so that no formation time
+/// is defined for it.
+pub fn formed_before(omega: &[f64], steady: f64) -> bool {
+    omega
+        .iter()
+        .find(|w| w.is_finite())
+        .is_some_and(|w| w / steady >= 0.5)
+}
+
 /// How still the roll has been at the end of a run: over the last half of the simulated
 /// time (rows with t >= (t_first + t_last) / 2), the largest relative deviation of Omega*
 /// from its last value, with the time the window starts. For a run that stops before its

@@ -9,8 +9,8 @@ use observer::{Interruptible, RunObserver, progress_bar};
 
 use crate::diagnostics::estimate::Estimate;
 use crate::diagnostics::{
-    CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, mean_flow_energy, roll,
-    roll_drift,
+    CONTRAST_HEIGHTS, Roll, eta_contrast, field_set, formation_time, formed_before,
+    mean_flow_energy, roll, roll_drift,
 };
 use crate::discretization::balances::{EnergyBudget, Model};
 use crate::discretization::grid::{Dir, Grid};
@@ -462,6 +462,7 @@ fn march(
             reduced,
             trace: opts.profile,
             omega: Vec::new(),
+            steady_roll: None,
         };
         match column {
             Some(c) => {
@@ -549,12 +550,8 @@ fn finish(
             .or(time.first().copied())
             .unwrap_or(0.0);
         // not defined for a run that starts with the roll already there (a continuation)
-        let formed_before = omega
-            .iter()
-            .find(|w| w.is_finite())
-            .is_some_and(|w| w / roll.omega >= 0.5);
         formation_time(&time, &omega, roll.omega)
-            .filter(|_| !formed_before)
+            .filter(|_| !formed_before(&omega, roll.omega))
             .map(|t| t - start)
     } else {
         None

@@ -2,7 +2,7 @@
 //! `--profile` trace), and the Ctrl-C flag.
 
 use super::series_row;
-use crate::diagnostics::{AT_REST, field_set, formation_time, roll};
+use crate::diagnostics::{AT_REST, field_set, formation_time, formed_before, roll};
 use crate::discretization::balances::Model;
 use crate::output::Writer;
 use crate::run::initial;
@@ -30,6 +30,8 @@ pub(super) struct RunObserver<'a> {
     pub(super) trace: bool,
     /// (time, Omega*) of every step so far: whether the roll's formation is recorded.
     pub(super) omega: Vec<(f64, f64)>,
+    /// The roll of the steady state a Newton finish found, once it is offered.
+    pub(super) steady_roll: Option<crate::diagnostics::Roll>,
 }
 
 impl RunObserver<'_> {
@@ -93,17 +95,18 @@ impl Observer for RunObserver<'_> {
     /// Complete once the series holds the roll's formation (Omega* at 90% of its value at
     /// `steady`), or when there is no roll, or it was there from the start.
     fn record_complete(&mut self, steady: &[f64]) -> bool {
-        let r = roll(self.model, &self.full(steady));
+        // the march offers the same steady state after every step until this holds
+        let r = match self.steady_roll {
+            Some(r) => r,
+            None => *self
+                .steady_roll
+                .insert(roll(self.model, &self.full(steady))),
+        };
         if r.max_speed_ratio < AT_REST {
             return true;
         }
-        let formed_before = self
-            .omega
-            .iter()
-            .find(|(_, w)| w.is_finite())
-            .is_some_and(|(_, w)| w / r.omega >= 0.5);
         let (time, omega): (Vec<f64>, Vec<f64>) = self.omega.iter().copied().unzip();
-        formed_before || formation_time(&time, &omega, r.omega).is_some()
+        formed_before(&omega, r.omega) || formation_time(&time, &omega, r.omega).is_some()
     }
     fn interrupted(&self) -> bool {
         INTERRUPT.load(Ordering::Relaxed)

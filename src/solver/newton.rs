@@ -37,7 +37,7 @@
 
 use crate::discretization::balances::Model;
 use crate::discretization::jacobian::jvp;
-use crate::solver::steady::check_state;
+use crate::solver::steady::{check_state, weighted_residual};
 use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -301,24 +301,22 @@ struct Eval {
     f: Vec<f64>,
     residual: f64,
     mass_error: f64,
-    /// The weights of the scaled residual at this state, m_k / (s_k^2 sum m): residual^2
-    /// = sum w_k f_k^2.
-    weights: Vec<f64>,
+    /// The scales and masses of the steady measure at this state.
+    scales: Vec<f64>,
+    masses: Vec<f64>,
 }
 
 impl Eval {
     fn new(sys: &SteadySystem, y: &[f64]) -> Self {
         let mut f = vec![0.0; y.len()];
         sys.model.rhs(y, &mut f);
-        let residual = sys.model.scaled_residual(y, &f);
-        let (s, m) = (sys.model.scales(y), sys.model.masses(y));
-        let total: f64 = m.iter().sum();
-        let weights = m.iter().zip(&s).map(|(m, s)| m / (s * s * total)).collect();
+        let (scales, masses) = (sys.model.scales(y), sys.model.masses(y));
         Self {
+            residual: weighted_residual(&scales, &masses, &f),
             f,
-            residual,
             mass_error: sys.mass_error(y),
-            weights,
+            scales,
+            masses,
         }
     }
     /// The line search's merit: the scaled residual of f and the relative mass error.
@@ -331,13 +329,7 @@ impl Eval {
     /// cells of almost no mass whose density it changes by orders of magnitude; the line
     /// search judges steps with the weights frozen at the iterate.
     fn frozen_merit(&self, other: &Eval) -> f64 {
-        let sum: f64 = self
-            .weights
-            .iter()
-            .zip(&other.f)
-            .map(|(w, f)| w * f * f)
-            .sum();
-        sum.sqrt().hypot(other.mass_error)
+        weighted_residual(&self.scales, &self.masses, &other.f).hypot(other.mass_error)
     }
 }
 

@@ -63,17 +63,21 @@ impl Model {
     /// Weighting by mass keeps the nearly empty top of the bed, where the rates are fastest
     /// and hydrodynamics least meaningful, from dominating the verdict.
     pub fn scaled_residual(&self, y: &[f64], dy: &[f64]) -> f64 {
-        let s = self.scales(y);
-        let m = self.masses(y);
-        let total: f64 = m.iter().sum();
-        let sum: f64 = dy
-            .iter()
-            .zip(&s)
-            .zip(&m)
-            .map(|((d, s), m)| m * (d / s).powi(2))
-            .sum();
-        (sum / total).sqrt()
+        weighted_residual(&self.scales(y), &self.masses(y), dy)
     }
+}
+
+/// The steady measure of the rates `dy` with given `scales` and `masses`
+/// ([`Model::scaled_residual`] with those of its own state).
+pub fn weighted_residual(scales: &[f64], masses: &[f64], dy: &[f64]) -> f64 {
+    let total: f64 = masses.iter().sum();
+    let sum: f64 = dy
+        .iter()
+        .zip(scales)
+        .zip(masses)
+        .map(|((d, s), m)| m * (d / s).powi(2))
+        .sum();
+    (sum / total).sqrt()
 }
 
 /// Where a state changes fastest relative to its own scale: the place a step-size
