@@ -402,6 +402,10 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
         "  energy    {}\n",
         vibrobed::output::format::energy(&report.energy.fractions())
     );
+    let start = format!(
+        "  start     {}\n",
+        vibrobed::output::info::start_text(&report.start)
+    );
     let note = if report.reduced {
         "  model     elastic sidewall and a radially uniform start: solved on one radial column (exact)\n"
     } else {
@@ -418,7 +422,7 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     // a closed stdout (e.g. piped into head) is not an error of the run
     let _ = write!(
         std::io::stdout(),
-        "{text}{formation}{finish}{drift}{estimate}{energy}{note}{profile}"
+        "{text}{start}{formation}{finish}{drift}{estimate}{energy}{note}{profile}"
     );
     if o.converged() {
         ExitCode::SUCCESS

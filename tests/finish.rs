@@ -96,3 +96,30 @@ fn attr_u64(file: &Path, name: &str) -> u64 {
         .read_scalar()
         .unwrap()
 }
+
+/// A march whose residual plateaus above the steady tolerance (here at 1.0e-7, with steps
+/// growing to t = 1e7: the BDF's Newton tolerance leaves a floor) after three failed tries
+/// gets another once its time has grown a hundredfold: it converges by Newton's method, in
+/// one more try, where without it the run ends at t_end. A lossy-wall bed of the random
+/// suite (`cargo bench --bench probe`, bed 17).
+#[test]
+fn a_stalled_march_gets_a_later_try() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("plateau.h5");
+    let summary = fig9(
+        &file,
+        &[
+            "bed.particles=809",
+            "bed.radius=19.793",
+            "bed.height=52.206",
+            "restitution.particle=0.962",
+            "restitution.base=0.96",
+            "restitution.wall=0.452",
+            "drive.vb=1.072",
+        ],
+    );
+    assert_eq!(attr_str(&file, "steady", "finish"), "newton");
+    assert!(summary.contains(", try 4\n"), "{summary}");
+    // the plateau: tries 1 to 3 came before t = 300, the fourth a hundredfold later
+    assert!(attr(&file, "steady", "finish_from_time") > 1e4, "{summary}");
+}

@@ -101,47 +101,55 @@ fn check_drift(file: &Path, line: &str) {
 }
 
 /// The reason a failed run recorded, checked against the stage it is expected at: the
-/// `/steady` `reason` of its file (with `converged = 0`, and repeated by the summary's first
-/// line after the case name), or the `error:` line of a column start that failed before
-/// the file was written.
+/// `/steady` `reason` of its file (with `converged = 0`, repeated by the summary's first
+/// line after the case name, and beginning with the `failure` attribute's class); a column
+/// start's without [`COLUMN_START`].
 fn recorded_reason(
     file: &Path,
     stdout: &str,
     stderr: &str,
     stage: &Stage,
 ) -> Result<String, String> {
+    if !file.exists() {
+        return Err(format!("no file written; stderr: {stderr}"));
+    }
+    let converged: u8 = hdf5::File::open(file)
+        .and_then(|f| f.group("steady"))
+        .and_then(|g| g.attr("converged"))
+        .and_then(|a| a.read_scalar())
+        .map_err(|e| format!("/steady converged: {e}"))?;
+    if converged != 0 {
+        return Err(format!("/steady converged = {converged} on exit 1"));
+    }
+    let reason = h5::attr_str(file, "steady", "reason");
+    let first = stdout.lines().next().unwrap_or("");
+    if first.split_once(": ").map(|(_, r)| r) != Some(reason.as_str()) {
+        return Err(format!(
+            "the summary's first line `{first}` does not give the recorded reason `{reason}`"
+        ));
+    }
+    let class = h5::attr_str(file, "steady", "failure");
+    if !reason.starts_with(&format!("{class}: ")) {
+        return Err(format!("/steady failure = {class}, the reason: {reason}"));
+    }
     match stage {
         Stage::ColumnStart => {
-            if file.exists() {
-                return Err("a file was written: the run got past its column start".into());
-            }
-            let line = stderr
-                .lines()
-                .find_map(|l| l.strip_prefix("error: "))
-                .ok_or("no `error:` line on stderr")?;
-            line.strip_prefix(COLUMN_START)
-                .map(str::to_string)
-                .ok_or_else(|| format!("the error is not the column start's: {line}"))
-        }
-        Stage::March { after } => {
-            if !file.exists() {
-                return Err(format!("no file written; stderr: {stderr}"));
-            }
-            let converged: u8 = hdf5::File::open(file)
-                .and_then(|f| f.group("steady"))
-                .and_then(|g| g.attr("converged"))
-                .and_then(|a| a.read_scalar())
-                .map_err(|e| format!("/steady converged: {e}"))?;
-            if converged != 0 {
-                return Err(format!("/steady converged = {converged} on exit 1"));
-            }
-            let reason = h5::attr_str(file, "steady", "reason");
-            let first = stdout.lines().next().unwrap_or("");
-            if first.split_once(": ").map(|(_, r)| r) != Some(reason.as_str()) {
+            let steps = h5::attr(file, "steady", "steps");
+            let start = h5::attr_str(file, "steady", "start");
+            if steps != 0.0 || start != "column" {
                 return Err(format!(
-                    "the summary's first line `{first}` does not give the recorded reason `{reason}`"
+                    "the run got past its column start: {steps} steps, start {start}"
                 ));
             }
+            Ok(reason.replacen(COLUMN_START, "", 1)).and_then(|r| {
+                if r == reason {
+                    Err(format!("not the column start's failure: {reason}"))
+                } else {
+                    Ok(r)
+                }
+            })
+        }
+        Stage::March { after } => {
             let time = h5::attr(file, "steady", "time");
             if time < *after {
                 return Err(format!(

@@ -3,6 +3,7 @@
 
 pub mod estimate;
 mod fields;
+pub mod resolution;
 mod roll;
 
 pub use fields::*;

@@ -81,6 +81,8 @@ pub enum Steady {
 #[derive(Clone, Debug, Serialize)]
 pub struct Ended {
     pub converged: bool,
+    /// The failure's class, `none` when the run converged (`/steady@failure`).
+    pub failure: String,
     pub reason: String,
     pub residual: f64,
     pub time: f64,
@@ -101,6 +103,9 @@ pub struct Ended {
     /// The energy budget of the final state, the terms as fractions of the base's input
     /// (none in a file of format 3).
     pub energy: Option<EnergyFractions>,
+    /// The initial state: `column`, `rest` or `file`, and why (none in files of earlier
+    /// versions).
+    pub start: Option<crate::output::layout::StartInfo>,
 }
 
 /// Where Newton's method started from, and how many iterations it took.
@@ -287,6 +292,7 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
     };
     Ended {
         converged: s.converged,
+        failure: crate::output::layout::failure_class(s.converged, &s.reason).to_string(),
         reason: s.reason.clone(),
         residual: s.residual,
         time: s.time,
@@ -313,6 +319,16 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
             iterations: f.iterations,
         }),
         energy: s.energy,
+        start: s.start.clone(),
+    }
+}
+
+/// `column`, or e.g. `rest (the elastic-wall column start failed: ...)`.
+pub fn start_text(s: &crate::output::layout::StartInfo) -> String {
+    if s.note.is_empty() {
+        s.kind.clone()
+    } else {
+        format!("{} ({})", s.kind, s.note)
     }
 }
 
@@ -325,7 +341,13 @@ fn ended_text(w: &mut String, s: &Ended) {
         u8::from(s.converged),
         if s.converged { "yes" } else { "no" }
     );
+    if !s.converged {
+        let _ = writeln!(w, "  failure:      {}", s.failure);
+    }
     let _ = writeln!(w, "  reason:       {}", s.reason);
+    if let Some(st) = &s.start {
+        let _ = writeln!(w, "  start:        {}", start_text(st));
+    }
     let _ = writeln!(w, "  residual:     {}", num(s.residual));
     let _ = writeln!(w, "  time:         {}", num(s.time));
     let _ = writeln!(w, "  steps:        {}", s.steps);
@@ -396,6 +418,7 @@ snapshots:   2, t = 0.25 .. 0.75
 steady:
   converged:    1 (yes)
   reason:       steady state reached
+  start:        column
   residual:     1e-9
   time:         12.5
   steps:        1234

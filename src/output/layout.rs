@@ -134,6 +134,25 @@ pub mod steady_attr {
     pub const FINISH_FROM_TIME: &str = "finish_from_time";
     pub const FINISH_FROM_RESIDUAL: &str = "finish_from_residual";
     pub const FINISH_ITERATIONS: &str = "finish_iterations";
+    /// The failure's class (the first word of `reason`: `inadmissible`, `unstable`,
+    /// `under-resolved`, `stalled`, `interrupted`, `t_end`), or `none` for a run that
+    /// reached steady state (absent in files of earlier versions).
+    pub const FAILURE: &str = "failure";
+    /// Which initial state the run started from: `column`, `rest`, `file` (see
+    /// `Start`), and why when it is not the one the case asked for (absent in files of
+    /// earlier versions).
+    pub const START: &str = "start";
+    pub const START_NOTE: &str = "start_note";
+}
+
+/// The `failure` attribute of a run whose `reason` is `reason`: `none` when it reached
+/// steady state, else the reason's class word.
+pub fn failure_class(converged: bool, reason: &str) -> &str {
+    if converged {
+        "none"
+    } else {
+        reason.split(':').next().unwrap_or(reason)
+    }
 }
 
 /// The steady energy budget's attributes of `/steady` (format 4), in the order of
@@ -427,6 +446,18 @@ pub struct SteadyInfo {
     /// The energy budget of the final state as fractions of the base's input (none in a
     /// file of format 3).
     pub energy: Option<EnergyFractions>,
+    /// The initial state the run started from, and why when it is not the one the case
+    /// asked for (none in files of earlier versions).
+    pub start: Option<StartInfo>,
+}
+
+/// The initial state of a run, as `/steady`'s `start` and `start_note` record it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StartInfo {
+    /// `column`, `rest` or `file`.
+    pub kind: String,
+    /// Why this start (empty when it is the case's own `run.initial`).
+    pub note: String,
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ use super::h5::{
 use super::layout::{
     ENERGY_ATTRS, ENERGY_SERIES_NAMES, ESTIMATE_ATTRS, GRID, GRID_R, GRID_R_FACES, GRID_R_RATIO,
     GRID_Z, GRID_Z_FACES, GRID_Z_RATIO, SERIES, SERIES_NAMES, SNAPSHOT_FIELDS, SNAPSHOTS, STEADY,
-    STEADY_ATTRS, STEADY_FIELDS, SteadyInfo, TIME, energy_fractions, root, steady_attr,
+    STEADY_ATTRS, STEADY_FIELDS, StartInfo, SteadyInfo, TIME, energy_fractions, root, steady_attr,
     steady_shapes,
 };
 use super::summary::{self as names};
@@ -375,6 +375,18 @@ impl OutputFile {
             estimate: read_estimate(g, path)?,
             newton_finish: read_newton_finish(g, path)?,
             energy: read_energy(g, path)?,
+            start: if has_attr(g, a::START) {
+                Some(StartInfo {
+                    kind: read_str_attr(g, path, a::START)?,
+                    note: if has_attr(g, a::START_NOTE) {
+                        read_str_attr(g, path, a::START_NOTE)?
+                    } else {
+                        String::new()
+                    },
+                })
+            } else {
+                None
+            },
         }))
     }
 

@@ -107,6 +107,10 @@ pub fn steady_info() -> SteadyInfo {
             tries: 1,
         }),
         energy: Some(energy(2).fractions()),
+        start: Some(crate::output::layout::StartInfo {
+            kind: "column".into(),
+            note: String::new(),
+        }),
     }
 }
 

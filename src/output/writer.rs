@@ -662,6 +662,16 @@ impl Writer {
                 write_scalar_attr(&group, path, name, &v)?;
             }
         }
+        write_string_attr(
+            &group,
+            path,
+            a::FAILURE,
+            layout::failure_class(info.converged, &info.reason),
+        )?;
+        if let Some(s) = &info.start {
+            write_string_attr(&group, path, a::START, &s.kind)?;
+            write_string_attr(&group, path, a::START_NOTE, &s.note)?;
+        }
         // Last: its presence marks /steady as complete.
         write_scalar_attr(&group, path, a::REASON, &reason)?;
         self.flush()?;

@@ -30,10 +30,14 @@ fn write_steady_twice_overwrites() {
         omega: 0.0,
         max_speed_ratio: 0.0,
         formation_time: -1.0,
-        reason: "solver diverged: NaN in T".into(),
+        reason: "stalled: solver diverged: NaN in T".into(),
         estimate: None,
         newton_finish: None,
         energy: None,
+        start: Some(crate::output::layout::StartInfo {
+            kind: "rest".into(),
+            note: "the column start failed".into(),
+        }),
     };
     w.write_steady(&second, &failed).unwrap();
     w.finish().unwrap();

@@ -15,8 +15,9 @@ use crate::diagnostics::{
 use crate::discretization::balances::{EnergyBudget, Model};
 use crate::discretization::grid::{Dir, Grid};
 use crate::model::case::{Case, Initial};
+use crate::output::layout::StartInfo;
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
-use crate::solver::march::{Outcome, Settings, Silent, integrate};
+use crate::solver::march::{Failure, Outcome, Settings, Silent, integrate};
 use crate::solver::schedule::SnapshotSchedule;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::{Path, PathBuf};
@@ -81,6 +82,8 @@ pub struct Report {
     pub roll_drift: Option<(f64, f64)>,
     /// The energy budget of the final state (docs/model.md#energy-budget).
     pub energy: EnergyBudget,
+    /// The initial state the run started from.
+    pub start: StartInfo,
     pub model: Model,
 }
 
@@ -125,22 +128,73 @@ pub fn settings(case: &Case) -> Settings {
     }
 }
 
-/// The initial state vector and its time.
+/// The initial state of a run, where it came from, and whether the bed can be run at all.
+#[derive(Debug)]
+pub struct Start {
+    pub y: Vec<f64>,
+    pub time: f64,
+    /// `column`, `rest` or `file`, and why when it is not the case's own `run.initial`.
+    pub info: StartInfo,
+    /// Set when the start shows the bed has no admissible state (its elastic-wall column
+    /// packs above the maximum): the run writes `y` and this failure, and stops.
+    pub failure: Option<Failure>,
+}
+
+impl Start {
+    fn new(y: Vec<f64>, time: f64, kind: &str, note: String) -> Self {
+        Start {
+            y,
+            time,
+            info: StartInfo {
+                kind: kind.into(),
+                note,
+            },
+            failure: None,
+        }
+    }
+}
+
+/// The initial state vector and its time ([`start`], where a bed that cannot start is an
+/// error).
 pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
+    let s = start(case, model)?;
+    match s.failure {
+        Some(f) => bail!("{f}"),
+        None => Ok((s.y, s.time)),
+    }
+}
+
+/// The initial state of `case` (`run.initial`). The column start marches the elastic-wall
+/// column to steady state; when that march stalls, the run starts from rest instead
+/// (`info` says so, and why), and when the column packs above the maximum the bed is
+/// inadmissible (`failure`).
+pub fn start(case: &Case, model: &Model) -> Result<Start> {
     match case.initial() {
-        Initial::Rest => Ok((initial::rest(model, case.bed.particles), 0.0)),
+        Initial::Rest => Ok(Start::new(
+            initial::rest(model, case.bed.particles),
+            0.0,
+            "rest",
+            String::new(),
+        )),
         Initial::Column => {
             let out =
                 initial::solve_column(model, case.bed.particles, &settings(case), &mut Silent);
-            if let Some(f) = out.failure {
-                bail!("the elastic-wall column (initial state) did not converge: {f}");
-            }
             // quiescent: the column's residual vertical velocities (at the steady tolerance) are dropped
             let nz = model.grid.nz;
-            Ok((
-                initial::broadcast_column(&out.y[..2 * nz], &model.grid),
-                0.0,
-            ))
+            let column = || initial::broadcast_column(&out.y[..2 * nz], &model.grid);
+            match out.failure {
+                None => Ok(Start::new(column(), 0.0, "column", String::new())),
+                Some(f) if f.class() == "inadmissible" => Ok(Start {
+                    failure: Some(Failure::InColumnStart(Box::new(f))),
+                    ..Start::new(column(), 0.0, "column", String::new())
+                }),
+                Some(f) => Ok(Start::new(
+                    initial::rest(model, case.bed.particles),
+                    0.0,
+                    "rest",
+                    format!("the elastic-wall column start failed: {f}"),
+                )),
+            }
         }
         Initial::File(path) => {
             let stored = read_last_state(&path)
@@ -162,8 +216,33 @@ pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
                     path.display()
                 );
             }
-            Ok((state_from_fields(g, &stored.fields), stored.time))
+            Ok(Start::new(
+                state_from_fields(g, &stored.fields),
+                stored.time,
+                "file",
+                path.display().to_string(),
+            ))
         }
+    }
+}
+
+/// The failure of a run as its file records it: a stall in a state whose density profile
+/// the grid does not resolve where the mass is becomes `under-resolved`, naming the nz
+/// that would.
+pub fn diagnose(model: &Model, failure: Failure, y: &[f64]) -> Failure {
+    if !failure.is_stall() {
+        return failure;
+    }
+    match crate::diagnostics::resolution::sharpest_density_drop(model, y) {
+        Some(r) if r.under_resolved() => Failure::UnderResolved {
+            scale_height: r.scale_height,
+            cell_height: r.cell_height,
+            z: r.z,
+            r: r.r,
+            nz: r.nz,
+            cause: Box::new(failure),
+        },
+        _ => failure,
     }
 }
 
@@ -286,10 +365,10 @@ fn meta(case: &Case, g: &Grid) -> Meta {
 
 /// Run a case to steady state (or failure) and write its output file.
 pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
-    let start = std::time::Instant::now();
+    let clock = std::time::Instant::now();
     check_output_path(&opts.output, opts.force)?;
     let model = model_of(case);
-    let (y0, t0) = initial_state(case, &model).map_err(|e| {
+    let begun = start(case, &model).map_err(|e| {
         if matches!(case.initial(), Initial::File(_)) {
             RunError::Input(e)
         } else {
@@ -298,10 +377,55 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
     })?;
     let writer = Writer::create(&opts.output, opts.force, &meta(case, &model.grid))
         .map_err(|e| RunError::Input(e.into()))?;
-    match opts.method {
-        Method::Bdf => march(case, model, writer, y0, t0, opts, false, start),
-        Method::Newton => newton(case, model, writer, y0, t0, start),
+    let Start {
+        y: y0,
+        time: t0,
+        info,
+        failure,
+    } = begun;
+    if let Some(f) = failure {
+        return refuse(case, model, writer, y0, t0, f, info, clock);
     }
+    match opts.method {
+        Method::Bdf => march(case, model, writer, y0, t0, opts, false, clock, info),
+        Method::Newton => newton(case, model, writer, y0, t0, clock, info),
+    }
+}
+
+/// A bed whose start shows it cannot be run (e.g. its column packs above the maximum):
+/// the start as the only snapshot and series row, and `/steady` with the failure.
+#[allow(clippy::too_many_arguments)]
+fn refuse(
+    case: &Case,
+    model: Model,
+    mut writer: Writer,
+    y0: Vec<f64>,
+    t0: f64,
+    failure: Failure,
+    info: StartInfo,
+    start: std::time::Instant,
+) -> Result<Report, RunError> {
+    let runtime = |e: anyhow::Error| RunError::Runtime(e);
+    writer
+        .write_snapshot(t0, &field_set(&model, &y0))
+        .map_err(|e| runtime(e.into()))?;
+    let mut dy = vec![0.0; y0.len()];
+    model.rhs(&y0, &mut dy);
+    let residual = model.scaled_residual(&y0, &dy);
+    writer
+        .append_series(&series_row(&model, t0, reportable(residual), &y0))
+        .map_err(|e| runtime(e.into()))?;
+    let outcome = Outcome {
+        y: y0,
+        time: t0,
+        residual,
+        steps: 0,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        profile: Default::default(),
+        failure: Some(failure),
+        newton_finish: None,
+    };
+    finish(case, model, writer, outcome, false, info)
 }
 
 /// `--method newton`: the initial state as the first snapshot, Newton's steady state as the
@@ -313,6 +437,7 @@ fn newton(
     y0: Vec<f64>,
     t0: f64,
     start: std::time::Instant,
+    info: StartInfo,
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
     writer
@@ -362,7 +487,7 @@ fn newton(
             &outcome.y,
         ))
         .map_err(|e| runtime(e.into()))?;
-    finish(case, model, writer, outcome, false)
+    finish(case, model, writer, outcome, false, info)
 }
 
 /// Continue a killed or interrupted run from the last state its file holds, appending to
@@ -425,7 +550,24 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
         )));
     }
     let writer = Writer::open_append(path).map_err(|e| input(e.into()))?;
-    march(&case, model, writer, y0, stored.time, opts, true, start)
+    let info = StartInfo {
+        kind: "file".into(),
+        note: format!(
+            "resumed from the file's own last state at t = {}",
+            stored.time
+        ),
+    };
+    march(
+        &case,
+        model,
+        writer,
+        y0,
+        stored.time,
+        opts,
+        true,
+        start,
+        info,
+    )
 }
 
 /// The time loop with its observer, then the steady group and the summary.
@@ -439,6 +581,7 @@ fn march(
     opts: &RunOptions,
     resumed: bool,
     start: std::time::Instant,
+    info: StartInfo,
 ) -> Result<Report, RunError> {
     let bar = progress_bar(opts.quiet, case.run.steady_tol);
     // model only what the case needs: an elastic wall keeps a uniform bed uniform
@@ -477,7 +620,7 @@ fn march(
     bar.finish_and_clear();
     // the whole run, initial column included
     outcome.wall_seconds = start.elapsed().as_secs_f64();
-    finish(case, model, writer, outcome, reduced)
+    finish(case, model, writer, outcome, reduced, info)
 }
 
 /// `run.error_estimate`: solve the case again, from its own initial state and in memory, on
@@ -522,8 +665,10 @@ fn finish(
     mut writer: Writer,
     mut outcome: Outcome,
     reduced: bool,
+    info: StartInfo,
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
+    outcome.failure = outcome.failure.map(|f| diagnose(&model, f, &outcome.y));
     let reason = crate::output::reason(outcome.failure.as_ref());
     let roll = roll(&model, &outcome.y);
     let energy = model.energy_budget(&outcome.y);
@@ -581,6 +726,7 @@ fn finish(
                 estimate: estimate.clone().ok(),
                 newton_finish: outcome.newton_finish.filter(|_| outcome.converged()),
                 energy: Some(energy.fractions()),
+                start: Some(info.clone()),
             },
         )
         .map_err(|e| runtime(e.into()))?;
@@ -598,6 +744,7 @@ fn finish(
         energy,
         estimate,
         error_estimate_requested: case.run.error_estimate,
+        start: info,
         model,
     })
 }

@@ -70,6 +70,14 @@ pub const RELEASE_FACTORS_ABOVE: usize = 20_000;
 /// Most tries of the Newton finish in one run; after them the march goes on alone.
 pub const FINISH_TRIES: usize = 3;
 
+/// A march whose residual stops falling (a plateau above `run.steady_tol` while its steps
+/// keep growing: the BDF's Newton tolerance leaves a floor) gets further tries, each once
+/// its time has grown this factor since the last try, at most [`STALL_TRIES`] of them.
+pub const STALL_TIME_FACTOR: f64 = 100.0;
+
+/// Most tries of the Newton finish on a stalled march, beyond [`FINISH_TRIES`].
+pub const STALL_TRIES: usize = 2;
+
 /// How a run that converged by a Newton finish got there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonFinish {
@@ -128,18 +136,21 @@ pub trait Observer {
 pub struct Silent;
 impl Observer for Silent {}
 
-/// Why a run stopped before steady state.
+/// Why a run stopped before steady state. Each reason begins with its class word
+/// ([`Failure::class`]), e.g. `stalled: the integrator failed at t = ...`.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum Failure {
     #[error(
-        "not converged: reached t_end = {t_end} with residual {residual:.3e} (steady_tol {tol:.1e})"
+        "t_end: not converged: reached t_end = {t_end} with residual {residual:.3e} (steady_tol {tol:.1e})"
     )]
     NotConverged { t_end: f64, residual: f64, tol: f64 },
     #[error(
-        "the integrator failed at t = {time:.6}: {message} (step size collapse or Newton failure)"
+        "stalled: the integrator failed at t = {time:.6}: {message} (step size collapse or Newton failure)"
     )]
     Solver { time: f64, message: String },
-    #[error("negative {what} {value:.3e} at t = {time:.6} in cell (z = {z:.2}, r = {r:.2})")]
+    #[error(
+        "stalled: negative {what} {value:.3e} at t = {time:.6} in cell (z = {z:.2}, r = {r:.2})"
+    )]
     Negative {
         what: &'static str,
         value: f64,
@@ -148,21 +159,79 @@ pub enum Failure {
         r: f64,
     },
     #[error(
-        "packing fraction {eta:.3} above the maximum {MAX_PACKING} at t = {time:.6} in cell (z = {z:.2}, r = {r:.2})"
+        "inadmissible: packing fraction {eta:.3} above the maximum {MAX_PACKING} at t = {time:.6} in cell (z = {z:.2}, r = {r:.2})"
     )]
     Overpacked { eta: f64, time: f64, z: f64, r: f64 },
-    #[error("non-finite value at t = {time:.6} in unknown {index}")]
+    #[error("stalled: non-finite value at t = {time:.6} in unknown {index}")]
     NonFinite { time: f64, index: usize },
-    #[error("output: {0}")]
+    #[error("interrupted: output: {0}")]
     Observer(String),
     #[error(
-        "step budget exhausted: {steps} steps reached t = {time:.6} with step size {step:.3e} (the steps stay small; raise run.max_steps or refine the grid)"
+        "stalled: step budget exhausted: {steps} steps reached t = {time:.6} with step size {step:.3e}; fastest-changing unknown: {fastest} (the steps stay small; raise run.max_steps or refine the grid)"
     )]
-    StepBudget { steps: usize, time: f64, step: f64 },
-    #[error("Newton's method failed: {0}")]
+    StepBudget {
+        steps: usize,
+        time: f64,
+        step: f64,
+        fastest: String,
+    },
+    #[error("stalled: Newton's method failed: {0}")]
     Newton(String),
-    #[error("interrupted at t = {time:.6}")]
+    #[error("interrupted: at t = {time:.6}")]
     Interrupted { time: f64 },
+    /// A stall (`cause`) in a state whose density falls by more than a factor e from one
+    /// cell to the next where the bed's mass is (see `diagnostics::resolution`).
+    #[error(
+        "under-resolved: the density scale height {scale_height:.3} at (z = {z:.2}, r = {r:.2}) is below the cell height {cell_height:.3} where the mass is (grid.nz = {nz} would resolve it); {cause}"
+    )]
+    UnderResolved {
+        scale_height: f64,
+        cell_height: f64,
+        z: f64,
+        r: f64,
+        nz: usize,
+        cause: Box<Failure>,
+    },
+    /// A failure of the elastic-wall column that starts the run, as the run reports it.
+    #[error("{}", in_column_start(.0))]
+    InColumnStart(Box<Failure>),
+}
+
+/// "class: in the elastic-wall column start: what happened".
+fn in_column_start(f: &Failure) -> String {
+    let text = f.to_string();
+    let class = f.class();
+    let what = text
+        .strip_prefix(class)
+        .and_then(|t| t.strip_prefix(": "))
+        .unwrap_or(&text);
+    format!("{class}: in the elastic-wall column (initial state): {what}")
+}
+
+impl Failure {
+    /// The failure's class, the first word of its reason and the `failure` attribute of
+    /// `/steady`: `inadmissible` (the bed packs above the maximum), `unstable`,
+    /// `under-resolved`, `stalled` (step size collapse, step budget, a state that left the
+    /// physical range), `interrupted` (by the user or a failed write), `t_end`.
+    pub fn class(&self) -> &'static str {
+        match self {
+            Failure::NotConverged { .. } => "t_end",
+            Failure::Solver { .. }
+            | Failure::Negative { .. }
+            | Failure::NonFinite { .. }
+            | Failure::StepBudget { .. }
+            | Failure::Newton(_) => "stalled",
+            Failure::Overpacked { .. } => "inadmissible",
+            Failure::Observer(_) | Failure::Interrupted { .. } => "interrupted",
+            Failure::UnderResolved { .. } => "under-resolved",
+            Failure::InColumnStart(f) => f.class(),
+        }
+    }
+
+    /// Whether the failure is the march's own (a stall): the kind a coarse grid can cause.
+    pub fn is_stall(&self) -> bool {
+        self.class() == "stalled"
+    }
 }
 
 /// The end of an integration.
@@ -273,6 +342,7 @@ pub fn integrate(
     // while the march goes on to complete the record
     let mut peak = residual;
     let mut tries = 0;
+    let mut last_try = f64::INFINITY;
     let mut found: Option<(Vec<f64>, f64, NewtonFinish)> = None;
     let particles = model.particles(&y0);
     let initial = if observer.snapshot_initial_state() {
@@ -345,6 +415,7 @@ pub fn integrate(
                 steps,
                 time,
                 step: h,
+                fastest: fastest(model, &y),
             };
             break (y, time, residual, Some(f));
         }
@@ -369,10 +440,15 @@ pub fn integrate(
         if let Err(e) = observed {
             break (y, time, residual, Some(Failure::Observer(e.to_string())));
         }
-        if settings.finish == Finish::Newton && found.is_none() && tries < FINISH_TRIES {
+        if settings.finish == Finish::Newton && found.is_none() {
             peak = peak.max(residual);
-            if residual <= HANDOVER_DROP * peak && residual >= settings.steady_tol {
+            let dropped = tries < FINISH_TRIES && residual <= HANDOVER_DROP * peak;
+            let stalled = tries > 0
+                && tries < FINISH_TRIES + STALL_TRIES
+                && time >= STALL_TIME_FACTOR * last_try;
+            if (dropped || stalled) && residual >= settings.steady_tol {
                 tries += 1;
+                last_try = time;
                 let opts = NewtonOptions {
                     tol: settings.steady_tol,
                     max_iterations: FINISH_ITERATIONS,

@@ -58,16 +58,17 @@ pub struct Cause {
 
 /// Where a failing run stops.
 pub enum Stage {
-    /// In the initial elastic-wall column, before any file is written: the error line is
-    /// `error: ` + [`COLUMN_START`] + the reason.
+    /// In the initial elastic-wall column: the file's `/steady` has `converged = 0`,
+    /// `steps = 0`, `start = "column"`, and the reason is the class, [`COLUMN_START`], then
+    /// what happened (compared without [`COLUMN_START`]).
     ColumnStart,
     /// In the march: the file's `/steady` has `converged = 0`, the reason, and a `time`
     /// of at least `after` (the run got that far before it failed).
     March { after: f64 },
 }
 
-/// How the error of a failed column start begins (`vibrobed::run::initial_state`).
-pub const COLUMN_START: &str = "the elastic-wall column (initial state) did not converge: ";
+/// What follows the class in the reason of a failed column start (`vibrobed::run::start`).
+pub const COLUMN_START: &str = "in the elastic-wall column (initial state): ";
 
 pub const CASES: &[Hard] = &[
     // Both used to fail in the near-vacuum above the bed, and converge since the inertia
@@ -152,13 +153,13 @@ pub const CASES: &[Hard] = &[
         sets: &["bed.radius=4"],
         expect: Expect::Fails(Cause {
             stage: Stage::ColumnStart,
-            begins: "packing fraction ",
+            begins: "inadmissible: packing fraction ",
             names: &["above the maximum 0.65"],
         }),
         // the column at rest: the limit cannot change it
         rarefied: Expect::Fails(Cause {
             stage: Stage::ColumnStart,
-            begins: "packing fraction ",
+            begins: "inadmissible: packing fraction ",
             names: &["above the maximum 0.65"],
         }),
     },
@@ -170,19 +171,25 @@ pub const CASES: &[Hard] = &[
     },
     // Garzo-Dufty at N = 2100: the axis cell at the top of the dense layer (z ~ 8.75) cools
     // towards T = 0 while the dilute gas above it heats to T ~ 5, and the steps collapse
-    // (t ~ 314 here, 448 on 10 x 36, 491 on 16 x 32); the residual never fell below 1e-5.
-    // mu_e has the Garzo-Dufty sign and size (see the closure's tests); halving it makes
-    // the collapse come earlier (t ~ 203), and writing mu_e grad n as (mu_e n) grad ln n
-    // at the faces (bounded at a sharp surface, where the face mean of mu_e ~ 1/n is not)
-    // delays it to t ~ 1290 without curing it
+    // (t ~ 1290); the residual never fell below 1e-5. mu_e has the Garzo-Dufty sign and
+    // size (see the closure's tests); halving it made the collapse come earlier. With
+    // mu_e grad n written as the face mean of mu_e times grad n (the mean of mu_e ~ 1/n is
+    // the dilute side's: unbounded at a sharp surface) the collapse came at t ~ 314 (448 on
+    // 10 x 36, 491 on 16 x 32); as (n mu_e) grad ln n it comes at t ~ 1290. There the
+    // density falls by a factor 10 across the face at z = 10: the run names it
+    // under-resolved
     Hard {
         name: "Garzo-Dufty N = 2100",
         sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
         expect: Expect::Fails(Cause {
             // well after the roll has formed (t ~ 10)
             stage: Stage::March { after: 100.0 },
-            begins: "the integrator failed at t = ",
-            names: &["Step size is too small", "fastest-changing unknown: T at"],
+            begins: "under-resolved: the density scale height ",
+            names: &[
+                "stalled: the integrator failed at t = ",
+                "Step size is too small",
+                "fastest-changing unknown: T at",
+            ],
         }),
         rarefied: Expect::Converges,
     },

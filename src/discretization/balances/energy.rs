@@ -1,8 +1,8 @@
 //! The energy balance (2.5) per particle, at cell centres (docs/model.md#discrete-balances).
 //!
 //! (3/2) n dT/dt = -div J + sigma:E - gamma - (3/2) n u . grad T, with the heat flux
-//! J = -kappa grad T - mu_e grad n on interior faces (the coefficients interpolated to the
-//! face, the gradients over the distance between the two centres), the
+//! J = -kappa grad T - (n mu_e) grad ln n on interior faces (the coefficients interpolated to
+//! the face, the gradients over the distance between the two centres), the
 //! boundary fluxes (2.40)-(2.44) on the base and the sidewall from the values reconstructed
 //! on the boundary face (docs/model.md#boundary-fluxes), none through the axis or the top.
 
@@ -51,13 +51,22 @@ impl Model {
             )
         };
         let mut heat = vec![S::zero(); g.face_slots(d)];
+        let with_mu_e = p.closure.has_density_gradient_flux();
         g.for_each_interior_face(d, |j, i| {
             let (a, b) = g.cells_beside(d, j, i);
             let k = d.along(j, i);
             let kappa = m.interpolate(d, k, tr[a].kappa, tr[b].kappa);
-            let mu_e = m.interpolate(d, k, tr[a].mu_e, tr[b].mu_e);
-            heat[g.face(d, j, i)] =
-                -(kappa * (fl.t[b] - fl.t[a]) + mu_e * (fl.n[b] - fl.n[a])) / m.gap(d, k);
+            let conduction = kappa * (fl.t[b] - fl.t[a]);
+            heat[g.face(d, j, i)] = if with_mu_e {
+                // mu_e grad n as (n mu_e) grad ln n: n mu_e ~ T kappa stays finite where
+                // the gas empties, and across a face where n falls by decades the flux
+                // goes as the log of the ratio, not as the ratio (the arithmetic mean of
+                // mu_e ~ 1/n is the dilute side's)
+                let nu = m.interpolate(d, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b]);
+                -(conduction + nu * (carried[b].ln() - carried[a].ln())) / m.gap(d, k)
+            } else {
+                -conduction / m.gap(d, k)
+            };
         });
         // the flux into the bed through each end of each line across d: J there is
         // +inflow at the lower end and -inflow at the upper end

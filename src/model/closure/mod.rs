@@ -31,6 +31,11 @@ impl Closure {
         }
     }
 
+    /// Whether the heat flux has a density-gradient part (mu_e != 0).
+    pub fn has_density_gradient_flux(self) -> bool {
+        matches!(self, Closure::GarzoDufty)
+    }
+
     /// All coefficients at one point.
     pub fn transport<S: Real>(self, n: S, temperature: S, e: f64) -> Transport<S> {
         match self {

@@ -1,0 +1,106 @@
+//! Every failure a diagnosis (issue #11): the class word that begins a failed run's
+//! reason and is its `/steady@failure`, and the start a run falls back to when its
+//! elastic-wall column start stalls.
+
+#[path = "common/h5.rs"]
+mod h5;
+#[path = "common/run.rs"]
+mod run;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// `vibrobed run CASE -q -o FILE --set ...`, whatever its exit.
+fn run_case(case: &str, sets: &[&str], file: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .args(["run", case, "-o"])
+        .arg(file)
+        .args(run::sets(sets))
+        .output()
+        .unwrap()
+}
+
+/// A column start cut short by its step budget stalls; the run then starts from rest, says
+/// so in its summary and in `/steady@start` / `start_note`, and (with the same budget)
+/// stalls too: class `stalled`, the fastest unknown named, a complete file.
+#[test]
+fn a_stalled_column_start_falls_back_to_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("budget.h5");
+    let out = run_case(
+        "cases/paper-vb1.14.toml",
+        &[
+            "run.max_steps=15",
+            "run.error_estimate=false",
+            "grid.nr=6",
+            "grid.nz=12",
+        ],
+        &file,
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert_eq!(h5::attr_str(&file, "steady", "start"), "rest");
+    let note = h5::attr_str(&file, "steady", "start_note");
+    assert!(
+        note.starts_with(
+            "the elastic-wall column start failed: stalled: step budget exhausted: 15 steps"
+        ),
+        "{note}"
+    );
+    assert_eq!(h5::attr_str(&file, "steady", "failure"), "stalled");
+    let reason = h5::attr_str(&file, "steady", "reason");
+    assert!(
+        reason.starts_with("stalled: step budget exhausted: 15 steps")
+            && reason.contains("fastest-changing unknown: "),
+        "{reason}"
+    );
+    assert!(
+        stdout.contains("\n  start     rest (the elastic-wall column start failed: stalled: "),
+        "{stdout}"
+    );
+    assert_eq!(h5::attr(&file, "/", "complete"), 1.0);
+}
+
+/// A run that reaches steady state records `failure = none` and its column start.
+#[test]
+fn a_converged_run_has_no_failure_class() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("ok.h5");
+    let out = run_case(
+        "cases/paper-vb1.14.toml",
+        &["run.error_estimate=false", "grid.nr=6", "grid.nz=12"],
+        &file,
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(h5::attr_str(&file, "steady", "failure"), "none");
+    assert_eq!(h5::attr_str(&file, "steady", "start"), "column");
+    assert_eq!(h5::attr_str(&file, "steady", "start_note"), "");
+}
+
+/// `run.t_end` reached first: class `t_end`.
+#[test]
+fn t_end_is_its_own_class() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("t_end.h5");
+    let out = run_case(
+        "cases/paper-vb1.14.toml",
+        &[
+            "run.error_estimate=false",
+            "grid.nr=6",
+            "grid.nz=12",
+            "run.t_end=2",
+        ],
+        &file,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(h5::attr_str(&file, "steady", "failure"), "t_end");
+    assert!(
+        h5::attr_str(&file, "steady", "reason")
+            .starts_with("t_end: not converged: reached t_end = 2 ")
+    );
+}
