@@ -1,6 +1,7 @@
 //! One run of a case, end to end: the initial state, the time loop with its output writer
 //! and progress bar hung on it as an observer, and the steady state written at the end.
 
+pub mod continuation;
 pub mod initial;
 mod observer;
 

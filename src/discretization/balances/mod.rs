@@ -24,7 +24,7 @@ pub use budget::{EnergyBudget, EnergyFractions};
 use crate::discretization::grid::{AlongR, AlongZ, Dir, Direction, Field, Grid, PerDir};
 use crate::discretization::metric::{Metric, Uniform};
 use crate::discretization::operators::donor_limited;
-use crate::model::closure::Transport;
+use crate::model::closure::{Transport, blended_transport};
 use crate::model::{Physics, Regularization};
 use crate::scalar::Real;
 use std::sync::{Arc, OnceLock};
@@ -62,6 +62,11 @@ pub struct Model {
     /// The Jacobian's structural non-zeros, probed once (`Model::sparsity`) and shared by
     /// the clones of this model (the march and a Newton finish use the same pattern).
     pattern: Arc<OnceLock<Vec<(usize, usize)>>>,
+    /// The closure homotopy of the column start's continuation (`run::continuation`):
+    /// Some(s) takes the coefficients (1 - s) Jenkins + s Garzo-Dufty
+    /// ([`crate::model::closure::blended_transport`]) in place of `physics.closure`'s.
+    /// None (every run) leaves the closure alone. Set by [`Model::with_closure_blend`].
+    closure_blend: Option<f64>,
 }
 
 /// Fields unpacked from the state vector, with boundary faces filled in (zero normal
@@ -86,6 +91,7 @@ impl Model {
             forcing: None,
             regularization: Regularization::for_mean_density(mean),
             pattern: Arc::default(),
+            closure_blend: None,
         }
     }
 
@@ -95,6 +101,19 @@ impl Model {
         self.regularization = regularization;
         self.pattern = Arc::default();
         self
+    }
+
+    /// The same model with the closure homotopy at `s` (see `closure_blend`): the
+    /// coefficients (1 - s) Jenkins + s Garzo-Dufty, whatever `physics.closure` says.
+    pub fn with_closure_blend(mut self, s: f64) -> Self {
+        self.closure_blend = Some(s);
+        self.pattern = Arc::default();
+        self
+    }
+
+    /// The closure homotopy's parameter, if the model has one.
+    pub fn closure_blend(&self) -> Option<f64> {
+        self.closure_blend
     }
 
     /// The same model with manufactured-solution terms.
@@ -226,9 +245,11 @@ impl Model {
         fl.n.iter()
             .zip(&fl.t)
             .map(|(&n, &t)| {
-                p.closure
-                    .transport(n, t, p.restitution)
-                    .with_mean_free_path_limit(reg.inertial_density(n), p.mean_free_path_limit)
+                match self.closure_blend {
+                    None => p.closure.transport(n, t, p.restitution),
+                    Some(s) => blended_transport(n, t, p.restitution, s),
+                }
+                .with_mean_free_path_limit(reg.inertial_density(n), p.mean_free_path_limit)
             })
             .collect()
     }

@@ -45,6 +45,24 @@ impl Closure {
     }
 }
 
+/// The closure homotopy of the column start's continuation (`run::continuation`):
+/// every coefficient (1 - s) Jenkins + s Garzo-Dufty, s in [0, 1]; at s = 0 and s = 1 the
+/// two closures' values (the pressure is the same in both). Not a case key.
+pub fn blended_transport<S: Real>(n: S, temperature: S, e: f64, s: f64) -> Transport<S> {
+    let a = jenkins::transport(n, temperature, e);
+    let b = garzo_dufty::transport(n, temperature, e);
+    let mix = |x: S, y: S| x * (1.0 - s) + y * s;
+    Transport {
+        pressure: mix(a.pressure, b.pressure),
+        mu: mix(a.mu, b.mu),
+        lambda: mix(a.lambda, b.lambda),
+        kappa: mix(a.kappa, b.kappa),
+        mu_e: mix(a.mu_e, b.mu_e),
+        gamma: mix(a.gamma, b.gamma),
+        gamma_div: mix(a.gamma_div, b.gamma_div),
+    }
+}
+
 /// The local closure: stress, heat flux and cooling coefficients.
 #[derive(Clone, Copy, Debug)]
 pub struct Transport<S> {
