@@ -5,5 +5,6 @@ pub mod march;
 pub mod newton;
 pub mod profile;
 pub mod schedule;
+pub mod stability;
 pub mod steady;
 pub mod system;
