@@ -117,6 +117,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The rightmost eigenvalues of the Jacobian at the file's steady state (shift-invert
+    /// Arnoldi; the zero mode of mass conservation dropped): a table, "stable" or
+    /// "unstable", and /stability written into the file. Exit 0 when stable, 1 when
+    /// unstable or the eigensolver failed, 2 for a file without a converged /steady.
+    Stability {
+        file: PathBuf,
+        /// How many eigenvalues (a complex pair counts two).
+        #[arg(long, default_value_t = 10)]
+        count: usize,
+    },
     /// Compare two output files: the largest relative difference of every dataset and
     /// attribute (wall times left out); exit 0 when all are within --tol, 1 otherwise.
     Diff {
@@ -297,6 +307,23 @@ fn main() -> ExitCode {
                     eprintln!("error: {e:#}");
                     ExitCode::from(1)
                 }
+            }
+        }
+        Command::Stability { file, count } => {
+            match vibrobed::run::stability::stability(&file, count) {
+                Ok(report) => {
+                    let _ = write!(
+                        std::io::stdout(),
+                        "{}",
+                        vibrobed::run::stability::text(&report, &file)
+                    );
+                    if report.stability.stable {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(1)
+                    }
+                }
+                Err(e) => failed(&e),
             }
         }
         Command::Info { file, json } => match if json {

@@ -29,6 +29,8 @@ pub const GRID: &str = "grid";
 pub const SERIES: &str = "series";
 pub const SNAPSHOTS: &str = "snapshots";
 pub const STEADY: &str = "steady";
+/// The rightmost eigenvalues of the Jacobian at `/steady` (`vibrobed stability`).
+pub const STABILITY: &str = "stability";
 
 /// The datasets of `/grid`: radial and vertical cell centres, then faces.
 pub const GRID_R: &str = "r";
@@ -286,6 +288,22 @@ pub fn cf(group: &str, name: &str) -> Option<(&'static str, &'static str)> {
             VELOCITY,
             "vertical mean velocity on the vertical cell faces",
         ),
+        (STABILITY, "mode") => ("1", "index of the eigenvalue, rightmost first"),
+        (STABILITY, "eigenvalues_re") => (
+            RATE,
+            "real part of the eigenvalue of the Jacobian at /steady: the growth rate",
+        ),
+        (STABILITY, "eigenvalues_im") => (
+            RATE,
+            "imaginary part of the eigenvalue: the angular frequency",
+        ),
+        (STABILITY, "mode_field") => (
+            "1",
+            "field where the mode's relative amplitude peaks (density, temperature, u_r, u_z)",
+        ),
+        (STABILITY, "mode_z") => (LENGTH, "height where the mode's relative amplitude peaks"),
+        (STABILITY, "mode_r") => (LENGTH, "radius where the mode's relative amplitude peaks"),
+        (STABILITY, "residual") => (RATE, "||J v - lambda v|| / ||v|| of the eigenpair"),
         _ => return None,
     })
 }

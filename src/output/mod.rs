@@ -129,6 +129,7 @@ pub mod info;
 pub mod layout;
 pub mod reader;
 mod scales;
+pub mod stability;
 pub mod summary;
 #[cfg(test)]
 mod testing;

@@ -3,6 +3,7 @@
 
 pub mod initial;
 mod observer;
+pub mod stability;
 
 pub use observer::INTERRUPT;
 use observer::{Interruptible, RunObserver, progress_bar};
