@@ -101,7 +101,7 @@ pub fn text(report: &StabilityReport, path: &Path) -> String {
         st.modes.len()
     );
     s.push_str(&format!(
-        "  dropped   the zero mode of mass conservation (lambda = 0, left eigenvector the cell volumes on the densities; ||J^T w|| = {:.1e} relative): eigenvalues of the perturbations that conserve N\n",
+        "  dropped   the zero mode of mass conservation (lambda = 0, left eigenvector w the cell volumes on the densities; ||J~^T w~|| = {:.1e} relative): eigenvalues of the perturbations that conserve N\n",
         st.null_residual
     ));
     s.push_str(&format!(
@@ -121,7 +121,7 @@ pub fn text(report: &StabilityReport, path: &Path) -> String {
         ));
     }
     s.push_str(&format!(
-        "  tolerance growing when re > max({:.0e} ||J||_1, residual), ||J||_1 = {:.3e}\n",
+        "  tolerance growing when re > max({:.0e} ||J~||_1, residual); J~ = D^-1 J D (D: each unknown's scale), ||J~||_1 = {:.3e}\n",
         crate::solver::stability::STABLE_TOL,
         st.scale
     ));
