@@ -4,6 +4,7 @@
 pub mod continuation;
 pub mod initial;
 mod observer;
+pub mod stability;
 
 pub use observer::INTERRUPT;
 use observer::{Interruptible, RunObserver, progress_bar};
