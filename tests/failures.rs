@@ -104,3 +104,43 @@ fn t_end_is_its_own_class() {
             .starts_with("t_end: not converged: reached t_end = 2 ")
     );
 }
+
+/// A Garzo-Dufty bed of the random suite (`cargo bench --bench probe`, bed 9) whose
+/// elastic-wall column the march from rest cannot reach (its steps collapse at t ~ 1078):
+/// the column is found by continuation in the restitutions from a nearly elastic bed, the
+/// run starts from it, says so, and reaches steady state.
+#[test]
+fn a_column_the_march_misses_is_found_by_continuation() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("continued.h5");
+    let out = run_case(
+        "cases/paper-vb1.14.toml",
+        &[
+            "run.error_estimate=false",
+            "model.closure=\"garzo-dufty\"",
+            "bed.particles=743",
+            "bed.radius=20.247",
+            "bed.height=38.398",
+            "restitution.particle=0.71",
+            "restitution.base=0.662",
+            "restitution.wall=0.698",
+            "drive.vb=0.888",
+        ],
+        &file,
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert_eq!(h5::attr_str(&file, "steady", "start"), "continuation");
+    let note = h5::attr_str(&file, "steady", "start_note");
+    assert!(
+        note.starts_with("the elastic-wall column by continuation in e and eb from 0.99, where its march failed: stalled: "),
+        "{note}"
+    );
+    assert!(
+        stdout.contains("\n  start     continuation (the elastic-wall column by "),
+        "{stdout}"
+    );
+    // the start holds the bed's N: the series' mass is N from its first row
+    let mass = h5::read(&file, "series/mass");
+    assert!((mass[0] / 743.0 - 1.0).abs() < 1e-9, "{}", mass[0]);
+}

@@ -167,8 +167,9 @@ pub fn initial_state(case: &Case, model: &Model) -> Result<(Vec<f64>, f64)> {
 }
 
 /// The initial state of `case` (`run.initial`). The column start marches the elastic-wall
-/// column to steady state; when that march stalls, the run starts from rest instead
-/// (`info` says so, and why), and when the column packs above the maximum the bed is
+/// column to steady state; when that march stalls, the column is solved by continuation
+/// from an easier bed ([`continuation`]), and when that fails too the run starts from rest
+/// (`info` says which, and why); when the column packs above the maximum the bed is
 /// inadmissible (`failure`).
 pub fn start(case: &Case, model: &Model) -> Result<Start> {
     match case.initial() {
@@ -190,12 +191,31 @@ pub fn start(case: &Case, model: &Model) -> Result<Start> {
                     failure: Some(Failure::InColumnStart(Box::new(f))),
                     ..Start::new(column(), 0.0, "column", String::new())
                 }),
-                Some(f) => Ok(Start::new(
-                    initial::rest(model, case.bed.particles),
-                    0.0,
-                    "rest",
-                    format!("the elastic-wall column start failed: {f}"),
-                )),
+                Some(f) => Ok(
+                    match continuation::column_by_continuation(
+                        model,
+                        case.bed.particles,
+                        &settings(case),
+                    ) {
+                        Ok(c) => Start::new(
+                            initial::broadcast_column(&c.y[..2 * nz], &model.grid),
+                            0.0,
+                            "continuation",
+                            format!(
+                                "the elastic-wall column by {}, where its march failed: {f}",
+                                c.route
+                            ),
+                        ),
+                        Err(why) => Start::new(
+                            initial::rest(model, case.bed.particles),
+                            0.0,
+                            "rest",
+                            format!(
+                                "the elastic-wall column start failed: {f}; by continuation: {why}"
+                            ),
+                        ),
+                    },
+                ),
             }
         }
         Initial::File(path) => {
