@@ -79,7 +79,7 @@ fn row(name: &str, sets: &[&str], dir: &Path) -> String {
 fn short(message: &str) -> String {
     let m = message
         .replace(
-            "the elastic-wall column (initial state) did not converge: ",
+            "in the elastic-wall column (initial state): ",
             "column start: ",
         )
         .replace("ODE solver error: ", "");
