@@ -6,6 +6,7 @@
 //! its [`Outcome`].
 
 use crate::discretization::balances::Model;
+use crate::discretization::grid::{Dir, Field};
 pub use crate::model::case::Finish;
 use crate::solver::linear_solver::SupernodalLu;
 use crate::solver::newton::{NewtonOptions, solve_steady};
@@ -20,6 +21,54 @@ use std::time::Instant;
 /// right-hand side is the stiffest rate times the Newton error, so a loose Newton test
 /// leaves a residual floor above `run.steady_tol` in the dilute top of the bed.
 pub const NEWTON_TOLERANCE: f64 = 1e-3;
+
+/// Effort where the mass is: a cell whose density is below this fraction of the densest
+/// cell's is integrated to the accuracy of a cell at this fraction. Its density to an
+/// absolute error of rtol times the fraction's density (not to its own relative one: a
+/// cell of 1e-14 of the bed would otherwise set the step while the gas under the lid
+/// drains or sinks), its T and the velocities beside it to rtol times their scale
+/// times (fraction density / their density): what they carry, not what they are, is
+/// controlled.
+pub const ERROR_FLOOR: f64 = 1e-6;
+
+/// The integrator's absolute tolerances of each unknown for a march from `y0` (see
+/// [`ERROR_FLOOR`]): n and T relative to themselves, u relative to sqrt(T) at its face,
+/// loosened where the bed holds nearly nothing; T floored at 1e-3 of the coldest cell's
+/// and u at the coldest cell's sqrt(T).
+pub fn absolute_tolerances(model: &Model, y0: &[f64], rtol: f64) -> Vec<f64> {
+    let g = &model.grid;
+    let nc = g.cells();
+    let scales = model.scales(y0);
+    let floor_t = y0[nc..2 * nc].iter().cloned().fold(f64::INFINITY, f64::min);
+    let n: Vec<f64> = y0[..nc]
+        .iter()
+        .map(|&v| model.effective_density(v).abs())
+        .collect();
+    let floor_n = ERROR_FLOOR * n.iter().cloned().fold(0.0, f64::max);
+    // how much less than the floor a control volume's density is (at least 1)
+    let loose = |density: f64| (floor_n / density).max(1.0);
+    scales
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| {
+            let (field, a, b) = g.locate(k);
+            let s = match field {
+                Field::Density => s.max(floor_n),
+                Field::Temperature => s.max(1e-3 * floor_t) * loose(n[g.cell(a, b)]),
+                Field::RadialVelocity | Field::AxialVelocity => {
+                    let d = if field == Field::RadialVelocity {
+                        Dir::R
+                    } else {
+                        Dir::Z
+                    };
+                    let (down, up) = g.cells_beside(d, a, b);
+                    s.max(floor_t.sqrt()) * loose(0.5 * (n[down] + n[up]))
+                }
+            };
+            rtol * s
+        })
+        .collect()
+}
 
 /// Settings of one integration.
 #[derive(Clone, Debug)]
@@ -267,28 +316,7 @@ pub fn integrate(
     observer: &mut dyn Observer,
 ) -> Outcome {
     let start = Instant::now();
-    let scales = model.scales(&y0);
-    // absolute tolerances from the initial scales: n and T relative, u against sqrt(T)
-    let floor_t = y0[model.grid.cells()..2 * model.grid.cells()]
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
-    // per-cell relative control of n, so that the dilute top of the bed (n falling by many
-    // orders of magnitude) is integrated to relative accuracy and stays positive
-    let nmin = 1e-14 * y0[..model.grid.cells()].iter().cloned().fold(0.0, f64::max);
-    let g = &model.grid;
-    let atol: Vec<f64> = scales
-        .iter()
-        .enumerate()
-        .map(|(k, &s)| {
-            let s = match g.locate(k).0 {
-                crate::discretization::grid::Field::Density => s.max(nmin),
-                crate::discretization::grid::Field::Temperature => s.max(1e-3 * floor_t),
-                _ => s.max(floor_t.sqrt()),
-            };
-            settings.rtol * s
-        })
-        .collect();
+    let atol = absolute_tolerances(model, &y0, settings.rtol);
     // a start that is already unphysical (e.g. a bed that does not fit below the packing
     // limit) fails here with its cause, not as Newton failures of the first step
     let recorder = Recorder::default();
