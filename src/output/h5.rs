@@ -65,7 +65,10 @@ pub(super) fn open_existing(path: &Path) -> Result<File, OutputError> {
                 continue;
             }
         }
-        if busy && Instant::now() < deadline {
+        // a run between SWMR mode's end and its close (writing /steady) may leave the file
+        // for a moment with its end of file ahead of what is on disk: wait for it too
+        let settling = text.contains("truncated file");
+        if (busy || settling) && Instant::now() < deadline {
             std::thread::sleep(Duration::from_millis(20));
             continue;
         }
