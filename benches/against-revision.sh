@@ -70,8 +70,15 @@ for entry in "${runs[@]}"; do
     if [ "$ea" != "$eb" ]; then
         echo "$name: exit code $ea before, $eb now"; status=1; continue
     fi
-    if [ ! -f "$work/a/$name.h5" ]; then
-        echo "$name: no file either way (exit $ea)"; continue
+    if [ ! -f "$work/a/$name.h5" ] || [ ! -f "$work/b/$name.h5" ]; then
+        if [ -f "$work/b/$name.h5" ]; then
+            echo "$name: a file only from the new binary (exit $ea both)"
+        elif [ -f "$work/a/$name.h5" ]; then
+            echo "$name: a file only from the old binary (exit $ea both)"; status=1
+        else
+            echo "$name: no file either way (exit $ea)"
+        fi
+        continue
     fi
     # shellcheck disable=SC2086
     if line=$("$new" diff "$work/a/$name.h5" "$work/b/$name.h5" --tol "$tol" ${DIFF_ARGS:-} | tail -n 1); then

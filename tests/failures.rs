@@ -144,3 +144,32 @@ fn a_column_the_march_misses_is_found_by_continuation() {
     let mass = h5::read(&file, "series/mass");
     assert!((mass[0] / 743.0 - 1.0).abs() < 1e-9, "{}", mass[0]);
 }
+
+/// Effort where the mass is: a sparse, lossy, weakly driven bed of the random suite (bed
+/// 30: N = 276, e = 0.72, Vb* = 0.68), whose atmosphere sinks slowly after the start. With
+/// the densities of its near-empty top integrated to their own relative accuracy (1e-14 of
+/// the densest cell's, the floor before) its steps stayed near 1e-3 for 20000 steps
+/// (t = 34); weighed by what they carry, it converges in a few hundred.
+#[test]
+fn a_sparse_weak_bed_is_not_held_by_its_empty_top() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("sparse.h5");
+    let out = run_case(
+        "cases/paper-vb1.14.toml",
+        &[
+            "run.error_estimate=false",
+            "run.max_steps=2000",
+            "bed.particles=276",
+            "bed.radius=20.002",
+            "bed.height=49.318",
+            "restitution.particle=0.723",
+            "restitution.base=0.747",
+            "restitution.wall=0.919",
+            "drive.vb=0.675",
+        ],
+        &file,
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(h5::attr(&file, "steady", "steps") < 1000.0, "{stdout}");
+}

@@ -65,17 +65,23 @@ fn small_fig9_bed_is_stable_and_matches_the_dense_spectrum() {
     drop((g, h5));
 
     // the dense spectrum of the same Jacobian: its zero mode, then the same eigenvalues
-    let stored = OutputFile::open(&file).unwrap().last_state().unwrap();
-    let case = Case::from_toml(&stored.case_toml, "small", "small", &[]).unwrap();
+    matches_dense_spectrum(&file, &re[..6], &im[..6], 1e-8);
+}
+
+/// The file's /steady state's dense spectrum (`dense_spectrum`) has its zero mode first,
+/// then the eigenvalues (re, im), each to `tol` relative.
+fn matches_dense_spectrum(file: &Path, re: &[f64], im: &[f64], tol: f64) {
+    let stored = OutputFile::open(file).unwrap().last_state().unwrap();
+    let case = Case::from_toml(&stored.case_toml, "dense", "dense", &[]).unwrap();
     let model = model_of(&case);
     let y = state_from_fields(&model.grid, &stored.fields);
     let mut dense = dense_spectrum(&model, &y).unwrap();
     dense.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     assert!(dense[0].norm() < 1e-9, "the zero mode: {:?}", dense[0]);
-    for (k, d) in dense[1..7].iter().enumerate() {
+    for (k, d) in dense[1..=re.len()].iter().enumerate() {
         let err = ((re[k] - d.re).powi(2) + (im[k] - d.im).powi(2)).sqrt();
         assert!(
-            err <= 1e-8 * d.norm(),
+            err <= tol * d.norm(),
             "{k}: {} {} against {d:?}",
             re[k],
             im[k]
@@ -109,24 +115,9 @@ fn fig9_case_on_its_paper_grid_is_stable() {
     drop((g, h5));
     // the slowest modes live in the top row of cells (z* = 29.6 of 30)
     assert!(z[0] > 29.0, "{z:?}");
-    let stored = OutputFile::open(&file).unwrap().last_state().unwrap();
-    let case = Case::from_toml(&stored.case_toml, "fig9", "fig9", &[]).unwrap();
-    let model = model_of(&case);
-    let y = state_from_fields(&model.grid, &stored.fields);
-    let mut dense = dense_spectrum(&model, &y).unwrap();
-    dense.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
-    assert!(dense[0].norm() < 1e-9, "the zero mode: {:?}", dense[0]);
     // the dense solve of the unscaled J is accurate only to about eps ||J||_1 (4e-11 here):
     // 1e-7 of the eigenvalues
-    for (k, d) in dense[1..11].iter().enumerate() {
-        let err = ((re[k] - d.re).powi(2) + (im[k] - d.im).powi(2)).sqrt();
-        assert!(
-            err <= 1e-7 * d.norm(),
-            "{k}: {} {} against {d:?}",
-            re[k],
-            im[k]
-        );
-    }
+    matches_dense_spectrum(&file, &re[..10], &im[..10], 1e-7);
 }
 
 /// A file whose `/steady` is not a converged steady state is refused with exit 2 and a

@@ -512,6 +512,33 @@ fn newton(
     finish(case, model, writer, outcome, false, info)
 }
 
+/// The case a file stores and its model, checked against the grid of the file's state
+/// `stored` (named after the file's stem, as `vibrobed run` names a case); Err says what
+/// does not match.
+pub(crate) fn stored_case(
+    path: &Path,
+    stored: &crate::output::StoredState,
+) -> Result<(Case, Model), String> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let case = Case::from_toml(&stored.case_toml, &path.display().to_string(), &stem, &[])
+        .map_err(|e| format!("the stored case is not valid: {e}"))?;
+    let model = model_of(&case);
+    let g = &model.grid;
+    if stored.nr != g.nr || stored.nz != g.nz {
+        return Err(format!(
+            "the file's grid {} x {} does not match its case's {} x {}",
+            stored.nr, stored.nz, g.nr, g.nz
+        ));
+    }
+    if let Some(d) = grid_mismatch(g, &stored.grid) {
+        return Err(format!("the file's {d} faces are not those of its case"));
+    }
+    Ok((case, model))
+}
+
 /// Continue a killed or interrupted run from the last state its file holds, appending to
 /// the same series and snapshots.
 /// Only `quiet` and `profile` of `opts` apply: the file is the output.
@@ -520,35 +547,9 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
     let input = |e: anyhow::Error| RunError::Input(e);
     let stored =
         read_last_state(path).map_err(|e| input(anyhow!("--resume {}: {e}", path.display())))?;
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let case = Case::from_toml(&stored.case_toml, &path.display().to_string(), &stem, &[])
-        .map_err(|e| {
-            input(anyhow!(
-                "--resume {}: the stored case is not valid: {e}",
-                path.display()
-            ))
-        })?;
-    let model = model_of(&case);
+    let (case, model) = stored_case(path, &stored)
+        .map_err(|e| input(anyhow!("--resume {}: {e}", path.display())))?;
     let g = &model.grid;
-    if stored.nr != g.nr || stored.nz != g.nz {
-        return Err(input(anyhow!(
-            "--resume {}: the file's grid {} x {} does not match its case's {} x {}",
-            path.display(),
-            stored.nr,
-            stored.nz,
-            g.nr,
-            g.nz
-        )));
-    }
-    if let Some(d) = grid_mismatch(g, &stored.grid) {
-        return Err(input(anyhow!(
-            "--resume {}: the file's {d} faces are not those of its case",
-            path.display()
-        )));
-    }
     let mut fields = stored.fields;
     // a snapshot stores cell-centred velocities only: rebuild the face values from them,
     // interpolated linearly to the faces

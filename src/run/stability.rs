@@ -2,8 +2,7 @@
 //! `/steady` state ([`crate::solver::stability`]), printed as a table and written into the
 //! file as `/stability` ([`crate::output::stability`]).
 
-use super::{RunError, grid_mismatch, model_of, state_from_fields};
-use crate::model::case::Case;
+use super::{RunError, state_from_fields, stored_case};
 use crate::output::OutputFile;
 use crate::output::reader::StoredSteady;
 use crate::solver::stability::{Stability, field_name, rightmost};
@@ -30,7 +29,7 @@ pub fn stability(path: &Path, count: usize) -> Result<StabilityReport, RunError>
             "--count 0: at least one eigenvalue"
         )));
     }
-    let (case, y) = {
+    let (case, model, y) = {
         let file = OutputFile::open(path).map_err(|e| RunError::Input(e.into()))?;
         match file.steady().map_err(|e| RunError::Input(e.into()))? {
             StoredSteady::Absent => {
@@ -53,32 +52,10 @@ pub fn stability(path: &Path, count: usize) -> Result<StabilityReport, RunError>
             StoredSteady::Complete(_) => {}
         }
         let stored = file.last_state().map_err(|e| RunError::Input(e.into()))?;
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default();
-        let case = Case::from_toml(&stored.case_toml, &path.display().to_string(), &stem, &[])
-            .map_err(|e| input(anyhow!("the stored case is not valid: {e}")))?;
-        let model = model_of(&case);
-        let g = &model.grid;
-        if stored.nr != g.nr || stored.nz != g.nz {
-            return Err(input(anyhow!(
-                "the file's grid {} x {} does not match its case's {} x {}",
-                stored.nr,
-                stored.nz,
-                g.nr,
-                g.nz
-            )));
-        }
-        if let Some(d) = grid_mismatch(g, &stored.grid) {
-            return Err(input(anyhow!(
-                "the file's {d} faces are not those of its case"
-            )));
-        }
-        let y = state_from_fields(g, &stored.fields);
-        (case, y)
+        let (case, model) = stored_case(path, &stored).map_err(|e| input(anyhow!("{e}")))?;
+        let y = state_from_fields(&model.grid, &stored.fields);
+        (case, model, y)
     };
-    let model = model_of(&case);
     let st = rightmost(&model, &y, count).map_err(|e| {
         RunError::Runtime(anyhow!("{}: the eigensolver failed: {e}", path.display()))
     })?;

@@ -544,3 +544,55 @@ pub fn integrate(
         newton_finish,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discretization::grid::Grid;
+    use crate::model::{Physics, Regularization};
+
+    /// The tolerances of a column whose density falls by a decade per cell, from 1 to
+    /// 1e-11: a density at or above 1e-6 of the densest keeps rtol x n and its T rtol x T;
+    /// below, the density's tolerance is rtol x 1e-6 and its T's rtol x T x 1e-6 / n, the
+    /// velocity between two such cells likewise with their mean density.
+    #[test]
+    fn tolerances_weigh_each_unknown_by_what_it_carries() {
+        let nz = 12;
+        let model = Model::new(Grid::new(1, nz, 5.0, 12.0), Physics::for_tests())
+            .with_regularization(Regularization::NONE);
+        let g = &model.grid;
+        let mut y = vec![0.0; g.unknowns()];
+        for j in 0..nz {
+            y[g.n_index(j, 0)] = 10f64.powi(-(j as i32));
+            y[g.t_index(j, 0)] = 2.0;
+        }
+        let rtol = 1e-5;
+        let atol = absolute_tolerances(&model, &y, rtol);
+        for j in 0..nz {
+            let n = 10f64.powi(-(j as i32));
+            let (expect_n, expect_t) = if n >= ERROR_FLOOR {
+                (rtol * n, rtol * 2.0)
+            } else {
+                (rtol * ERROR_FLOOR, rtol * 2.0 * ERROR_FLOOR / n)
+            };
+            let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+            assert!(
+                rel(atol[g.n_index(j, 0)], expect_n) < 1e-12,
+                "n of cell {j}"
+            );
+            assert!(
+                rel(atol[g.t_index(j, 0)], expect_t) < 1e-12,
+                "T of cell {j}"
+            );
+        }
+        for gz in 1..nz {
+            let mean = 0.5 * (10f64.powi(1 - gz as i32) + 10f64.powi(-(gz as i32)));
+            let expect = rtol * 2f64.sqrt() * (ERROR_FLOOR / mean).max(1.0);
+            let got = atol[g.u_z_face_index(gz, 0)];
+            assert!(
+                (got / expect - 1.0).abs() < 1e-12,
+                "u_z of face {gz}: {got} {expect}"
+            );
+        }
+    }
+}
