@@ -30,7 +30,7 @@ fn a_stalled_column_start_falls_back_to_rest() {
     let out = run_case(
         "cases/paper-vb1.14.toml",
         &[
-            "run.max_steps=15",
+            "run.max_steps=10",
             "run.error_estimate=false",
             "grid.nr=6",
             "grid.nz=12",
@@ -43,14 +43,14 @@ fn a_stalled_column_start_falls_back_to_rest() {
     let note = h5::attr_str(&file, "steady", "start_note");
     assert!(
         note.starts_with(
-            "the elastic-wall column start failed: stalled: step budget exhausted: 15 steps"
+            "the elastic-wall column start failed: stalled: step budget exhausted: 10 steps"
         ),
         "{note}"
     );
     assert_eq!(h5::attr_str(&file, "steady", "failure"), "stalled");
     let reason = h5::attr_str(&file, "steady", "reason");
     assert!(
-        reason.starts_with("stalled: step budget exhausted: 15 steps")
+        reason.starts_with("stalled: step budget exhausted: 10 steps")
             && reason.contains("fastest-changing unknown: "),
         "{reason}"
     );

@@ -27,19 +27,18 @@ fn newton_finish_reaches_the_marched_steady_state_with_its_start_up() {
     let dir = tempfile::tempdir().unwrap();
     let (newton, march) = (dir.path().join("n.h5"), dir.path().join("m.h5"));
     let summary = fig9(&newton, &[]);
-    fig9(&march, &["run.finish=march"]);
+    fig9(&march, MARCH_ALONE);
     assert_eq!(attr_str(&newton, "steady", "finish"), "newton");
     assert_eq!(attr_str(&march, "steady", "finish"), "march");
     assert!(summary.contains("  finish    Newton's method from the state at t = "));
-    // the steady state: the march stops at a residual of 1e-8 per unit time, so its
-    // fields are within about that times the slowest decay time of the exact one
+    // the steady state, to what the march's stopping residual leaves
     for field in ["eta", "T", "u_r_faces", "u_z_faces"] {
         let (a, b) = (
             read(&march, &format!("steady/{field}")),
             read(&newton, &format!("steady/{field}")),
         );
         let d = relative(&a, &b);
-        assert!(d < 1e-5, "{field}: {d:e}");
+        assert!(d < STEADY_AGREEMENT, "{field}: {d:e}");
     }
     for key in ["eye_r", "eye_z", "omega"] {
         let (a, b) = (attr(&march, "steady", key), attr(&newton, "steady", key));
@@ -65,26 +64,44 @@ fn newton_finish_reaches_the_marched_steady_state_with_its_start_up() {
     assert!(2 * sn < sm, "{sn} steps against {sm}");
 }
 
-/// Where every try fails (the Garzo-Dufty Fig. 9 bed: its Newton steps from the march's
-/// states must be damped), the run marches on and ends as the march alone does.
+/// Where the tries fail (the Garzo-Dufty Fig. 9 bed: Newton's steps from the march's
+/// states in its start-up must be damped), the march goes on as if they had not been made:
+/// its series is the march's alone, step for step, and it ends at the same steady state,
+/// by the march or by a try on its late plateau (`STALL_TIME_FACTOR` after the last).
 #[test]
 fn failed_tries_leave_the_march_to_finish() {
     let dir = tempfile::tempdir().unwrap();
     let (tried, march) = (dir.path().join("t.h5"), dir.path().join("m.h5"));
     fig9(&tried, &["model.closure=garzo-dufty"]);
-    fig9(&march, &["model.closure=garzo-dufty", "run.finish=march"]);
-    assert_eq!(attr_str(&tried, "steady", "finish"), "march");
-    assert_eq!(attr(&tried, "steady", "converged"), 1.0);
-    // a failed try changes nothing of the march (the initial columns, one found by a
-    // Newton finish, agree to round-off)
-    let d = relative(&read(&march, "steady/eta"), &read(&tried, "steady/eta"));
-    assert!(d < 1e-10, "{d:e}");
-    assert_eq!(
-        attr_u64(&tried, "steps"),
-        attr_u64(&march, "steps"),
-        "the same steps"
+    fig9(
+        &march,
+        &[MARCH_ALONE, &["model.closure=garzo-dufty"]].concat(),
     );
+    assert_eq!(attr(&tried, "steady", "converged"), 1.0);
+    if attr_str(&tried, "steady", "finish") == "newton" {
+        // not at the hand-over (residual 0.1 of its peak, t* ~ 10): on the plateau
+        let from = attr(&tried, "steady", "finish_from_time");
+        assert!(from > 1e3, "a try at t = {from} converged");
+    }
+    // a failed try changes nothing of the march (to the steady tolerance of the initial
+    // columns, one found by a Newton finish, the other marched)
+    let (tt, tm) = (read(&tried, "series/time"), read(&march, "series/time"));
+    assert!(tt.len() <= tm.len());
+    assert!(relative(&tm[..tt.len()], &tt) < 1e-5);
+    let (wt, wm) = (read(&tried, "series/omega"), read(&march, "series/omega"));
+    assert!(relative(&wm[..tt.len()], &wt) < 1e-5);
+    let d = relative(&read(&march, "steady/eta"), &read(&tried, "steady/eta"));
+    assert!(d < STEADY_AGREEMENT, "{d:e}");
 }
+
+/// The march to the end, to a residual of 1e-10 per unit time: its fields are then within
+/// about that over the slowest decay rate of the Fig. 9 state (2.3e-4, `vibrobed stability`
+/// in the README) of the exact steady state, 4e-7. At the default 1e-8 the march stops
+/// 4e-5 to 6e-5 (u_r, u_z) from the state Newton's method converges to.
+const MARCH_ALONE: &[&str] = &["run.finish=march", "run.steady_tol=1e-10"];
+
+/// How closely the march's steady state (`MARCH_ALONE`) and Newton's agree.
+const STEADY_AGREEMENT: f64 = 1e-5;
 
 fn attr_u64(file: &Path, name: &str) -> u64 {
     hdf5::File::open(file)

@@ -22,6 +22,13 @@ use std::time::Instant;
 /// leaves a residual floor above `run.steady_tol` in the dilute top of the bed.
 pub const NEWTON_TOLERANCE: f64 = 1e-3;
 
+/// The most a BDF step may grow at once (diffsol's default 2). A step grows only when the
+/// error estimate allows twice it (diffsol's dead zone), and each growth is an iteration
+/// matrix that [`crate::solver::linear_solver`] may have to factorize: in the start-up,
+/// where the error allows far more, growing 2x at a time cost a factorization per doubling
+/// from h ~ 1e-5 to 0.1.
+pub const MAX_STEP_GROWTH: f64 = 10.0;
+
 /// Effort where the mass is: a cell whose density is below this fraction of the densest
 /// cell's is integrated to the accuracy of a cell at this fraction. Its density to an
 /// absolute error of rtol times the fraction's density (not to its own relative one: a
@@ -351,6 +358,7 @@ pub fn integrate(
     problem.ode_options.max_number_timesteps = usize::MAX;
     problem.ode_options.min_timestep = 1e-12;
     problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
+    problem.ode_options.max_timestep_growth = Some(MAX_STEP_GROWTH);
     let linear_solver = SupernodalLu::recording(recorder.clone());
     let factors = linear_solver.handle();
     let built = problem.bdf_state::<SupernodalLu>().and_then(|state| {

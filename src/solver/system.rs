@@ -106,7 +106,7 @@ impl_op!(Init<'_>);
 pub(crate) fn slice(v: &V) -> &[f64] {
     v.inner().col_as_slice(0)
 }
-fn slice_mut(v: &mut V) -> &mut [f64] {
+pub(crate) fn slice_mut(v: &mut V) -> &mut [f64] {
     v.inner_mut().col_as_slice_mut(0)
 }
 
