@@ -122,8 +122,10 @@ fn stretched_estimate_merges_pairs_of_cells() {
     let (h_half, h2) = (attr(&half, "omega"), attr(&fine, "omega"));
     eprintln!("Omega*: 8x24 {h}, 4x12 {h_half}, extrapolated {ex}, 16x48 {h2}");
     let richardson = h + (h - h_half) / 3.0;
+    // the estimate's half-grid state is Newton's, the half run's the march's: they agree
+    // to what the march's stopping residual leaves (Omega* to ~1e-7, tests/finish.rs)
     assert!(
-        (ex - richardson).abs() < 1e-9 * h,
+        (ex - richardson).abs() < 1e-6 * h,
         "the estimate's extrapolation {ex}, from the merged grid's run {richardson}"
     );
     assert!((ex - h2).abs() < (h - h2).abs(), "{ex} {h} {h2}");

@@ -5,4 +5,5 @@ pub mod grid;
 pub mod jacobian;
 pub mod metric;
 pub mod operators;
+pub mod restrict;
 pub mod spacing;

@@ -16,6 +16,7 @@ use crate::diagnostics::{
 };
 use crate::discretization::balances::{EnergyBudget, Model};
 use crate::discretization::grid::{Dir, Grid};
+use crate::discretization::restrict::restrict;
 use crate::model::case::{Case, Initial};
 use crate::output::layout::StartInfo;
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
@@ -646,10 +647,13 @@ fn march(
     finish(case, model, writer, outcome, reduced, info)
 }
 
-/// `run.error_estimate`: solve the case again, from its own initial state and in memory, on
-/// the grid half as fine (pairs of cells merged: on a stretched grid, every other face of
-/// the case's grid), and compare the roll's eye and Omega*.
-fn estimate_error(case: &Case, grid: &Grid, fine: &Roll) -> Result<Estimate, String> {
+/// `run.error_estimate`: solve the case again, in memory, on the grid half as fine (pairs
+/// of cells merged: on a stretched grid, every other face of the case's grid), and compare
+/// the roll's eye and Omega*. The estimate needs the half grid's steady state, not its
+/// start-up: Newton's method from the case's steady state carried to the half grid
+/// ([`restrict`]) finds it in a few iterations; should it not converge, the half grid is
+/// marched from its own initial state as the case was.
+fn estimate_error(case: &Case, grid: &Grid, y: &[f64], fine: &Roll) -> Result<Estimate, String> {
     let half = grid.coarsened();
     let mut coarse = case.clone();
     coarse.grid.nr /= 2;
@@ -659,12 +663,28 @@ fn estimate_error(case: &Case, grid: &Grid, fine: &Roll) -> Result<Estimate, Str
     coarse.run.error_estimate = false;
     let (nr, nz) = (coarse.grid.nr as usize, coarse.grid.nz as usize);
     let model = Model::new(half, coarse.physics());
-    let (y0, t0) = initial_state(&coarse, &model).map_err(|e| format!("{e:#}"))?;
-    let out = integrate(&model, y0, t0, &settings(&coarse), &mut Interruptible);
-    if let Some(f) = out.failure {
-        return Err(format!("the {nr} x {nz} grid did not converge: {f}"));
-    }
-    let half = roll(&model, &out.y);
+    let start = restrict(grid, &model.grid, y);
+    let opts = crate::solver::newton::NewtonOptions {
+        tol: coarse.run.steady_tol,
+        max_iterations: crate::solver::march::FINISH_ITERATIONS,
+        particles: coarse.bed.particles,
+        min_contraction: crate::solver::march::FINISH_CONTRACTION,
+    };
+    let newton = crate::solver::newton::solve_steady(&model, &start, &opts);
+    // as in the Newton finish: a state with negative densities in the vacuum is refused
+    let cells = model.grid.cells();
+    let admissible = newton.y[..cells].iter().all(|&n| n >= 0.0);
+    let steady = if newton.converged() && admissible {
+        newton.y
+    } else {
+        let (y0, t0) = initial_state(&coarse, &model).map_err(|e| format!("{e:#}"))?;
+        let out = integrate(&model, y0, t0, &settings(&coarse), &mut Interruptible);
+        if let Some(f) = out.failure {
+            return Err(format!("the {nr} x {nz} grid did not converge: {f}"));
+        }
+        out.y
+    };
+    let half = roll(&model, &steady);
     if half.max_speed_ratio < crate::diagnostics::AT_REST {
         return Err(format!("no roll on the {nr} x {nz} grid"));
     }
@@ -705,7 +725,7 @@ fn finish(
         Err("no roll to estimate".to_string())
     } else {
         let start = std::time::Instant::now();
-        let e = estimate_error(case, &model.grid, &roll);
+        let e = estimate_error(case, &model.grid, &outcome.y, &roll);
         outcome.wall_seconds += start.elapsed().as_secs_f64();
         e
     };
