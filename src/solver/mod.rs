@@ -5,6 +5,7 @@ pub mod march;
 pub mod newton;
 pub mod profile;
 pub mod schedule;
+pub mod sparse_lu;
 pub mod stability;
 pub mod steady;
 pub mod system;
