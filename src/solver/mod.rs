@@ -3,6 +3,7 @@
 pub mod linear_solver;
 pub mod march;
 pub mod newton;
+pub mod ordering;
 pub mod profile;
 pub mod schedule;
 pub mod sparse_lu;
