@@ -4,8 +4,10 @@
 //! supernodal numeric LU. On our grids faer picks the simplicial one, which measured 4.5
 //! times slower at 12 x 24 and 15 times slower at 48 x 96 than the supernodal one (see
 //! `benches/solver.rs`), and factorizations are most of a run's time. This is the same
-//! solver with the supernodal factorization forced. It implements `diffsol-la`'s
-//! `LinearSolver`, which diffsol lifts to its own solver trait.
+//! solver with the supernodal factorization forced, driven through
+//! [`crate::solver::sparse_lu`] so that its columns can be ordered by geometric nested
+//! dissection ([`ColumnOrder`]; the march orders by [`ColumnOrder::for_grid`]). It
+//! implements `diffsol-la`'s `LinearSolver`, which diffsol lifts to its own solver trait.
 //!
 //! A factorization is kept while it serves. diffsol asks for a new iteration matrix
 //! I - c J whenever the step size changes by more than 30%; when only c changed (the same
@@ -15,18 +17,14 @@
 //! refreshes J (and so this solver the factors) if it stops converging. On the Fig. 9 case
 //! this took the march from 16 factorizations to 6.
 
+use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::Recorder;
+use crate::solver::sparse_lu::{NumericLu, SymbolicLu};
 use diffsol::{FaerContext, FaerSparseMat, FaerVec, Matrix, MatrixCommon};
 use diffsol_la::LinearOp;
 use diffsol_la::error::{LaError, LinearSolverError};
 use diffsol_la::linear_solver::LinearSolver;
-use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::reborrow::{Reborrow, ReborrowMut};
-use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::linalg::lu::{
-    LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu,
-};
-use faer::{Conj, Par};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Instant;
@@ -41,31 +39,19 @@ struct Factors {
     /// The scale of a solve by the factors of I - c0 J for the matrix I - c J with the same
     /// J: 2 / (1 + c / c0), 1 when `a` itself is factorized (see [`reuse`]).
     gamma: f64,
-    symbolic: SymbolicLu<usize>,
+    symbolic: SymbolicLu,
     /// The numeric factors of `a` and their scratch: `None` once released
     /// ([`LuHandle::release`]), until the next solve factorizes `a` again.
-    numeric: Option<(NumericLu<usize, f64>, MemBuffer)>,
-    solve_scratch: MemBuffer,
+    numeric: Option<NumericLu>,
 }
 
 impl Factors {
     /// Factorize `a` into `numeric`, recorded in `profile`.
     fn factorize(&mut self, profile: &Recorder) {
         let start = Instant::now();
-        let (numeric, scratch) = self.numeric.get_or_insert_with(|| {
-            let req = self
-                .symbolic
-                .factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
-            (NumericLu::new(), MemBuffer::new(req))
-        });
+        let numeric = self.numeric.get_or_insert_with(|| self.symbolic.numeric());
         self.symbolic
-            .factorize_numeric_lu(
-                numeric,
-                self.a.inner()[0].rb(),
-                Par::Seq,
-                MemStack::new(scratch),
-                Default::default(),
-            )
+            .factorize(numeric, self.a.inner()[0].rb())
             .expect("numeric LU");
         self.factored.clear();
         self.factored.extend_from_slice(self.a.inner()[0].val());
@@ -77,11 +63,13 @@ impl Factors {
     }
 }
 
-/// Sparse LU with the supernodal numeric factorization (faer), for `diffsol::Bdf`. It
-/// records its factorizations and solves in its run's profile.
+/// Sparse LU with the supernodal numeric factorization (faer), for `diffsol::Bdf`, its
+/// columns in a [`ColumnOrder`] (COLAMD by default). It records its factorizations and
+/// solves in its run's profile.
 #[derive(Default)]
 pub struct SupernodalLu {
     factors: Rc<RefCell<Option<Factors>>>,
+    order: ColumnOrder,
     profile: Recorder,
 }
 
@@ -108,17 +96,10 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
     ) {
         let a =
             FaerSparseMat::new_from_sparsity(op.nrows(), op.ncols(), op.sparsity(), *op.context());
-        let params = LuSymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let symbolic = factorize_symbolic_lu(a.inner()[0].symbolic(), params)
+        let symbolic = self
+            .order
+            .symbolic_lu(a.inner()[0].symbolic())
             .expect("symbolic LU of the stencil");
-        let solve_scratch = MemBuffer::new(
-            symbolic
-                .solve_in_place_scratch::<f64>(1, Par::Seq)
-                .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq)),
-        );
         let inner = &a.inner()[0];
         let diagonal = (0..inner.ncols())
             .flat_map(|j| inner.row_idx_of_col_raw(j).iter().map(move |&i| i == j))
@@ -130,7 +111,6 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
             gamma: 1.0,
             symbolic,
             numeric: None,
-            solve_scratch,
         });
     }
 
@@ -167,10 +147,11 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
 }
 
 impl SupernodalLu {
-    /// A solver that records into `profile`.
-    pub fn recording(profile: Recorder) -> Self {
+    /// A solver whose columns are ordered by `order`, recording into `profile`.
+    pub fn new(order: ColumnOrder, profile: Recorder) -> Self {
         SupernodalLu {
             factors: Rc::default(),
+            order,
             profile,
         }
     }
@@ -192,21 +173,14 @@ impl SupernodalLu {
         let Factors {
             symbolic,
             numeric,
-            solve_scratch,
             gamma,
             ..
         } = f;
-        let numeric = &numeric.as_ref().expect("factorized above").0;
-        let lu = LuRef::new_unchecked(symbolic, numeric);
+        let numeric = numeric.as_mut().expect("factorized above");
         let mut data = diffsol::Vector::inner_mut(x).rb_mut();
         for col in 0..data.ncols() {
             let rhs = data.rb_mut().col_mut(col).as_mat_mut();
-            let stack = MemStack::new(solve_scratch);
-            if transpose {
-                lu.solve_transpose_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
-            } else {
-                lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
-            }
+            symbolic.solve_in_place(numeric, rhs, transpose);
         }
         if *gamma != 1.0 {
             for v in crate::solver::system::slice_mut(x).iter_mut() {

@@ -10,6 +10,7 @@ use crate::discretization::grid::{Dir, Field};
 pub use crate::model::case::Finish;
 use crate::solver::linear_solver::SupernodalLu;
 use crate::solver::newton::{NewtonOptions, solve_steady};
+use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
 use crate::solver::steady::{MAX_PACKING, check_state, fastest};
@@ -359,7 +360,7 @@ pub fn integrate(
     problem.ode_options.min_timestep = 1e-12;
     problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
     problem.ode_options.max_timestep_growth = Some(MAX_STEP_GROWTH);
-    let linear_solver = SupernodalLu::recording(recorder.clone());
+    let linear_solver = SupernodalLu::new(ColumnOrder::for_grid(&model.grid), recorder.clone());
     let factors = linear_solver.handle();
     let built = problem.bdf_state::<SupernodalLu>().and_then(|state| {
         diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(&problem, state, linear_solver)

@@ -30,21 +30,21 @@
 //!
 //! Each iteration assembles the sparse Jacobian of f at the iterate, one dual-number JVP per
 //! colour of a greedy column colouring of the stencil pattern (diffsol's, as the time march
-//! uses), factorizes A with faer's supernodal sparse LU (symbolic analysis once) and takes
+//! uses), factorizes A with faer's supernodal sparse LU (symbolic analysis once, the
+//! columns ordered as the march's, [`ColumnOrder::for_grid`]) and takes
 //! the Newton step with a backtracking line search on the scaled residual: halve the step
 //! until the residual decreases, at most [`MAX_HALVINGS`] times, rejecting steps that leave
 //! the physical states ([`check_state`]).
 
 use crate::discretization::balances::Model;
 use crate::discretization::jacobian::jvp;
+use crate::solver::ordering::ColumnOrder;
+use crate::solver::sparse_lu::{NumericLu, SymbolicLu};
 use crate::solver::steady::{check_state, weighted_residual};
 use diffsol::jacobian::coloring::nonzeros2graph;
 use diffsol::jacobian::greedy_coloring::color_graph_greedy;
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::linalg::lu::{LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::MatMut;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par};
 use std::f64::consts::PI;
 use std::time::Instant;
 
@@ -133,10 +133,8 @@ struct SteadySystem<'a> {
     u: Vec<f64>,
     /// 1 + d . u of the current factorization.
     pivot: f64,
-    lu: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
-    factor_scratch: MemBuffer,
-    solve_scratch: MemBuffer,
+    lu: SymbolicLu,
+    numeric: NumericLu,
 }
 
 impl<'a> SteadySystem<'a> {
@@ -171,15 +169,10 @@ impl<'a> SteadySystem<'a> {
         }
         let row_idx: Vec<usize> = pattern.iter().map(|&(r, _)| r).collect();
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let params = LuSymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let lu = factorize_symbolic_lu(symbolic.as_ref(), params)
+        let lu = ColumnOrder::for_grid(g)
+            .symbolic_lu(symbolic.as_ref())
             .map_err(|e| format!("symbolic LU of the Jacobian pattern failed: {e:?}"))?;
-        let factor_scratch =
-            MemBuffer::new(lu.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
-        let solve_scratch = MemBuffer::new(lu.solve_in_place_scratch::<f64>(1, Par::Seq));
+        let numeric = lu.numeric();
         let values = vec![0.0; pattern.len()];
         Ok(Self {
             model,
@@ -192,9 +185,7 @@ impl<'a> SteadySystem<'a> {
             u: vec![0.0; n],
             pivot: 1.0,
             lu,
-            numeric: NumericLu::new(),
-            factor_scratch,
-            solve_scratch,
+            numeric,
         })
     }
 
@@ -241,13 +232,7 @@ impl<'a> SteadySystem<'a> {
     fn factorize(&mut self) -> Result<(), String> {
         let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
         self.lu
-            .factorize_numeric_lu(
-                &mut self.numeric,
-                a,
-                Par::Seq,
-                MemStack::new(&mut self.factor_scratch),
-                Default::default(),
-            )
+            .factorize(&mut self.numeric, a)
             .map_err(|e| format!("the Jacobian is singular (sparse LU: {e:?})"))?;
         let mut u = std::mem::take(&mut self.u);
         u.fill(0.0);
@@ -266,13 +251,11 @@ impl<'a> SteadySystem<'a> {
 
     /// Overwrite `b` with A^-1 b.
     fn solve_a(&mut self, b: &mut [f64]) {
-        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.lu, &self.numeric);
         let n = b.len();
-        lu.solve_in_place_with_conj(
-            Conj::No,
+        self.lu.solve_in_place(
+            &mut self.numeric,
             MatMut::from_column_major_slice_mut(b, n, 1),
-            Par::Seq,
-            MemStack::new(&mut self.solve_scratch),
+            false,
         );
     }
 
