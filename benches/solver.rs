@@ -3,9 +3,12 @@
 //! - `residual/NRxNZ`: one evaluation of the right-hand side `Model::rhs::<f64>`;
 //! - `jacobian/NRxNZ`: one assembly of the sparse Jacobian by the rhs op's
 //!   `jacobian_inplace` (diffsol's colouring, one dual-number JVP per colour);
-//! - `lu/NRxNZ`: one numeric sparse LU factorization (faer's supernodal LU, through
-//!   `vibrobed::solver::linear_solver::SupernodalLu`, the solver the runs use) of the BDF iteration matrix `I - c J` with `c = h alpha = 10`, its
-//!   symbolic analysis (COLAMD ordering) done once beforehand, as the BDF does;
+//! - `lu/ORDER/NRxNZ`: one numeric sparse LU factorization (faer's supernodal LU, through
+//!   `vibrobed::solver::linear_solver::SupernodalLu`, the solver the runs use) of the BDF
+//!   iteration matrix `I - c J` with `c = h alpha = 10`, its symbolic analysis done once
+//!   beforehand, as the BDF does, with the columns ordered by COLAMD (`colamd`) or by the
+//!   geometric nested dissection of `vibrobed::solver::ordering` (`nd`);
+//! - `lu_solve/ORDER/NRxNZ`: one solve by those factors (the two triangular solves);
 //! - `run/10x36`: a whole `integrate` from the initial column state to steady state;
 //! - `job/10x36`: the whole job of `vibrobed run cases/paper-vb1.14.toml`: the column
 //!   start, the march, the HDF5 file, and the error estimate's second solve on 5 x 18 (the
@@ -30,7 +33,9 @@ use vibrobed::discretization::balances::Model;
 use vibrobed::discretization::jacobian::sparsity_pattern;
 use vibrobed::model::case::Case;
 use vibrobed::run::{initial_state, model_of, settings};
+use vibrobed::solver::linear_solver::SupernodalLu;
 use vibrobed::solver::march::{Silent, integrate};
+use vibrobed::solver::ordering::ColumnOrder;
 use vibrobed::solver::system::OdeSystem;
 
 type M = FaerSparseMat<f64>;
@@ -247,6 +252,15 @@ fn bench_jacobian(c: &mut Criterion, setups: &[Setup]) {
     group.finish();
 }
 
+/// The column orders the LU benches compare: faer's COLAMD, and nested dissection (forced
+/// also on the narrow grids where `ColumnOrder::for_grid`, the runs' choice, takes COLAMD).
+fn orders(s: &Setup) -> [(&'static str, ColumnOrder); 2] {
+    [
+        ("colamd", ColumnOrder::Colamd),
+        ("nd", ColumnOrder::nested_dissection(&s.model.grid)),
+    ]
+}
+
 fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
     let mut group = c.benchmark_group("lu");
     // a factorization at 48x96 takes a few tenths of a second
@@ -254,26 +268,47 @@ fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
         .sample_size(20)
         .sampling_mode(SamplingMode::Flat)
         .measurement_time(Duration::from_secs(8));
+    let mut solves = Vec::new();
     for s in setups {
         let eqn = OdeSystem::new(s.model.clone(), s.y0.clone(), Default::default());
         let op = IterationMatrix::new(&eqn, &s.y0, C_BDF);
         let ctx = *op.context();
         let n = op.nstates();
         let x = V::from_slice(&s.y0, ctx);
-        // symbolic analysis (ordering, elimination tree) once, as diffsol's BDF does
-        let mut lu = vibrobed::solver::linear_solver::SupernodalLu::default();
-        lu.set_problem(&op);
-        lu.set_linearisation(&op, &x, 0.0);
-        // check the factorization: (I - c J) (I - c J)^-1 b = b, the product by dual JVP
-        let b = V::from_vec(probe(n), ctx);
+        for (name, order) in orders(s) {
+            // symbolic analysis (ordering, elimination tree) once, as diffsol's BDF does
+            let mut lu = SupernodalLu::new(order, Default::default());
+            lu.set_problem(&op);
+            lu.set_linearisation(&op, &x, 0.0);
+            // check the factorization: (I - c J) (I - c J)^-1 b = b, the product by dual JVP
+            let b = V::from_vec(probe(n), ctx);
+            let mut sol = b.clone();
+            solve(&lu, &mut sol);
+            let mut back = V::zeros(n, ctx);
+            op.jac_mul_inplace(&x, 0.0, &sol, &mut back);
+            let err = relative_difference(&back.clone_as_vec(), &b.clone_as_vec());
+            assert!(
+                err < 1e-6,
+                "{} {name}: LU solve residual {err:.2e}",
+                s.label
+            );
+            group.bench_function(BenchmarkId::new(name, &s.label), |bch| {
+                bch.iter(|| lu.set_linearisation(&op, black_box(&x), 0.0))
+            });
+            solves.push((name, s.label.clone(), lu, b));
+        }
+    }
+    group.finish();
+    // one triangular solve (L and U, with the permutations) by the factors above
+    let mut group = c.benchmark_group("lu_solve");
+    group.sample_size(50).sampling_mode(SamplingMode::Flat);
+    for (name, label, lu, b) in &solves {
         let mut sol = b.clone();
-        solve(&lu, &mut sol);
-        let mut back = V::zeros(n, ctx);
-        op.jac_mul_inplace(&x, 0.0, &sol, &mut back);
-        let err = relative_difference(&back.clone_as_vec(), &b.clone_as_vec());
-        assert!(err < 1e-6, "{}: LU solve residual {err:.2e}", s.label);
-        group.bench_function(BenchmarkId::from_parameter(&s.label), |bch| {
-            bch.iter(|| lu.set_linearisation(&op, black_box(&x), 0.0))
+        group.bench_function(BenchmarkId::new(*name, label), |bch| {
+            bch.iter(|| {
+                sol.copy_from(b);
+                solve(lu, black_box(&mut sol))
+            })
         });
     }
     group.finish();
