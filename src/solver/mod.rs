@@ -3,8 +3,10 @@
 pub mod linear_solver;
 pub mod march;
 pub mod newton;
+pub mod ordering;
 pub mod profile;
 pub mod schedule;
+pub mod sparse_lu;
 pub mod stability;
 pub mod steady;
 pub mod system;
