@@ -36,6 +36,7 @@ use vibrobed::run::{initial_state, model_of, settings};
 use vibrobed::solver::linear_solver::SupernodalLu;
 use vibrobed::solver::march::{Silent, integrate};
 use vibrobed::solver::ordering::ColumnOrder;
+use vibrobed::solver::profile::Recorder;
 use vibrobed::solver::system::OdeSystem;
 
 type M = FaerSparseMat<f64>;
@@ -102,13 +103,18 @@ fn probe(n: usize) -> Vec<f64> {
 
 /// The BDF equation F(x) = x - c f(x), whose Jacobian I - c J is assembled once (at `y0`)
 /// and then handed out again and again without being recomputed, so that `set_linearisation`
-/// of the LU times the numeric factorization alone.
+/// of the LU times the numeric factorization (and a copy of the matrix) alone.
+///
+/// It is handed out in turn as it is and with its largest entry changed by 1e-9 relative:
+/// for one matrix handed out twice the LU keeps its factors (the same J, c / c0 = 1) and
+/// `set_linearisation` factorizes nothing.
 struct IterationMatrix<'a> {
     eqn: &'a OdeSystem,
     c: f64,
     matrix: M,
+    perturbed: M,
     sparsity: <M as Matrix>::Sparsity,
-    handed_out: Cell<bool>,
+    turn: Cell<bool>,
 }
 
 impl<'a> IterationMatrix<'a> {
@@ -127,12 +133,19 @@ impl<'a> IterationMatrix<'a> {
         let identity = M::from_diagonal(&V::from_element(n, 1.0, ctx));
         let mut matrix = M::new_from_sparsity(n, n, Some(sparsity.clone()), ctx);
         matrix.scale_add_and_assign(&identity, -c, &jac);
+        let mut perturbed = matrix.clone();
+        let values = perturbed.inner_mut()[0].val_mut();
+        let largest = (0..values.len())
+            .max_by(|&a, &b| values[a].abs().total_cmp(&values[b].abs()))
+            .expect("a non-empty matrix");
+        values[largest] *= 1.0 + 1e-9;
         Self {
             eqn,
             c,
             matrix,
+            perturbed,
             sparsity,
-            handed_out: Cell::new(false),
+            turn: Cell::new(false),
         }
     }
 
@@ -172,12 +185,15 @@ impl NonLinearOpJacobian for IterationMatrix<'_> {
         self.eqn.rhs().jac_mul_inplace(x, t, v, y);
         y.axpy(1.0, v, -self.c);
     }
-    /// The first call fills the LU's matrix; later calls leave it as it is (the
-    /// factorization only reads it), so repeated `set_linearisation` is pure refactorization.
+    /// The matrix and its perturbed copy in turn, so that repeated `set_linearisation` is
+    /// refactorization (of a matrix with the same pattern and nearly the same values).
     fn jacobian_inplace(&self, _x: &V, _t: f64, y: &mut M) {
-        if !self.handed_out.replace(true) {
-            y.copy_from(&self.matrix);
-        }
+        let perturbed = self.turn.replace(!self.turn.get());
+        y.copy_from(if perturbed {
+            &self.perturbed
+        } else {
+            &self.matrix
+        });
     }
     fn jacobian_sparsity(&self) -> Option<<M as Matrix>::Sparsity> {
         Some(self.sparsity.clone())
@@ -277,9 +293,14 @@ fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
         let x = V::from_slice(&s.y0, ctx);
         for (name, order) in orders(s) {
             // symbolic analysis (ordering, elimination tree) once, as diffsol's BDF does
-            let mut lu = SupernodalLu::new(order, Default::default());
+            let profile = Recorder::default();
+            let mut lu = SupernodalLu::new(order, profile.clone());
             lu.set_problem(&op);
-            lu.set_linearisation(&op, &x, 0.0);
+            // the matrix, its perturbed copy, the matrix again: each factorized
+            for _ in 0..3 {
+                lu.set_linearisation(&op, &x, 0.0);
+            }
+            assert_eq!(profile.get().factorizations, 3, "every call factorizes");
             // check the factorization: (I - c J) (I - c J)^-1 b = b, the product by dual JVP
             let b = V::from_vec(probe(n), ctx);
             let mut sol = b.clone();
