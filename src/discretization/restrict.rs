@@ -99,8 +99,8 @@ pub fn restrict(fine: &Grid, coarse: &Grid, y: &[f64]) -> Vec<f64> {
 mod tests {
     use super::*;
 
-    /// The particle number, a uniform T and uniform velocities are carried exactly, on
-    /// uniform and stretched grids.
+    /// The particle number and the fluctuation energy (sum of n T V) are conserved, and
+    /// uniform velocities are carried exactly, on uniform and stretched grids.
     #[test]
     fn the_particles_and_a_uniform_temperature_are_kept() {
         for fine in [
@@ -114,7 +114,7 @@ mod tests {
                 for i in 0..fine.nr {
                     y[fine.n_index(j, i)] =
                         0.3 * (-fine.z_centre(j) / 7.0).exp() * (1.0 + 0.1 * fine.r_centre(i));
-                    y[fine.t_index(j, i)] = 2.5;
+                    y[fine.t_index(j, i)] = 2.5 + 0.05 * fine.z_centre(j) - 0.1 * fine.r_centre(i);
                 }
             }
             for j in 0..fine.nz {
@@ -135,9 +135,13 @@ mod tests {
             };
             let (pf, pc) = (particles(&fine, &y), particles(&coarse, &c));
             assert!((pf - pc).abs() < 1e-12 * pf, "{pf} {pc}");
-            for (j, i) in coarse.cell_positions() {
-                assert!((c[coarse.t_index(j, i)] - 2.5).abs() < 1e-12);
-            }
+            let energy = |g: &Grid, y: &[f64]| -> f64 {
+                g.cell_positions()
+                    .map(|(j, i)| g.volume(j, i) * y[g.n_index(j, i)] * y[g.t_index(j, i)])
+                    .sum()
+            };
+            let (ef, ec) = (energy(&fine, &y), energy(&coarse, &c));
+            assert!((ef - ec).abs() < 1e-12 * ef, "{ef} {ec}");
             let faces = &c[2 * coarse.cells()..];
             let (radial, axial) = faces.split_at(coarse.radial_faces());
             assert!(radial.iter().all(|u| (u - 0.01).abs() < 1e-14));

@@ -132,7 +132,7 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
             f.numeric.is_some(),
             reuse(&f.factored, f.a.inner()[0].val(), &f.diagonal),
         ) {
-            (true, Some(ratio)) => f.gamma = 2.0 / (1.0 + ratio),
+            (true, Some(ratio)) => f.gamma = chord_scale(ratio),
             _ => f.factorize(&self.profile),
         }
     }
@@ -201,6 +201,12 @@ impl SupernodalLu {
 /// Fig. 9 case 2.1 (at most 0.35) left 13 factorizations, 3 left 11, 4 as many with more
 /// iterations.
 pub const REUSE_RATIO: f64 = 3.0;
+
+/// The scale of a solve by the factors of I - c0 J for I - c J, r = c / c0: the one
+/// that makes the iteration contract fastest (see [`reuse`]).
+fn chord_scale(r: f64) -> f64 {
+    2.0 / (1.0 + r)
+}
 
 /// c / c0 when `new` is I - c J and `old` is I - c0 J for one J (their off-identity parts
 /// proportional, to round-off) and the ratio within [`REUSE_RATIO`]; else `None`.
@@ -331,7 +337,7 @@ mod tests {
         };
         for r in [1.0 / 3.0, 0.5, 2.0, 3.0_f64] {
             let bound = (1.0 - r).abs() / (1.0 + r);
-            let measured = rate(r, 2.0 / (1.0 + r));
+            let measured = rate(r, chord_scale(r));
             assert!(
                 (measured - bound).abs() < 0.01 * bound,
                 "r {r}: {measured}, {bound}"
