@@ -26,8 +26,10 @@ fn fig9(file: &Path, extra: &[&str]) -> String {
 fn newton_finish_reaches_the_marched_steady_state_with_its_start_up() {
     let dir = tempfile::tempdir().unwrap();
     let (newton, march) = (dir.path().join("n.h5"), dir.path().join("m.h5"));
+    let accurate = dir.path().join("a.h5");
     let summary = fig9(&newton, &[]);
     fig9(&march, MARCH_ALONE);
+    fig9(&accurate, &["run.rtol=1e-7"]);
     assert_eq!(attr_str(&newton, "steady", "finish"), "newton");
     assert_eq!(attr_str(&march, "steady", "finish"), "march");
     assert!(summary.contains("  finish    Newton's method from the state at t = "));
@@ -46,28 +48,56 @@ fn newton_finish_reaches_the_marched_steady_state_with_its_start_up() {
     }
     // both converged to the tolerance; Newton's state by its own measure
     assert!(attr(&newton, "steady", "residual") < 1e-8);
-    // the start-up is the same run up to where Newton took over (to the steady tolerance
-    // of the initial column, itself found by a Newton finish in one and marched in the
-    // other), and holds the formation
+    // the start-up up to where Newton took over holds the formation, as the march alone
+    // records it (issue #12: within 1%)
     let from = attr(&newton, "steady", "finish_from_time");
     let formation = attr(&newton, "steady", "formation_time");
     assert!(formation > 1.0 && formation < from, "{formation} {from}");
     let marched_formation = attr(&march, "steady", "formation_time");
-    assert!((formation / marched_formation - 1.0).abs() < 1e-6);
-    let (tn, tm) = (read(&newton, "series/time"), read(&march, "series/time"));
-    assert_eq!(*tn.last().unwrap(), from);
-    assert!(relative(&tm[..tn.len()], &tn) < 1e-5);
-    let (wn, wm) = (read(&newton, "series/omega"), read(&march, "series/omega"));
-    assert!(relative(&wm[..tn.len()], &wn) < 1e-5);
+    assert!((formation / marched_formation - 1.0).abs() < 1e-2);
+    assert_eq!(*read(&newton, "series/time").last().unwrap(), from);
+    // its BDF steps take a loose Newton test (the march's `START_NEWTON_TOLERANCE`): the
+    // start-up is still as accurate as the march's own, against a march at rtol 1e-7
+    let (err_newton, err_march) = (
+        startup_error(&newton, &accurate, from),
+        startup_error(&march, &accurate, from),
+    );
+    assert!(
+        err_newton <= 2.0 * err_march && err_newton < 2e-3,
+        "start-up {err_newton:.2e} from the accurate one, the march's {err_march:.2e}"
+    );
     // in far fewer steps
     let (sn, sm) = (attr_u64(&newton, "steps"), attr_u64(&march, "steps"));
     assert!(2 * sn < sm, "{sn} steps against {sm}");
 }
 
+/// The largest difference of `file`'s Omega* series from `reference`'s (linearly
+/// interpolated to `file`'s times) up to `until`, over the reference's largest |Omega*|.
+fn startup_error(file: &Path, reference: &Path, until: f64) -> f64 {
+    let (t, w) = (read(file, "series/time"), read(file, "series/omega"));
+    let (tr, wr) = (
+        read(reference, "series/time"),
+        read(reference, "series/omega"),
+    );
+    let scale = wr.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let at = |x: f64| {
+        let k = tr.partition_point(|&s| s < x).clamp(1, tr.len() - 1);
+        let f = (x - tr[k - 1]) / (tr[k] - tr[k - 1]);
+        wr[k - 1] + f * (wr[k] - wr[k - 1])
+    };
+    t.iter()
+        .zip(&w)
+        .filter(|&(&x, _)| x <= until.min(*tr.last().unwrap()))
+        .fold(0.0f64, |m, (&x, &v)| m.max((v - at(x)).abs()))
+        / scale
+}
+
 /// Where the tries fail (the Garzo-Dufty Fig. 9 bed: Newton's steps from the march's
-/// states in its start-up must be damped), the march goes on as if they had not been made:
-/// its series is the march's alone, step for step, and it ends at the same steady state,
-/// by the march or by a try on its late plateau (`STALL_TIME_FACTOR` after the last).
+/// states in its start-up must be damped), the march goes on to reach the steady state
+/// itself: from the first failed try with the tight Newton test of the march alone. Its
+/// series is the march's alone to the start-up's accuracy (test above), and it ends at the
+/// same steady state, by the march or by a try on its late plateau (`STALL_TIME_FACTOR`
+/// after the last).
 #[test]
 fn failed_tries_leave_the_march_to_finish() {
     let dir = tempfile::tempdir().unwrap();
@@ -83,13 +113,11 @@ fn failed_tries_leave_the_march_to_finish() {
         let from = attr(&tried, "steady", "finish_from_time");
         assert!(from > 1e3, "a try at t = {from} converged");
     }
-    // a failed try changes nothing of the march (to the steady tolerance of the initial
-    // columns, one found by a Newton finish, the other marched)
-    let (tt, tm) = (read(&tried, "series/time"), read(&march, "series/time"));
-    assert!(tt.len() <= tm.len());
-    assert!(relative(&tm[..tt.len()], &tt) < 1e-5);
-    let (wt, wm) = (read(&tried, "series/omega"), read(&march, "series/omega"));
-    assert!(relative(&wm[..tt.len()], &wt) < 1e-5);
+    let formation = attr(&tried, "steady", "formation_time");
+    let marched_formation = attr(&march, "steady", "formation_time");
+    assert!((formation / marched_formation - 1.0).abs() < 1e-2);
+    let err = startup_error(&tried, &march, 2.0 * formation);
+    assert!(err < 2e-3, "start-up {err:.2e} from the march's");
     let d = relative(&read(&march, "steady/eta"), &read(&tried, "steady/eta"));
     assert!(d < STEADY_AGREEMENT, "{d:e}");
 }

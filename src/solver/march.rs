@@ -18,10 +18,19 @@ use crate::solver::system::{M, OdeSystem, slice};
 use diffsol::{OdeBuilder, OdeSolverMethod};
 use std::time::Instant;
 
-/// Newton convergence factor of each BDF step (diffsol default 0.2). Near steady state the
-/// right-hand side is the stiffest rate times the Newton error, so a loose Newton test
-/// leaves a residual floor above `run.steady_tol` in the dilute top of the bed.
+/// Newton convergence factor of each BDF step when the march itself must reach the steady
+/// state (diffsol's default is 0.2). Near steady state the right-hand side is the
+/// stiffest rate times the Newton error, so a loose Newton test leaves a residual floor
+/// above `run.steady_tol` in the dilute top of the bed.
 pub const NEWTON_TOLERANCE: f64 = 1e-3;
+
+/// Newton convergence factor of the BDF steps while a Newton finish is still to come
+/// (diffsol's default). Those steps only record the start-up: their Newton error is
+/// controlled well inside the step's own error (the formation time moves by ~0.2% against
+/// [`NEWTON_TOLERANCE`]), and they take 1.5 instead of 3.8 triangular solves a step. The
+/// residual floor this leaves does not matter to a Newton finish; once a try fails, the
+/// march goes on with [`NEWTON_TOLERANCE`], as it must reach the steady state itself.
+pub const START_NEWTON_TOLERANCE: f64 = 0.2;
 
 /// The most a BDF step may grow at once (diffsol's default 2). A step grows only when the
 /// error estimate allows twice it (diffsol's dead zone), and each growth is an iteration
@@ -341,27 +350,40 @@ pub fn integrate(
     if let Some(f) = check_state(model, &y0, t0) {
         return fail(y0, t0, f64::NAN, f);
     }
-    let eqn = OdeSystem::new(model.clone(), y0.clone(), recorder.clone());
     let solver_failure = |e: diffsol::error::DiffsolError| Failure::Solver {
         time: t0,
         message: e.to_string(),
     };
-    let mut problem = match OdeBuilder::<M>::new()
-        .t0(t0)
-        .h0(1e-3)
-        .rtol(settings.rtol)
-        .atol(atol)
-        .build_from_eqn(eqn)
-    {
+    let problem_with = |newton_tolerance: f64| {
+        let eqn = OdeSystem::new(model.clone(), y0.clone(), recorder.clone());
+        let mut problem = OdeBuilder::<M>::new()
+            .t0(t0)
+            .h0(1e-3)
+            .rtol(settings.rtol)
+            .atol(atol.clone())
+            .build_from_eqn(eqn)?;
+        problem.ode_options.max_number_timesteps = usize::MAX;
+        problem.ode_options.min_timestep = 1e-12;
+        problem.ode_options.nonlinear_solver_tolerance = newton_tolerance;
+        problem.ode_options.max_timestep_growth = Some(MAX_STEP_GROWTH);
+        Ok::<_, diffsol::error::DiffsolError>(problem)
+    };
+    // a march that hands over to a Newton finish starts loose; the tight problem is built
+    // when a try fails (and lives as long as the solver that borrows it)
+    let loose = settings.finish == Finish::Newton;
+    let first = if loose {
+        START_NEWTON_TOLERANCE
+    } else {
+        NEWTON_TOLERANCE
+    };
+    let problem = match problem_with(first) {
         Ok(p) => p,
         Err(e) => return fail(y0, t0, f64::NAN, solver_failure(e)),
     };
-    problem.ode_options.max_number_timesteps = usize::MAX;
-    problem.ode_options.min_timestep = 1e-12;
-    problem.ode_options.nonlinear_solver_tolerance = NEWTON_TOLERANCE;
-    problem.ode_options.max_timestep_growth = Some(MAX_STEP_GROWTH);
-    let linear_solver = SupernodalLu::new(ColumnOrder::for_grid(&model.grid), recorder.clone());
-    let factors = linear_solver.handle();
+    let tight_problem = std::cell::OnceCell::new();
+    let order = ColumnOrder::for_grid(&model.grid);
+    let linear_solver = SupernodalLu::new(order.clone(), recorder.clone());
+    let mut factors = linear_solver.handle();
     let built = problem.bdf_state::<SupernodalLu>().and_then(|state| {
         diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(&problem, state, linear_solver)
     });
@@ -369,6 +391,7 @@ pub fn integrate(
         Ok(s) => s,
         Err(e) => return fail(y0, t0, f64::NAN, solver_failure(e)),
     };
+    let mut tight = !loose;
     let mut dy = vec![0.0; y0.len()];
     model.rhs(&y0, &mut dy);
     let mut residual = model.scaled_residual(&y0, &dy);
@@ -532,6 +555,35 @@ pub fn integrate(
                 } else {
                     // a decade lower next time
                     peak = residual;
+                    // and the march goes on to reach the steady state itself: with the
+                    // tight Newton test, from the state and history it has now
+                    if !tight {
+                        tight = true;
+                        let rebuilt = match tight_problem.get() {
+                            Some(p) => Ok(p),
+                            None => problem_with(NEWTON_TOLERANCE)
+                                .map(|p| tight_problem.get_or_init(|| p)),
+                        }
+                        .and_then(|p| {
+                            let ls = SupernodalLu::new(order.clone(), recorder.clone());
+                            factors = ls.handle();
+                            diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(
+                                p,
+                                solver.state_clone(),
+                                ls,
+                            )
+                        });
+                        match rebuilt {
+                            Ok(s) => solver = s,
+                            Err(e) => {
+                                let f = Failure::Solver {
+                                    time,
+                                    message: e.to_string(),
+                                };
+                                break (y, time, residual, Some(f));
+                            }
+                        }
+                    }
                 }
             }
         }
