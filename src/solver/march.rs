@@ -144,6 +144,15 @@ pub const STALL_TIME_FACTOR: f64 = 100.0;
 /// Most tries of the Newton finish on a stalled march, beyond [`FINISH_TRIES`].
 pub const STALL_TRIES: usize = 2;
 
+/// A march whose residual has not fallen below 0.9 of its lowest value (nor risen above
+/// 1 / 0.9 of its highest, as in the start-up) for this many steps is stalled, whatever its step budget: a march that converges, however slowly,
+/// makes that progress in far fewer steps (the slowest converged bed of the random suite
+/// sets a new low at least every few hundred), while a stalled one (the step size held at
+/// 1e-3 by a collapsing layer, a residual on a floor) would otherwise spend its whole
+/// budget (20000 steps: minutes) before it says so. It serves the column start most: its
+/// fallbacks (continuation, rest) take over after this many steps.
+pub const NO_PROGRESS_STEPS: usize = 2000;
+
 /// How a run that converged by a Newton finish got there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonFinish {
@@ -241,6 +250,16 @@ pub enum Failure {
         step: f64,
         fastest: String,
     },
+    #[error(
+        "stalled: no progress: the residual has stayed above 0.9 of its lowest value {best:.3e} (at t = {best_time:.6}) and below its highest for {steps} steps, to t = {time:.6}; fastest-changing unknown: {fastest}"
+    )]
+    NoProgress {
+        steps: usize,
+        best: f64,
+        best_time: f64,
+        time: f64,
+        fastest: String,
+    },
     #[error("stalled: Newton's method failed: {0}")]
     Newton(String),
     #[error("interrupted: at t = {time:.6}")]
@@ -286,6 +305,7 @@ impl Failure {
             | Failure::Negative { .. }
             | Failure::NonFinite { .. }
             | Failure::StepBudget { .. }
+            | Failure::NoProgress { .. }
             | Failure::Newton(_) => "stalled",
             Failure::Overpacked { .. } => "inadmissible",
             Failure::Observer(_) | Failure::Interrupted { .. } => "interrupted",
@@ -401,6 +421,9 @@ pub fn integrate(
     // the Newton finish: when to try next, how often it was tried, and its steady state
     // while the march goes on to complete the record
     let mut peak = residual;
+    // the lowest residual so far, its time and step (see NO_PROGRESS_STEPS)
+    let mut lowest = (residual, t0, 0);
+    let mut highest = residual;
     let mut tries = 0;
     let mut last_try = f64::INFINITY;
     let mut found: Option<(Vec<f64>, f64, NewtonFinish)> = None;
@@ -470,6 +493,22 @@ pub fn integrate(
             break (y_now, t_now, residual, Some(f));
         }
         residual = new_residual;
+        if residual < 0.9 * lowest.0 {
+            lowest = (residual, time, steps);
+        } else if residual > highest / 0.9 {
+            // still in the start-up: the residual grows as the roll forms
+            highest = residual;
+            lowest.2 = steps;
+        } else if steps - lowest.2 >= NO_PROGRESS_STEPS {
+            let f = Failure::NoProgress {
+                steps: steps - lowest.2,
+                best: lowest.0,
+                best_time: lowest.1,
+                time,
+                fastest: fastest(model, &y),
+            };
+            break (y, time, residual, Some(f));
+        }
         if steps >= settings.max_steps {
             let f = Failure::StepBudget {
                 steps,
