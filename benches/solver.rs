@@ -2,7 +2,7 @@
 //!
 //! - `residual/NRxNZ`: one evaluation of the right-hand side `Model::rhs::<f64>`;
 //! - `jacobian/NRxNZ`: one assembly of the sparse Jacobian by the rhs op's
-//!   `jacobian_inplace` (diffsol's colouring, one dual-number JVP per colour);
+//!   `jacobian_inplace` (the DSATUR colouring, one dual-number JVP per colour);
 //! - `lu/ORDER/NRxNZ`: one numeric sparse LU factorization (faer's supernodal LU, through
 //!   `vibrobed::solver::linear_solver::SupernodalLu`, the solver the runs use) of the BDF
 //!   iteration matrix `I - c J` with `c = h alpha = 10`, its symbolic analysis done once
@@ -18,8 +18,6 @@
 //! 20x72 and 40x144. Run with `cargo bench --bench solver`.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
-use diffsol::jacobian::coloring::nonzeros2graph;
-use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use diffsol::matrix::sparsity::MatrixSparsity;
 use diffsol::{
     FaerContext, FaerSparseMat, FaerVec, LinearSolver, Matrix, MatrixCommon, NonLinearOp,
@@ -210,11 +208,6 @@ fn report_grid(s: &Setup) {
     let n = s.model.grid.unknowns();
     let pattern = sparsity_pattern(&s.model);
     assert_eq!(pattern.len(), eqn.nonzeros());
-    // the colouring diffsol's JacobianColoring::new makes from the same pattern
-    let colours = color_graph_greedy(&nonzeros2graph(&pattern, n))
-        .into_iter()
-        .max()
-        .unwrap_or(0);
     let iteration = IterationMatrix::new(&eqn, &s.y0, C_BDF);
     eprintln!(
         "[solver bench] grid {}: {} unknowns, {} Jacobian non-zeros ({:.1} per row), {} colours \
@@ -223,7 +216,7 @@ fn report_grid(s: &Setup) {
         n,
         eqn.nonzeros(),
         eqn.nonzeros() as f64 / n as f64,
-        colours,
+        eqn.colours(),
         iteration.nonzeros(),
     );
 }

@@ -45,6 +45,23 @@ pub fn probe_state(model: &Model) -> Vec<f64> {
         .collect()
 }
 
+/// The dense Jacobian at `x` column by column, one JVP per unit vector: the reference
+/// that the coloured assemblies are checked against.
+#[cfg(test)]
+pub(crate) fn column_by_column(model: &Model, x: &[f64]) -> Vec<Vec<f64>> {
+    let nu = x.len();
+    let mut v = vec![0.0; nu];
+    (0..nu)
+        .map(|col| {
+            let mut out = vec![0.0; nu];
+            v[col] = 1.0;
+            jvp(model, x, &v, &mut out);
+            v[col] = 0.0;
+            out
+        })
+        .collect()
+}
+
 /// Structural non-zeros (row, column) of the Jacobian.
 pub fn sparsity_pattern(model: &Model) -> Vec<(usize, usize)> {
     let g = &model.grid;
@@ -148,14 +165,8 @@ mod tests {
             let paper = Model::new(Grid::new(nr, nz, 3.0, 4.0), paper);
             assert_eq!(pattern, sparsity_pattern(&paper), "{nr} x {nz} {closure:?}");
             let x = probe_state(&model);
-            let nu = model.grid.unknowns();
             let mut brute = Vec::new();
-            let mut v = vec![0.0; nu];
-            let mut out = vec![0.0; nu];
-            for col in 0..nu {
-                v[col] = 1.0;
-                jvp(&model, &x, &v, &mut out);
-                v[col] = 0.0;
+            for (col, out) in column_by_column(&model, &x).iter().enumerate() {
                 brute.extend(
                     out.iter()
                         .enumerate()
@@ -163,7 +174,6 @@ mod tests {
                         .map(|(r, _)| (r, col)),
                 );
             }
-            brute.sort_unstable_by_key(|&(r, c)| (c, r));
             assert_eq!(
                 pattern, brute,
                 "{nr} x {nz} {closure:?} {limit:?} {ratios:?}"

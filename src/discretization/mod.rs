@@ -1,6 +1,7 @@
 //! The semi-discrete system dy/dt = f(y) on the staggered r-z grid.
 
 pub mod balances;
+pub mod colouring;
 pub mod grid;
 pub mod jacobian;
 pub mod metric;

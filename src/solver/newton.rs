@@ -29,20 +29,19 @@
 //! does at the densest cell of the bed.
 //!
 //! Each iteration assembles the sparse Jacobian of f at the iterate, one dual-number JVP per
-//! colour of a greedy column colouring of the stencil pattern (diffsol's, as the time march
-//! uses), factorizes A with faer's supernodal sparse LU (symbolic analysis once, the
+//! colour of the DSATUR column colouring of the stencil pattern that the time march uses
+//! ([`ColouredJacobian`]; the constraint's unit row is written once and left alone),
+//! factorizes A with faer's supernodal sparse LU (symbolic analysis once, the
 //! columns ordered as the march's, [`ColumnOrder::for_grid`]) and takes
 //! the Newton step with a backtracking line search on the scaled residual: halve the step
 //! until the residual decreases, at most [`MAX_HALVINGS`] times, rejecting steps that leave
 //! the physical states ([`check_state`]).
 
 use crate::discretization::balances::Model;
-use crate::discretization::jacobian::jvp;
+use crate::discretization::colouring::{ColouredJacobian, compress_columns};
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::sparse_lu::{NumericLu, SymbolicLu};
 use crate::solver::steady::{check_state, weighted_residual};
-use diffsol::jacobian::coloring::nonzeros2graph;
-use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use faer::MatMut;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use std::f64::consts::PI;
@@ -121,8 +120,8 @@ struct SteadySystem<'a> {
     particles: f64,
     /// The continuity row replaced by the mass constraint.
     row: usize,
-    /// Columns of each colour: no two share a row of the Jacobian.
-    colours: Vec<Vec<usize>>,
+    /// The coloured assembly of J_f into `values`, row `row` left out.
+    jacobian: ColouredJacobian,
     /// Pattern of A in compressed columns: that of J_f (row `row` holds only its diagonal
     /// entry, the others are stored zeros).
     symbolic: SymbolicSparseColMat<usize>,
@@ -145,14 +144,6 @@ impl<'a> SteadySystem<'a> {
         let row = g.n_index(0, 0);
         let mut pattern: Vec<(usize, usize)> = model.sparsity().to_vec();
         pattern.push((row, row));
-        let colour_of = color_graph_greedy(&nonzeros2graph(&pattern, n));
-        let ncolours = colour_of.iter().copied().max().unwrap_or(0);
-        let mut colours = vec![Vec::new(); ncolours];
-        for (col, &c) in colour_of.iter().enumerate() {
-            // diffsol's colours start at 1
-            colours[c - 1].push(col);
-        }
-        let g = &model.grid;
         let mut border = vec![0.0; n];
         for (c, b) in border.iter_mut().enumerate().take(cells) {
             *b = g.volume(c / g.nr, c % g.nr) / g.volume(0, 0);
@@ -160,25 +151,25 @@ impl<'a> SteadySystem<'a> {
         border[row] = 0.0;
         pattern.sort_unstable_by_key(|&(r, c)| (c, r));
         pattern.dedup();
-        let mut col_ptr = vec![0usize; n + 1];
-        for &(_, c) in &pattern {
-            col_ptr[c + 1] += 1;
-        }
-        for c in 0..n {
-            col_ptr[c + 1] += col_ptr[c];
-        }
-        let row_idx: Vec<usize> = pattern.iter().map(|&(r, _)| r).collect();
+        let (col_ptr, row_idx) = compress_columns(n, &pattern);
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let lu = ColumnOrder::for_grid(g)
             .symbolic_lu(symbolic.as_ref())
             .map_err(|e| format!("symbolic LU of the Jacobian pattern failed: {e:?}"))?;
         let numeric = lu.numeric();
-        let values = vec![0.0; pattern.len()];
+        let jacobian = ColouredJacobian::new(symbolic.col_ptr(), symbolic.row_idx(), Some(row));
+        // the unit row, which the assembly leaves as it is
+        let mut values = vec![0.0; pattern.len()];
+        for (p, &(r, c)) in pattern.iter().enumerate() {
+            if r == row && c == row {
+                values[p] = 1.0;
+            }
+        }
         Ok(Self {
             model,
             particles,
             row,
-            colours,
+            jacobian,
             symbolic,
             values,
             border,
@@ -201,31 +192,7 @@ impl<'a> SteadySystem<'a> {
 
     /// Assemble A at `y` into `values`: J_f with the unit row in row `row`.
     fn assemble(&mut self, y: &[f64]) {
-        let n = y.len();
-        let col_ptr = self.symbolic.col_ptr();
-        let row_idx = self.symbolic.row_idx();
-        let mut seed = vec![0.0; n];
-        let mut out = vec![0.0; n];
-        for cols in &self.colours {
-            for &c in cols {
-                seed[c] = 1.0;
-            }
-            jvp(self.model, y, &seed, &mut out);
-            for &c in cols {
-                seed[c] = 0.0;
-                let entries = col_ptr[c]..col_ptr[c + 1];
-                let rows = &row_idx[entries.clone()];
-                for (&r, v) in rows.iter().zip(&mut self.values[entries]) {
-                    *v = if r != self.row {
-                        out[r]
-                    } else if c == self.row {
-                        1.0
-                    } else {
-                        0.0
-                    };
-                }
-            }
-        }
+        self.jacobian.assemble(self.model, y, &mut self.values);
     }
 
     /// Factorize the assembled A, and solve A u = e_row for the border.
@@ -463,7 +430,7 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
 mod tests {
     use super::*;
     use crate::discretization::grid::Grid;
-    use crate::discretization::jacobian::probe_state;
+    use crate::discretization::jacobian::{jvp, probe_state};
     use crate::model::Physics;
     use crate::model::closure::Closure;
 

@@ -75,10 +75,9 @@
 //! perturbation in the top is as small as the density there, are not.
 
 use crate::discretization::balances::Model;
+use crate::discretization::colouring::ColouredJacobian;
 use crate::discretization::grid::{Dir, Field};
 use crate::discretization::jacobian::jvp;
-use diffsol::jacobian::coloring::nonzeros2graph;
-use diffsol::jacobian::greedy_coloring::color_graph_greedy;
 use faer::c64;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
@@ -558,21 +557,14 @@ pub fn residual(apply: &dyn Fn(&[f64], &mut [f64]), lambda: c64, v: &[c64]) -> f
     sum.sqrt() / vn
 }
 
-/// The sparse Jacobian of the model at `y`: the stencil's pattern, one JVP per colour of
-/// a greedy column colouring.
+/// The sparse Jacobian of the model at `y`: the stencil's pattern with the whole diagonal,
+/// one JVP per colour of its DSATUR column colouring.
 pub fn jacobian(model: &Model, y: &[f64]) -> Csc {
     let n = model.grid.unknowns();
     let mut pattern: Vec<(usize, usize)> = model.sparsity().to_vec();
     pattern.extend((0..n).map(|k| (k, k)));
     pattern.sort_unstable_by_key(|&(r, c)| (c, r));
     pattern.dedup();
-    let colour_of = color_graph_greedy(&nonzeros2graph(&pattern, n));
-    let ncolours = colour_of.iter().copied().max().unwrap_or(0);
-    let mut colours = vec![Vec::new(); ncolours];
-    for (col, &c) in colour_of.iter().enumerate() {
-        // diffsol's colours start at 1
-        colours[c - 1].push(col);
-    }
     let mut a = Csc::from_triplets(
         n,
         &pattern
@@ -580,20 +572,7 @@ pub fn jacobian(model: &Model, y: &[f64]) -> Csc {
             .map(|&(r, c)| (r, c, 0.0))
             .collect::<Vec<_>>(),
     );
-    let mut seed = vec![0.0; n];
-    let mut out = vec![0.0; n];
-    for cols in &colours {
-        for &c in cols {
-            seed[c] = 1.0;
-        }
-        jvp(model, y, &seed, &mut out);
-        for &c in cols {
-            seed[c] = 0.0;
-            for k in a.col_ptr[c]..a.col_ptr[c + 1] {
-                a.values[k] = out[a.row_idx[k]];
-            }
-        }
-    }
+    ColouredJacobian::new(&a.col_ptr, &a.row_idx, None).assemble(model, y, &mut a.values);
     a
 }
 
