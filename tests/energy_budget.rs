@@ -139,11 +139,16 @@ fn the_steady_budget_closes_to_round_off_and_is_printed() {
 /// the five main terms leaves at least 10 times the tolerance. That error is -h^3 f''/12
 /// per step: with f'' from the rate's second differences, so corrected, the integral
 /// gives the change to 3e-6 (the tolerance 3e-5).
+///
+/// That needs each step's state to solve its BDF equations closely: the march to the end
+/// (`run.finish = "march"`) solves them to its tight Newton factor (1e-3). Under the
+/// default Newton finish the start-up takes diffsol's 0.2, and the corrected integral then
+/// misses by 4e-5 of the change (6e-6 of E itself), the Newton error of its steps.
 #[test]
 fn the_start_up_budget_integrates_to_the_change_of_the_stored_energy() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fig9.h5");
-    run(&path, &[]);
+    run(&path, &["--set", "run.finish=\"march\""]);
     let file = OutputFile::open(&path).unwrap();
     let series = file.series().unwrap();
     let s = series.energy.as_ref().unwrap();

@@ -58,13 +58,14 @@ fn snapshots_resolve_the_roll_forming() {
     let (first, last) = (forming[0], forming[forming.len() - 1]);
     assert!(speed[last] > 10.0 * speed[first], "{speed:?}");
     // the default run ends by a Newton finish soon after the formation; marched to the end,
-    // the start-up is the same, then comes the uniform cadence: no gap longer than it while
-    // the steps are shorter (later, one snapshot per step)
+    // the start-up is the same (to what the default's loose Newton factor in the start-up
+    // leaves: the formation within 1%, tests/finish.rs), then comes the uniform cadence: no
+    // gap longer than it while the steps are shorter (later, one snapshot per step)
     let marched = dir.path().join("marched.h5");
     fig9(&marched, &["--set", "run.finish=march"]);
     let time = read(&marched, "snapshots/time");
     let formation_marched = attr(&marched, "steady", "formation_time");
-    assert!((formation_marched / formation - 1.0).abs() < 1e-6);
+    assert!((formation_marched / formation - 1.0).abs() < 1e-2);
     let early: Vec<f64> = time.iter().copied().filter(|&t| t < 100.0).collect();
     assert!(
         early.windows(2).all(|w| w[1] - w[0] <= 10.0 + 1e-9),
