@@ -289,7 +289,10 @@ fn bench_lu(c: &mut Criterion, setups: &[Setup]) {
             let profile = Recorder::default();
             let mut lu = SupernodalLu::new(order, profile.clone());
             lu.set_problem(&op);
-            // the matrix, its perturbed copy, the matrix again: each factorized
+            // the matrix, its perturbed copy, the matrix again: each factorized (from the
+            // matrix as it is, whatever the benches before left the turn at, so that the
+            // check below is of the factors of the matrix it multiplies by)
+            op.turn.set(false);
             for _ in 0..3 {
                 lu.set_linearisation(&op, &x, 0.0);
             }
