@@ -94,7 +94,7 @@ fn startup_error(file: &Path, reference: &Path, until: f64) -> f64 {
 
 /// Where the tries fail (the Garzo-Dufty Fig. 9 bed: Newton's steps from the march's
 /// states in its start-up must be damped), the march goes on to reach the steady state
-/// itself: from the first failed try with the tight Newton test of the march alone. Its
+/// itself: from the second failed try with the tight Newton test of the march alone. Its
 /// series is the march's alone to the start-up's accuracy (test above), and it ends at the
 /// same steady state, by the march or by a try on its late plateau (`STALL_TIME_FACTOR`
 /// after the last).

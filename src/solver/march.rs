@@ -28,8 +28,9 @@ pub const NEWTON_TOLERANCE: f64 = 1e-3;
 /// (diffsol's default). Those steps only record the start-up: their Newton error is
 /// controlled well inside the step's own error (the formation time moves by ~0.2% against
 /// [`NEWTON_TOLERANCE`]), and they take 1.5 instead of 3.8 triangular solves a step. The
-/// residual floor this leaves does not matter to a Newton finish; once a try fails, the
-/// march goes on with [`NEWTON_TOLERANCE`], as it must reach the steady state itself.
+/// residual floor this leaves does not matter to a Newton finish; once tries have failed
+/// ([`TIGHT_AFTER_FAILED_TRIES`]), the march goes on with [`NEWTON_TOLERANCE`], as it may
+/// have to reach the steady state itself.
 pub const START_NEWTON_TOLERANCE: f64 = 0.2;
 
 /// The most a BDF step may grow at once (diffsol's default 2). A step grows only when the
@@ -143,6 +144,17 @@ pub const STALL_TIME_FACTOR: f64 = 100.0;
 
 /// Most tries of the Newton finish on a stalled march, beyond [`FINISH_TRIES`].
 pub const STALL_TRIES: usize = 2;
+
+/// The march takes the tight Newton factor [`NEWTON_TOLERANCE`] after this many failed
+/// tries of the Newton finish. A first failure is often an early hand-over that the next
+/// try, a decade lower, repairs (at 128 x 256 the residual falls a decade below its peak at
+/// t* = 1.9, before the roll has formed, and that try stops at a damped step: the second
+/// converges); tightening after it cost that run 100 more triangular solves (272 against
+/// 173) and 15% of its time. A march whose second try fails too may have to reach the
+/// steady state by itself, and the tries on a plateau need the tight factor's lower floor
+/// (`tests/finish.rs`, the stalled march, fails when the march tightens only after
+/// three).
+pub const TIGHT_AFTER_FAILED_TRIES: usize = 2;
 
 /// A march whose residual has not fallen below 0.9 of its lowest value (nor risen above
 /// 1 / 0.9 of its highest, as in the start-up) for this many steps is stalled, whatever its step budget: a march that converges, however slowly,
@@ -596,7 +608,7 @@ pub fn integrate(
                     peak = residual;
                     // and the march goes on to reach the steady state itself: with the
                     // tight Newton test, from the state and history it has now
-                    if !tight {
+                    if !tight && tries >= TIGHT_AFTER_FAILED_TRIES {
                         tight = true;
                         let rebuilt = match tight_problem.get() {
                             Some(p) => Ok(p),
