@@ -157,12 +157,13 @@ pub const STALL_TRIES: usize = 2;
 pub const TIGHT_AFTER_FAILED_TRIES: usize = 2;
 
 /// A march whose residual has not fallen below 0.9 of its lowest value (nor risen above
-/// 1 / 0.9 of its highest, as in the start-up) for this many steps is stalled, whatever its step budget: a march that converges, however slowly,
-/// makes that progress in far fewer steps (the slowest converged bed of the random suite
-/// sets a new low at least every few hundred), while a stalled one (the step size held at
-/// 1e-3 by a collapsing layer, a residual on a floor) would otherwise spend its whole
-/// budget (20000 steps: minutes) before it says so. It serves the column start most: its
-/// fallbacks (continuation, rest) take over after this many steps.
+/// 1 / 0.9 of its highest, as in the start-up) for this many steps is stalled, whatever
+/// its step budget: a march that converges, however slowly, makes that progress sooner
+/// (the slowest converging bed of the random suite, bed 29 at 5276 steps, does), while a
+/// stalled one (the step size held at 1e-3 by a collapsing layer, a residual on a floor)
+/// would otherwise spend its whole budget (20000 steps: minutes) before it says so. It
+/// serves the column start most: its fallbacks (continuation, rest) take over after this
+/// many steps.
 pub const NO_PROGRESS_STEPS: usize = 2000;
 
 /// How a run that converged by a Newton finish got there.
@@ -386,8 +387,9 @@ pub fn integrate(
         time: t0,
         message: e.to_string(),
     };
+    let eqn = OdeSystem::new(model.clone(), y0.clone(), recorder.clone());
     let problem_with = |newton_tolerance: f64| {
-        let eqn = OdeSystem::new(model.clone(), y0.clone(), recorder.clone());
+        let eqn = eqn.clone();
         let mut problem = OdeBuilder::<M>::new()
             .t0(t0)
             .h0(1e-3)
@@ -401,7 +403,8 @@ pub fn integrate(
         Ok::<_, diffsol::error::DiffsolError>(problem)
     };
     // a march that hands over to a Newton finish starts loose; the tight problem is built
-    // when a try fails (and lives as long as the solver that borrows it)
+    // once TIGHT_AFTER_FAILED_TRIES tries have failed (and lives as long as the solver
+    // that borrows it)
     let loose = settings.finish == Finish::Newton;
     let first = if loose {
         START_NEWTON_TOLERANCE
@@ -610,20 +613,17 @@ pub fn integrate(
                     // tight Newton test, from the state and history it has now
                     if !tight && tries >= TIGHT_AFTER_FAILED_TRIES {
                         tight = true;
-                        let rebuilt = match tight_problem.get() {
-                            Some(p) => Ok(p),
-                            None => problem_with(NEWTON_TOLERANCE)
-                                .map(|p| tight_problem.get_or_init(|| p)),
-                        }
-                        .and_then(|p| {
-                            let ls = SupernodalLu::new(order.clone(), recorder.clone());
-                            factors = ls.handle();
-                            diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(
-                                p,
-                                solver.state_clone(),
-                                ls,
-                            )
-                        });
+                        let rebuilt = problem_with(NEWTON_TOLERANCE)
+                            .map(|p| tight_problem.get_or_init(|| p))
+                            .and_then(|p| {
+                                let ls = SupernodalLu::new(order.clone(), recorder.clone());
+                                factors = ls.handle();
+                                diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(
+                                    p,
+                                    solver.state_clone(),
+                                    ls,
+                                )
+                            });
                         match rebuilt {
                             Ok(s) => solver = s,
                             Err(e) => {

@@ -16,17 +16,20 @@ use diffsol::{
     OdeEquations, OdeEquationsRef, Op, ParameterisedOp, UnitCallable, Vector, VectorCommon,
     matrix::sparsity::MatrixSparsity,
 };
+use std::rc::Rc;
 use std::time::Instant;
 
 pub(crate) type M = FaerSparseMat<f64>;
 pub(crate) type V = FaerVec<f64>;
 
-/// The ODE system dy/dt = f(y) as diffsol sees it.
+/// The ODE system dy/dt = f(y) as diffsol sees it. A clone shares the colouring (built
+/// once: 0.17 s at 128 x 256), e.g. for a second integrator of the same march.
+#[derive(Clone)]
 pub struct OdeSystem {
     pub model: Model,
     y0: Vec<f64>,
     sparsity: <M as Matrix>::Sparsity,
-    jacobian: ColouredJacobian,
+    jacobian: Rc<ColouredJacobian>,
     ctx: FaerContext,
     nonzeros: usize,
     profile: Recorder,
@@ -41,7 +44,11 @@ impl OdeSystem {
         let sparsity =
             <<M as Matrix>::Sparsity as MatrixSparsity<M>>::try_from_indices(n, n, pattern.clone())
                 .expect("valid sparsity");
-        let jacobian = ColouredJacobian::new(sparsity.col_ptr(), sparsity.row_idx(), None);
+        let jacobian = Rc::new(ColouredJacobian::new(
+            sparsity.col_ptr(),
+            sparsity.row_idx(),
+            None,
+        ));
         Self {
             model,
             y0,
