@@ -117,6 +117,35 @@ fn claim(path: &Path) -> Result<Claim, OutputError> {
     }
 }
 
+/// The name a new file is built under next to `path`: `NAME.partial.PID`.
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".partial.{}", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// Gives the file built at `building` its name `path`: replacing a file there only when
+/// `force`, else by a hard link that fails if one has appeared since [`check_new_path`]
+/// (a rename where the file system has no hard links).
+fn publish(building: &Path, path: &Path, force: bool) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        context: format!("giving {} its name", building.display()),
+        source,
+    };
+    if !force {
+        match std::fs::hard_link(building, path) {
+            Ok(()) => return std::fs::remove_file(building).map_err(io),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                check_new_path(path, false)?;
+                return Err(io(e));
+            }
+            Err(_) => {}
+        }
+    }
+    std::fs::rename(building, path).map_err(io)
+}
+
 /// Refuses a path that [`Writer::create`] cannot or may not create, naming what is wrong.
 fn check_new_path(path: &Path, force: bool) -> Result<(), OutputError> {
     let parent = match path.parent() {
@@ -204,6 +233,11 @@ impl Writer {
     /// writing even then; the parent directory must exist (error otherwise, naming it).
     /// Writes the root attributes (`complete = 0`) and `/grid`, creates the empty
     /// extendable datasets with their dimension scales, flushes, and starts SWMR write mode.
+    ///
+    /// All of that happens under a temporary name next to `path` ([`partial_path`]); the
+    /// file takes its name only once it is in SWMR write mode, so that from the moment a
+    /// file is at `path` a reader can open it, also after a kill. A run killed before
+    /// leaves `NAME.partial.PID`, which no reader takes for a run file.
     pub fn create(path: &Path, force: bool, meta: &Meta) -> Result<Writer, OutputError> {
         let nr = meta.r.len();
         let nz = meta.z.len();
@@ -239,24 +273,39 @@ impl Writer {
         }
         check_new_path(path, force)?;
 
-        // An existing file is claimed before it is truncated; a new one once it exists.
+        // An existing file is claimed (refused while a run writes it) and replaced only
+        // once the new one is ready
         let existing = if force && path.exists() {
             Some(claim(path)?)
         } else {
             None
         };
-        let file = if force {
-            latest_format().create(path)
-        } else {
-            latest_format().create_excl(path)
+        let building = partial_path(path);
+        let file = latest_format().create(&building).ctx(path, || {
+            format!("creating the file (as {})", building.display())
+        })?;
+        let built = claim(&building).and_then(|claim| {
+            Self::lay_out(file, path, nr, nz, meta, &strings, claim)
+                .and_then(|writer| publish(&building, path, force).map(|()| writer))
+        });
+        if built.is_err() {
+            let _ = std::fs::remove_file(&building);
         }
-        .ctx(path, || "creating the file".into())?;
-        let claim = match existing {
-            Some(c) => c,
-            None => claim(path)?,
-        };
+        drop(existing);
+        built
+    }
 
-        for (name, s) in strings {
+    /// The layout of a new file (see [`Writer::create`]), ending in SWMR write mode.
+    fn lay_out(
+        file: hdf5::File,
+        path: &Path,
+        nr: usize,
+        nz: usize,
+        meta: &Meta,
+        strings: &[(&str, &String); 3],
+        claim: Claim,
+    ) -> Result<Writer, OutputError> {
+        for &(name, s) in strings {
             write_string_attr(&file, path, name, s)?;
         }
         write_string_attr(&file, path, root::FORMAT, FORMAT_VERSION)?;

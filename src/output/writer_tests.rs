@@ -221,3 +221,39 @@ fn reopened_file_appends_after_its_rows() {
     let xdmf = std::fs::read_to_string(dir.path().join("run.xdmf")).unwrap();
     assert!(xdmf.contains("snapshot 2") && xdmf.contains("\"steady\""));
 }
+
+/// A new file is built under its partial name and has its own name only in SWMR write
+/// mode: once `create` returns, `path` opens for a SWMR reader while the writer lives, no
+/// partial file is left, and a stale partial file of a killed run is left alone. With
+/// `force` it replaces the file at `path` (whose old contents are gone).
+#[test]
+fn create_gives_the_file_its_name_in_swmr_mode() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let stale = dir.path().join("run.h5.partial.1");
+    std::fs::write(&stale, b"left by a killed run").unwrap();
+    let names = || {
+        let mut v: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    assert_eq!(names(), ["run.h5", "run.h5.partial.1"]);
+    assert!(partial_path(&path).ends_with(format!("run.h5.partial.{}", std::process::id())));
+    w.append_series(&row(0)).unwrap();
+    // the library's reader, as `vibrobed info` reads a running file (SWMR)
+    let reader = crate::output::reader::OutputFile::open(&path).unwrap();
+    assert_eq!(reader.series().unwrap().rows(), 1);
+    drop(reader);
+    drop(w);
+    let mut again = Writer::create(&path, true, &meta(NR, NZ)).unwrap();
+    again.append_series(&row(1)).unwrap();
+    drop(again);
+    assert_eq!(series_len(&path), 1);
+    assert_eq!(names(), ["run.h5", "run.h5.partial.1"]);
+    assert_eq!(std::fs::read(&stale).unwrap(), b"left by a killed run");
+}
