@@ -205,3 +205,34 @@ fn band_compares_runs_cell_by_cell() {
     let alone = vibrobed().arg("band").arg(&a).output().unwrap();
     assert_eq!(alone.status.code(), Some(2));
 }
+
+/// The march's first step is `march::INITIAL_STEP` long, not diffsol's nonstiff estimate of
+/// the first step (1e-4 on the Fig. 9 bed at 10 x 36), which the march took three
+/// factorizations to grow out of.
+#[test]
+fn the_first_step_is_the_initial_step() {
+    use vibrobed::solver::march::INITIAL_STEP;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("h.h5");
+    let out = vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "--profile"])
+        .args(["--set", "run.error_estimate=false", "-o"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let first = stderr
+        .lines()
+        .find(|l| l.starts_with("profile: step 1 "))
+        .unwrap_or_else(|| panic!("no first step in\n{stderr}"));
+    let words: Vec<&str> = first.split_whitespace().collect();
+    let after = |label: &str| -> f64 {
+        let k = words.iter().position(|w| *w == label).unwrap();
+        words[k + 1].parse().unwrap()
+    };
+    let (t, h) = (after("t"), after("h"));
+    // the trace prints 5 digits
+    assert!((t / INITIAL_STEP - 1.0).abs() < 1e-4, "{first}");
+    assert!(h >= INITIAL_STEP * (1.0 - 1e-4), "{first}");
+}

@@ -15,7 +15,7 @@ use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
 use crate::solver::steady::{MAX_PACKING, check_state, fastest};
 use crate::solver::system::{M, OdeSystem, slice};
-use diffsol::{OdeBuilder, OdeSolverMethod};
+use diffsol::{OdeBuilder, OdeSolverMethod, OdeSolverState};
 use std::time::Instant;
 
 /// Newton convergence factor of each BDF step when the march itself must reach the steady
@@ -39,6 +39,13 @@ pub const START_NEWTON_TOLERANCE: f64 = 0.2;
 /// where the error allows far more, growing 2x at a time cost a factorization per doubling
 /// from h ~ 1e-5 to 0.1.
 pub const MAX_STEP_GROWTH: f64 = 10.0;
+
+/// The first BDF step is at least this long (in sqrt(d/g)). diffsol's `bdf_state` picks its
+/// first step by a nonstiff estimate (Hairer, Norsett and Wanner II.4.2) and takes the
+/// problem's h0 only for its sign; on the Fig. 9 bed that estimate is 2e-5 at 40 x 144 and
+/// 1e-4 at 10 x 36, and the march spent its first three factorizations growing out of it.
+/// The error test still judges the first step: one that is too long is redone shorter.
+pub const INITIAL_STEP: f64 = 1e-3;
 
 /// Effort where the mass is: a cell whose density is below this fraction of the densest
 /// cell's is integrated to the accuracy of a cell at this fraction. Its density to an
@@ -131,8 +138,10 @@ pub const FINISH_CONTRACTION: f64 = 0.5;
 
 /// From this many unknowns on, the march's LU factors are freed while a Newton finish
 /// holds its own (at 128 x 256 each takes most of a GiB); below, keeping them saves the
-/// march a factorization after a failed try.
-pub const RELEASE_FACTORS_ABOVE: usize = 20_000;
+/// march a factorization after the finish (it marches on to complete the record) or a
+/// failed try: at 40 x 144 (22856 unknowns) 0.2 s of 3.7, for 70 MiB more peak memory
+/// (300 MiB).
+pub const RELEASE_FACTORS_ABOVE: usize = 50_000;
 
 /// Most tries of the Newton finish in one run; after them the march goes on alone.
 pub const FINISH_TRIES: usize = 3;
@@ -392,7 +401,7 @@ pub fn integrate(
         let eqn = eqn.clone();
         let mut problem = OdeBuilder::<M>::new()
             .t0(t0)
-            .h0(1e-3)
+            .h0(INITIAL_STEP)
             .rtol(settings.rtol)
             .atol(atol.clone())
             .build_from_eqn(eqn)?;
@@ -419,7 +428,9 @@ pub fn integrate(
     let order = ColumnOrder::for_grid(&model.grid);
     let linear_solver = SupernodalLu::new(order.clone(), recorder.clone());
     let mut factors = linear_solver.handle();
-    let built = problem.bdf_state::<SupernodalLu>().and_then(|state| {
+    let built = problem.bdf_state::<SupernodalLu>().and_then(|mut state| {
+        let h = state.as_mut().h;
+        *h = h.max(INITIAL_STEP);
         diffsol::Bdf::<_, _, _, diffsol::NoAug<_>>::new(&problem, state, linear_solver)
     });
     let mut solver = match built {
