@@ -1,5 +1,5 @@
 //! Killed, interrupted and resumed runs: a SIGKILL leaves a readable file holding every
-//! snapshot written before it, Ctrl-C (SIGINT) stops cleanly with the file marked not
+//! snapshot written before it (or, the moment the file appears, only its partial file), Ctrl-C (SIGINT) stops cleanly with the file marked not
 //! converged, `--resume` reaches the uninterrupted steady state, and the same input gives
 //! the same file.
 
@@ -210,4 +210,46 @@ fn same_input_gives_the_same_file() {
             "{key}"
         );
     }
+}
+
+/// A run killed the moment its file appears in the directory (under its partial name or
+/// its own) leaves at its own name nothing or a file that a SWMR reader opens: a file
+/// takes its name only once it is in SWMR write mode. A file created at its own name and
+/// killed at once would still be being laid out, and no reader would open it.
+#[test]
+fn a_kill_as_the_file_appears_leaves_no_unreadable_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut named = 0;
+    for k in 0..6 {
+        let name = format!("early-{k}.h5");
+        let file = dir.path().join(&name);
+        let mut child = start(&file, &[]);
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while Instant::now() < deadline
+            && !std::fs::read_dir(dir.path())
+                .unwrap()
+                .any(|e| e.unwrap().file_name().to_string_lossy().starts_with(&name))
+        {
+            std::thread::sleep(Duration::from_micros(50));
+        }
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        if file.exists() {
+            named += 1;
+            // opens for a SWMR reader, its layout there
+            assert!(read(&file, "series/time").iter().all(|t| t.is_finite()));
+        } else {
+            // killed while it was being built: only the partial file is left
+            let partial = format!("{name}.partial.");
+            assert!(
+                std::fs::read_dir(dir.path()).unwrap().any(|e| e
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with(&partial)),
+                "kill {k}: neither {name} nor its partial file"
+            );
+        }
+    }
+    eprintln!("{named} of 6 killed runs had their file named");
 }

@@ -135,7 +135,11 @@ fn publish(building: &Path, path: &Path, force: bool) -> Result<(), OutputError>
     };
     if !force {
         match std::fs::hard_link(building, path) {
-            Ok(()) => return std::fs::remove_file(building).map_err(io),
+            Ok(()) => {
+                // the file has its name; a partial link left behind is only untidy
+                let _ = std::fs::remove_file(building);
+                return Ok(());
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                 check_new_path(path, false)?;
                 return Err(io(e));
