@@ -117,6 +117,14 @@ fn claim(path: &Path) -> Result<Claim, OutputError> {
     }
 }
 
+/// The XDMF index is rewritten whole (each snapshot's block names the snapshot count), so
+/// it is rewritten once the snapshots not yet in it are 1 / XDMF_LAG of those that are (at
+/// every snapshot up to the XDMF_LAG-th), and always with `/steady`: the text written over a
+/// run stays within XDMF_LAG + 1 times the last index, where rewriting it at every
+/// snapshot was quadratic (a hard case's 2044 snapshots: 10 of its 14 s). A killed run's
+/// index may miss the last 1 / XDMF_LAG of its snapshots, which its HDF5 file holds.
+pub const XDMF_LAG: usize = 16;
+
 /// The name a new file is built under next to `path`: `NAME.partial.PID`.
 pub fn partial_path(path: &Path) -> PathBuf {
     let mut name = path.file_name().unwrap_or_default().to_os_string();
@@ -571,7 +579,12 @@ impl Writer {
             })?;
         self.flush()?;
         self.snapshot_times.push(time);
-        self.write_xdmf()
+        let listed = self.xdmf_blocks.len();
+        if self.snapshot_times.len() >= listed + (listed / XDMF_LAG).max(1) {
+            self.write_xdmf()
+        } else {
+            Ok(())
+        }
     }
 
     /// Path of the XDMF index beside the HDF5 file.

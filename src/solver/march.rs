@@ -45,6 +45,13 @@ pub const MAX_STEP_GROWTH: f64 = 10.0;
 /// problem's h0 only for its sign; on the Fig. 9 bed that estimate is 2e-5 at 40 x 144 and
 /// 1e-4 at 10 x 36, and the march spent its first three factorizations growing out of it.
 /// The error test still judges the first step: one that is too long is redone shorter.
+///
+/// A stiff bed's cost is chaotic in its first step (its late march may sit on the Newton
+/// tolerance's residual floor just above `run.steady_tol` for long or short): with 1e-3
+/// the hard cases e = 0.7 and e = eb = 0.7 on 12 x 24 take 2108 and 1035 steps, against 522
+/// and 259 without the floor (and 456 and 253 with 3e-3). 3e-3 was not taken: it makes the
+/// start-up record three times less accurate than the tight march's (`tests/finish.rs`),
+/// and 128 x 256 took 14 LUs and 51 s with it against 13 and 45-47 s.
 pub const INITIAL_STEP: f64 = 1e-3;
 
 /// Effort where the mass is: a cell whose density is below this fraction of the densest
