@@ -119,7 +119,7 @@ fn claim(path: &Path) -> Result<Claim, OutputError> {
 
 /// The XDMF index is rewritten whole (each snapshot's block names the snapshot count), so
 /// it is rewritten once the snapshots not yet in it are 1 / XDMF_LAG of those that are (at
-/// every snapshot up to the XDMF_LAG-th), and always with `/steady`: the text written over a
+/// every snapshot while it lists fewer than 2 XDMF_LAG), and always with `/steady`: the text written over a
 /// run stays within XDMF_LAG + 1 times the last index, where rewriting it at every
 /// snapshot was quadratic (a hard case's 2044 snapshots: 10 of its 14 s). A killed run's
 /// index may miss the last 1 / XDMF_LAG of its snapshots, which its HDF5 file holds.

@@ -257,3 +257,39 @@ fn create_gives_the_file_its_name_in_swmr_mode() {
     assert_eq!(names(), ["run.h5", "run.h5.partial.1"]);
     assert_eq!(std::fs::read(&stale).unwrap(), b"left by a killed run");
 }
+
+/// The XDMF index lists each of the first `XDMF_LAG` snapshots as it is written,
+/// later never lags by more than 1 / XDMF_LAG of those it lists (and is not rewritten at
+/// every snapshot), and lists them all once `/steady` is written.
+#[test]
+fn the_xdmf_index_lags_by_at_most_a_sixteenth() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    let listed = || {
+        std::fs::read_to_string(dir.path().join("run.xdmf"))
+            .map(|t| t.matches("<Time Value=").count())
+            .unwrap_or(0)
+    };
+    let mut rewrites = 0;
+    let mut last = 0;
+    for k in 1..=400 {
+        w.write_snapshot(k as f64, &fields(NR, NZ, 1.0)).unwrap();
+        let l = listed();
+        if k <= XDMF_LAG {
+            assert_eq!(l, k);
+        }
+        assert!(l <= k && k - l <= l / XDMF_LAG, "{k} snapshots, {l} listed");
+        if l != last {
+            rewrites += 1;
+            last = l;
+        }
+    }
+    // every snapshot up to 2 XDMF_LAG, then geometrically: 2 XDMF_LAG + XDMF_LAG ln(400 /
+    // (2 XDMF_LAG)) ~ 72
+    assert!(rewrites < 100, "{rewrites} rewrites for 400 snapshots");
+    w.write_steady(&fields(NR, NZ, 2.0), &steady_info())
+        .unwrap();
+    assert_eq!(listed(), 400);
+}
