@@ -15,6 +15,7 @@
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
+use vibrobed::discretization::colouring::serial_jacobians;
 use vibrobed::model::case::Case;
 use vibrobed::run::{RunOptions, run};
 
@@ -216,7 +217,8 @@ fn main() {
     let rows: Vec<(String, usize, usize, Row)> = runs
         .par_iter()
         .map(|(b, c, nr, nz)| {
-            let row = one(b, c, *nr, *nz, &extra, dir.path());
+            // the beds share the machine: each assembles its Jacobians on its own thread
+            let row = serial_jacobians(|| one(b, c, *nr, *nz, &extra, dir.path()));
             println!("{}", row.line);
             // the run's file is not needed once its row is out
             let _ = std::fs::remove_file(dir.path().join(format!("bed{}-{c}-{nr}x{nz}.h5", b.id)));

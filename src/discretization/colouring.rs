@@ -38,7 +38,8 @@
 
 use crate::discretization::balances::Model;
 use crate::discretization::jacobian::jvp;
-use std::cell::RefCell;
+use rayon::prelude::*;
+use std::cell::{Cell, RefCell};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -361,22 +362,79 @@ impl ColouredJacobian {
 
     /// Write the Jacobian of `model` at `x` into `values`, the values of the pattern this
     /// assembly was made for (the entries of its fixed row left as they are).
+    ///
+    /// When the run has the machine (more than one thread in the current rayon pool, and
+    /// not inside [`serial_jacobians`]) the colours' JVPs run in parallel, in contiguous
+    /// runs of colours, each with its own seed and JVP; the values are the same to the bit
+    /// as one thread's (each JVP is computed alone).
     pub fn assemble(&self, model: &Model, x: &[f64], values: &mut [f64]) {
         assert_eq!(values.len(), self.nonzeros, "values of another pattern");
-        let mut scratch = self.scratch.borrow_mut();
-        let (seed, out) = &mut *scratch;
-        for (k, cols) in self.classes.iter().enumerate() {
-            for &c in cols {
-                seed[c] = 1.0;
+        let threads = rayon::current_num_threads();
+        if threads < 2 || self.classes.len() < 2 || SERIAL.with(Cell::get) {
+            let mut scratch = self.scratch.borrow_mut();
+            let (seed, out) = &mut *scratch;
+            for k in 0..self.classes.len() {
+                seed_colour(&self.classes[k], model, x, seed, out);
+                for &(p, r) in &self.scatter[self.starts[k]..self.starts[k + 1]] {
+                    values[p as usize] = out[r as usize];
+                }
             }
-            jvp(model, x, seed, out);
-            for &c in cols {
-                seed[c] = 0.0;
-            }
-            for &(p, r) in &self.scatter[self.starts[k]..self.starts[k + 1]] {
-                values[p as usize] = out[r as usize];
-            }
+            return;
         }
+        let n = x.len();
+        let colours: Vec<usize> = (0..self.classes.len()).collect();
+        // two runs per thread, for balance
+        let run = colours.len().div_ceil(2 * threads);
+        let (classes, starts, scatter) = (&self.classes, &self.starts, &self.scatter);
+        let parts: Vec<Vec<f64>> = colours
+            .par_chunks(run)
+            .map(|ks| {
+                let (mut seed, mut out) = (vec![0.0; n], vec![0.0; n]);
+                let (first, last) = (ks[0], ks[ks.len() - 1]);
+                let mut filled = Vec::with_capacity(starts[last + 1] - starts[first]);
+                for &k in ks {
+                    seed_colour(&classes[k], model, x, &mut seed, &mut out);
+                    filled.extend(
+                        scatter[starts[k]..starts[k + 1]]
+                            .iter()
+                            .map(|&(_, r)| out[r as usize]),
+                    );
+                }
+                filled
+            })
+            .collect();
+        // the runs are contiguous and in order, so their values follow the scatter's order
+        for (&(p, _), &v) in self.scatter.iter().zip(parts.iter().flatten()) {
+            values[p as usize] = v;
+        }
+    }
+}
+
+thread_local! {
+    /// Whether this thread's assemblies stay on it ([`serial_jacobians`]).
+    static SERIAL: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Run `f` with every Jacobian assembly on the calling thread: for runs that share the
+/// machine (a sweep's points, a convergence study's grids, one per thread), where a
+/// parallel assembly would only take cores from the other runs, and where a rayon worker
+/// waiting on its assembly's other half could pick up a whole other run meanwhile.
+pub fn serial_jacobians<R>(f: impl FnOnce() -> R) -> R {
+    let before = SERIAL.with(|s| s.replace(true));
+    let out = f();
+    SERIAL.with(|s| s.set(before));
+    out
+}
+
+/// The JVP along the columns `cols` seeded together, into `out` (`seed` zero on entry and
+/// on return).
+fn seed_colour(cols: &[usize], model: &Model, x: &[f64], seed: &mut [f64], out: &mut [f64]) {
+    for &c in cols {
+        seed[c] = 1.0;
+    }
+    jvp(model, x, seed, out);
+    for &c in cols {
+        seed[c] = 0.0;
     }
 }
 
@@ -537,5 +595,51 @@ mod tests {
         let classes = dsatur(&dense, 70);
         assert_eq!(classes.len(), 70);
         assert_eq!(classes, textbook_dsatur(&dense, 70));
+    }
+
+    /// The coloured assembly is the Jacobian column by column (one JVP per unit vector), and
+    /// is the same to the bit on one thread and on three (the colours' runs in parallel).
+    #[test]
+    fn the_assembly_is_the_columnwise_jacobian_on_any_number_of_threads() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/paper-vb1.14.toml");
+        let sets = [
+            "grid.nr=5".to_string(),
+            "grid.nz=7".into(),
+            "run.error_estimate=false".into(),
+        ];
+        let model = model_of(&Case::load(&path, &sets).expect("case"));
+        let n = model.grid.unknowns();
+        let x = crate::discretization::jacobian::probe_state(&model);
+        let mut pattern = model.sparsity().to_vec();
+        pattern.sort_unstable_by_key(|&(r, c)| (c, r));
+        let (col_ptr, row_idx) = compress_columns(n, &pattern);
+        let assembled = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let mut values = vec![f64::NAN; row_idx.len()];
+            pool.install(|| {
+                ColouredJacobian::new(&col_ptr, &row_idx, None).assemble(&model, &x, &mut values)
+            });
+            values
+        };
+        let (one, three) = (assembled(1), assembled(3));
+        assert_eq!(one, three, "one thread and three");
+        let (mut e, mut column) = (vec![0.0; n], vec![0.0; n]);
+        for c in 0..n {
+            e[c] = 1.0;
+            jvp(&model, &x, &e, &mut column);
+            e[c] = 0.0;
+            for p in col_ptr[c]..col_ptr[c + 1] {
+                let want = column[row_idx[p]];
+                assert!(
+                    (three[p] - want).abs() <= 1e-12 * want.abs().max(1e-300),
+                    "entry ({}, {c}): {} against {want}",
+                    row_idx[p],
+                    three[p]
+                );
+            }
+        }
     }
 }

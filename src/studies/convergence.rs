@@ -18,6 +18,7 @@
 use crate::diagnostics::estimate::{ORDER, richardson};
 use crate::diagnostics::{max_speed_ratio, roll};
 use crate::discretization::balances::Model;
+use crate::discretization::colouring::serial_jacobians;
 use crate::discretization::grid::Dir;
 use crate::discretization::spacing::Spacing;
 use crate::model::case::Case;
@@ -224,9 +225,13 @@ pub fn study(case: &Case, grids: &[(usize, usize)], rtols: &[f64], jobs: usize) 
             // buffers (e.g. the 16 MiB matrix-multiply pages) a run in its own process has
             .map(|&(r, z, t)| {
                 std::thread::scope(|s| {
-                    s.spawn(|| run_grid(case, r, z, t))
-                        .join()
-                        .unwrap_or_else(|_| bail!("the {r}x{z} run panicked"))
+                    // runs that share the machine assemble their Jacobians serially
+                    s.spawn(|| match jobs {
+                        0 | 1 => run_grid(case, r, z, t),
+                        _ => serial_jacobians(|| run_grid(case, r, z, t)),
+                    })
+                    .join()
+                    .unwrap_or_else(|_| bail!("the {r}x{z} run panicked"))
                 })
             })
             .collect::<Result<Vec<_>>>()

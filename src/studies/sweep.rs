@@ -14,6 +14,7 @@
 //! [`collect`] (`--collect DIR`) builds the summary table from the point files the jobs
 //! wrote, the same table the sweep writes.
 
+use crate::discretization::colouring::serial_jacobians;
 use crate::model::case::Case;
 use crate::output::reader::{OutputFile, StoredSteady};
 use crate::output::summary::write_summary;
@@ -323,7 +324,7 @@ pub fn sweep(case_path: &Path, varies: &[Vary], opts: &SweepOptions) -> Result<S
         chains.par_iter().for_each(|chain| {
             let mut from: Option<PathBuf> = None;
             for p in chain {
-                let r = run_point(p, from.as_deref(), opts);
+                let r = serial_jacobians(|| run_point(p, from.as_deref(), opts));
                 from = r.converged.then(|| r.file.clone());
                 let mut all = done.lock().expect("no thread panicked holding the lock");
                 if !opts.quiet {
