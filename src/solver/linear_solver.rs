@@ -39,7 +39,7 @@ struct Factors {
     /// The scale of a solve by the factors of I - c0 J for the matrix I - c J with the same
     /// J: 2 / (1 + c / c0), 1 when `a` itself is factorized (see [`reuse`]).
     gamma: f64,
-    symbolic: SymbolicLu,
+    symbolic: Rc<SymbolicLu>,
     /// The numeric factors of `a` and their scratch: `None` once released
     /// ([`LuHandle::release`]), until the next solve factorizes `a` again.
     numeric: Option<NumericLu>,
@@ -85,6 +85,19 @@ impl LuHandle {
             f.numeric = None;
         }
     }
+
+    /// The symbolic LU of the iteration matrix, when its pattern is exactly the compressed
+    /// columns `col_ptr`, `row_idx` (and so is another matrix's with that pattern, such as
+    /// the Newton finish's Jacobian with its constraint's unit row).
+    pub fn symbolic_for(&self, col_ptr: &[usize], row_idx: &[usize]) -> Option<Rc<SymbolicLu>> {
+        let factors = self.0.borrow();
+        let f = factors.as_ref()?;
+        let pattern = f.a.inner()[0].symbolic();
+        (pattern.col_ptr() == col_ptr
+            && pattern.row_idx() == row_idx
+            && pattern.col_nnz().is_none())
+        .then(|| f.symbolic.clone())
+    }
 }
 
 impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
@@ -96,10 +109,11 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
     ) {
         let a =
             FaerSparseMat::new_from_sparsity(op.nrows(), op.ncols(), op.sparsity(), *op.context());
-        let symbolic = self
-            .order
-            .symbolic_lu(a.inner()[0].symbolic())
-            .expect("symbolic LU of the stencil");
+        let symbolic = Rc::new(
+            self.order
+                .symbolic_lu(a.inner()[0].symbolic())
+                .expect("symbolic LU of the stencil"),
+        );
         let inner = &a.inner()[0];
         let diagonal = (0..inner.ncols())
             .flat_map(|j| inner.row_idx_of_col_raw(j).iter().map(move |&i| i == j))

@@ -9,7 +9,7 @@ use crate::discretization::balances::Model;
 use crate::discretization::grid::{Dir, Field};
 pub use crate::model::case::Finish;
 use crate::solver::linear_solver::SupernodalLu;
-use crate::solver::newton::{NewtonOptions, solve_steady};
+use crate::solver::newton::{NewtonOptions, Structure, solve_steady, solve_steady_with};
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
@@ -435,6 +435,7 @@ pub fn integrate(
     let order = ColumnOrder::for_grid(&model.grid);
     let linear_solver = SupernodalLu::new(order.clone(), recorder.clone());
     let mut factors = linear_solver.handle();
+    let mut structure: Option<Result<Structure, String>> = None;
     let built = problem.bdf_state::<SupernodalLu>().and_then(|mut state| {
         let h = state.as_mut().h;
         *h = h.max(INITIAL_STEP);
@@ -593,7 +594,15 @@ pub fn integrate(
                 if y.len() >= RELEASE_FACTORS_ABOVE {
                     factors.release();
                 }
-                let n = solve_steady(model, &y, &opts);
+                // the pattern, colouring and symbolic LU, built at the first try (the
+                // symbolic LU the march's own) and kept for the next
+                if structure.is_none() {
+                    structure = Some(Structure::new(model, Some(&factors)));
+                }
+                let n = match structure.as_ref().expect("built above") {
+                    Ok(s) => solve_steady_with(model, &y, &opts, Some(s)),
+                    Err(_) => solve_steady(model, &y, &opts),
+                };
                 recorder.timed(finish_start, |p, s| {
                     p.jacobians += n.jacobians;
                     p.factorizations += n.factorizations;

@@ -32,19 +32,23 @@
 //! colour of the DSATUR column colouring of the stencil pattern that the time march uses
 //! ([`ColouredJacobian`]; the constraint's unit row is written once and left alone),
 //! factorizes A with faer's supernodal sparse LU (symbolic analysis once, the
-//! columns ordered as the march's, [`ColumnOrder::for_grid`]) and takes
+//! columns ordered as the march's, [`ColumnOrder::for_grid`]; A has the march's pattern,
+//! so a Newton finish takes the march's own symbolic LU, and a run's tries share one
+//! [`Structure`]: at 10 x 36 the symbolic analysis had been 7% of the whole job) and takes
 //! the Newton step with a backtracking line search on the scaled residual: halve the step
 //! until the residual decreases, at most [`MAX_HALVINGS`] times, rejecting steps that leave
 //! the physical states ([`check_state`]).
 
 use crate::discretization::balances::Model;
 use crate::discretization::colouring::{ColouredJacobian, compress_columns};
+use crate::solver::linear_solver::LuHandle;
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::sparse_lu::{NumericLu, SymbolicLu};
 use crate::solver::steady::{check_state, weighted_residual};
 use faer::MatMut;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use std::f64::consts::PI;
+use std::rc::Rc;
 use std::time::Instant;
 
 /// Most halvings of a Newton step before the line search gives up.
@@ -114,30 +118,29 @@ impl NewtonOutcome {
     }
 }
 
-/// The constrained steady system F(y) = 0 and its sparse Jacobian.
-struct SteadySystem<'a> {
-    model: &'a Model,
-    particles: f64,
+/// What the constrained system's Jacobian needs of the grid and the stencil alone: its
+/// pattern, its colouring and its symbolic LU. A run's Newton tries share one, and the
+/// symbolic LU can be the march's own (the same pattern, [`Structure::new`]).
+pub struct Structure {
     /// The continuity row replaced by the mass constraint.
     row: usize,
-    /// The coloured assembly of J_f into `values`, row `row` left out.
+    /// The coloured assembly of J_f, row `row` left out.
     jacobian: ColouredJacobian,
     /// Pattern of A in compressed columns: that of J_f (row `row` holds only its diagonal
     /// entry, the others are stored zeros).
     symbolic: SymbolicSparseColMat<usize>,
-    values: Vec<f64>,
+    /// The position of A's entry (row, row) among the pattern's.
+    unit: usize,
     /// The border: d = c - e_row over the unknowns (the constraint row without its diagonal).
     border: Vec<f64>,
-    /// u = A^-1 e_row of the current factorization.
-    u: Vec<f64>,
-    /// 1 + d . u of the current factorization.
-    pivot: f64,
-    lu: SymbolicLu,
-    numeric: NumericLu,
+    lu: Rc<SymbolicLu>,
 }
 
-impl<'a> SteadySystem<'a> {
-    fn new(model: &'a Model, particles: f64) -> Result<Self, String> {
+impl Structure {
+    /// The structure of `model`'s constrained Jacobian; its symbolic LU is `lu` when
+    /// `lu` gives one for its pattern (the march's, [`LuHandle::symbolic_for`]), else
+    /// computed here in the march's column order.
+    pub fn new(model: &Model, lu: Option<&LuHandle>) -> Result<Self, String> {
         let g = &model.grid;
         let n = g.unknowns();
         let cells = g.cells();
@@ -152,32 +155,61 @@ impl<'a> SteadySystem<'a> {
         pattern.sort_unstable_by_key(|&(r, c)| (c, r));
         pattern.dedup();
         let (col_ptr, row_idx) = compress_columns(n, &pattern);
+        let shared = lu.and_then(|h| h.symbolic_for(&col_ptr, &row_idx));
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let lu = ColumnOrder::for_grid(g)
-            .symbolic_lu(symbolic.as_ref())
-            .map_err(|e| format!("symbolic LU of the Jacobian pattern failed: {e:?}"))?;
-        let numeric = lu.numeric();
+        let lu = match shared {
+            Some(lu) => lu,
+            None => Rc::new(
+                ColumnOrder::for_grid(g)
+                    .symbolic_lu(symbolic.as_ref())
+                    .map_err(|e| format!("symbolic LU of the Jacobian pattern failed: {e:?}"))?,
+            ),
+        };
         let jacobian = ColouredJacobian::new(symbolic.col_ptr(), symbolic.row_idx(), Some(row));
-        // the unit row, which the assembly leaves as it is
-        let mut values = vec![0.0; pattern.len()];
-        for (p, &(r, c)) in pattern.iter().enumerate() {
-            if r == row && c == row {
-                values[p] = 1.0;
-            }
-        }
+        let unit = pattern
+            .iter()
+            .position(|&rc| rc == (row, row))
+            .expect("the unit entry is in the pattern");
         Ok(Self {
-            model,
-            particles,
             row,
             jacobian,
             symbolic,
-            values,
+            unit,
             border,
+            lu,
+        })
+    }
+}
+
+/// The constrained steady system F(y) = 0 and its sparse Jacobian.
+struct SteadySystem<'a> {
+    model: &'a Model,
+    particles: f64,
+    structure: &'a Structure,
+    /// The values of A: J_f with the unit row in row `row`.
+    values: Vec<f64>,
+    /// u = A^-1 e_row of the current factorization.
+    u: Vec<f64>,
+    /// 1 + d . u of the current factorization.
+    pivot: f64,
+    numeric: NumericLu,
+}
+
+impl<'a> SteadySystem<'a> {
+    fn new(model: &'a Model, particles: f64, structure: &'a Structure) -> Self {
+        let n = model.grid.unknowns();
+        // the unit row, which the assembly leaves as it is
+        let mut values = vec![0.0; structure.symbolic.row_idx().len()];
+        values[structure.unit] = 1.0;
+        Self {
+            model,
+            particles,
+            structure,
+            values,
             u: vec![0.0; n],
             pivot: 1.0,
-            lu,
-            numeric,
-        })
+            numeric: structure.lu.numeric(),
+        }
     }
 
     /// Relative error of the particle number.
@@ -192,20 +224,23 @@ impl<'a> SteadySystem<'a> {
 
     /// Assemble A at `y` into `values`: J_f with the unit row in row `row`.
     fn assemble(&mut self, y: &[f64]) {
-        self.jacobian.assemble(self.model, y, &mut self.values);
+        self.structure
+            .jacobian
+            .assemble(self.model, y, &mut self.values);
     }
 
     /// Factorize the assembled A, and solve A u = e_row for the border.
     fn factorize(&mut self) -> Result<(), String> {
-        let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
-        self.lu
+        let a = SparseColMatRef::new(self.structure.symbolic.as_ref(), &self.values);
+        self.structure
+            .lu
             .factorize(&mut self.numeric, a)
             .map_err(|e| format!("the Jacobian is singular (sparse LU: {e:?})"))?;
         let mut u = std::mem::take(&mut self.u);
         u.fill(0.0);
-        u[self.row] = 1.0;
+        u[self.structure.row] = 1.0;
         self.solve_a(&mut u);
-        self.pivot = 1.0 + dot(&self.border, &u);
+        self.pivot = 1.0 + dot(&self.structure.border, &u);
         self.u = u;
         if !(self.pivot.is_finite() && self.pivot.abs() > 1e-12) {
             return Err(format!(
@@ -219,7 +254,7 @@ impl<'a> SteadySystem<'a> {
     /// Overwrite `b` with A^-1 b.
     fn solve_a(&mut self, b: &mut [f64]) {
         let n = b.len();
-        self.lu.solve_in_place(
+        self.structure.lu.solve_in_place(
             &mut self.numeric,
             MatMut::from_column_major_slice_mut(b, n, 1),
             false,
@@ -229,7 +264,7 @@ impl<'a> SteadySystem<'a> {
     /// Overwrite `b` with J_F^-1 b (the bordered solve) with the current factorization.
     fn solve(&mut self, b: &mut [f64]) -> Result<(), String> {
         self.solve_a(b);
-        let s = dot(&self.border, b) / self.pivot;
+        let s = dot(&self.structure.border, b) / self.pivot;
         for (x, u) in b.iter_mut().zip(&self.u) {
             *x -= s * u;
         }
@@ -285,6 +320,16 @@ impl Eval {
 
 /// Solve f(y) = 0 holding `opts.particles` by Newton's method from `y0`.
 pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOutcome {
+    solve_steady_with(model, y0, opts, None)
+}
+
+/// [`solve_steady`] with the structure of the Jacobian given (built here if `None`).
+pub fn solve_steady_with(
+    model: &Model,
+    y0: &[f64],
+    opts: &NewtonOptions,
+    structure: Option<&Structure>,
+) -> NewtonOutcome {
     let start = Instant::now();
     let mut out = NewtonOutcome {
         y: y0.to_vec(),
@@ -312,10 +357,18 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
     if let Some(f) = check_state(model, y0, 0.0) {
         return finish(out, Some(format!("the initial state is not physical: {f}")));
     }
-    let mut sys = match SteadySystem::new(model, opts.particles) {
-        Ok(s) => s,
-        Err(e) => return finish(out, Some(e)),
+    let built;
+    let structure = match structure {
+        Some(s) => s,
+        None => match Structure::new(model, None) {
+            Ok(s) => {
+                built = s;
+                &built
+            }
+            Err(e) => return finish(out, Some(e)),
+        },
     };
+    let mut sys = SteadySystem::new(model, opts.particles, structure);
     let mut y = y0.to_vec();
     let mut eval = Eval::new(&sys, &y);
     let mut step = vec![0.0; n];
@@ -356,7 +409,7 @@ pub fn solve_steady(model: &Model, y0: &[f64], opts: &NewtonOptions) -> NewtonOu
         for (s, f) in step.iter_mut().zip(&eval.f) {
             *s = -f;
         }
-        step[sys.row] = -sys.constraint(&y);
+        step[sys.structure.row] = -sys.constraint(&y);
         if let Err(e) = sys.solve(&mut step) {
             out.y = y;
             let msg = format!("Newton iteration {}: {e}", out.iterations + 1);
@@ -480,10 +533,11 @@ mod tests {
         let model = model();
         let g = &model.grid;
         let y = probe_state(&model);
-        let mut sys = SteadySystem::new(&model, 1.0).expect("system");
+        let structure = Structure::new(&model, None).expect("structure");
+        let mut sys = SteadySystem::new(&model, 1.0, &structure);
         sys.assemble(&y);
         let n = y.len();
-        let row = sys.row;
+        let row = structure.row;
         let j_f = |v: &[f64]| {
             let mut out = vec![0.0; n];
             jvp(&model, &y, v, &mut out);
@@ -495,14 +549,14 @@ mod tests {
         // the assembled A: J_f off row 0, the unit row in row 0
         let v: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
         let mut av = vec![0.0; n];
-        let (col_ptr, row_idx) = (sys.symbolic.col_ptr(), sys.symbolic.row_idx());
+        let (col_ptr, row_idx) = (structure.symbolic.col_ptr(), structure.symbolic.row_idx());
         for c in 0..n {
             for p in col_ptr[c]..col_ptr[c + 1] {
                 av[row_idx[p]] += sys.values[p] * v[c];
             }
         }
         let mut exact = j_f(&v);
-        exact[sys.row] = v[sys.row];
+        exact[row] = v[row];
         for k in 0..n {
             assert!(
                 (av[k] - exact[k]).abs() <= 1e-12 * (1.0 + exact[k].abs()),
