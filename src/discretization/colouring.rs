@@ -369,8 +369,7 @@ impl ColouredJacobian {
     /// as one thread's (each JVP is computed alone).
     pub fn assemble(&self, model: &Model, x: &[f64], values: &mut [f64]) {
         assert_eq!(values.len(), self.nonzeros, "values of another pattern");
-        let threads = rayon::current_num_threads();
-        if threads < 2 || self.classes.len() < 2 || SERIAL.with(Cell::get) {
+        if !parallel_assembly() || self.classes.len() < 2 {
             let mut scratch = self.scratch.borrow_mut();
             let (seed, out) = &mut *scratch;
             for k in 0..self.classes.len() {
@@ -384,7 +383,7 @@ impl ColouredJacobian {
         let n = x.len();
         let colours: Vec<usize> = (0..self.classes.len()).collect();
         // two runs per thread, for balance
-        let run = colours.len().div_ceil(2 * threads);
+        let run = colours.len().div_ceil(2 * rayon::current_num_threads());
         let (classes, starts, scatter) = (&self.classes, &self.starts, &self.scatter);
         let parts: Vec<Vec<f64>> = colours
             .par_chunks(run)
@@ -413,6 +412,12 @@ impl ColouredJacobian {
 thread_local! {
     /// Whether this thread's assemblies stay on it ([`serial_jacobians`]).
     static SERIAL: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Whether this thread's Jacobian work may spread over the rayon pool: more than one
+/// thread in it, and not inside [`serial_jacobians`].
+pub fn parallel_assembly() -> bool {
+    rayon::current_num_threads() > 1 && !SERIAL.with(Cell::get)
 }
 
 /// Run `f` with every Jacobian assembly on the calling thread: for runs that share the

@@ -10,6 +10,7 @@
 use crate::discretization::balances::Model;
 use crate::discretization::grid::Field;
 use crate::scalar::{Dual, Real};
+use rayon::prelude::*;
 
 /// How far (in cell or face indices, diagonals included) an unknown influences the
 /// right-hand side: one. The unit test below compares the probed pattern with a
@@ -62,59 +63,69 @@ pub(crate) fn column_by_column(model: &Model, x: &[f64]) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Structural non-zeros (row, column) of the Jacobian.
+/// Structural non-zeros (row, column) of the Jacobian. The probes (one per field and box
+/// colour) run on the rayon threads when the run has the machine
+/// ([`crate::discretization::colouring::parallel_assembly`]); the sorted pattern is the
+/// same either way.
 pub fn sparsity_pattern(model: &Model) -> Vec<(usize, usize)> {
     let g = &model.grid;
     let x = probe_state(model);
     let nu = g.unknowns();
     let loc: Vec<(Field, usize, usize)> = (0..nu).map(|k| g.locate(k)).collect();
-    let mut pattern = Vec::new();
-    let mut v = vec![0.0; nu];
-    let mut out = vec![0.0; nu];
     let fields = [
         Field::Density,
         Field::Temperature,
         Field::RadialVelocity,
         Field::AxialVelocity,
     ];
-    for field in fields {
-        for a0 in 0..K {
-            for b0 in 0..K {
-                let mut any = false;
-                for (k, &(f, a, b)) in loc.iter().enumerate() {
-                    let on = f == field && a % K == a0 && b % K == b0;
-                    v[k] = if on { 1.0 } else { 0.0 };
-                    any |= on;
-                }
-                if !any {
-                    continue;
-                }
-                jvp(model, &x, &v, &mut out);
-                for (row, &d) in out.iter().enumerate() {
-                    if d == 0.0 {
-                        continue;
-                    }
-                    let (_, ar, br) = loc[row];
-                    // the seeded unknown of this colour nearest the row
-                    let nearest = |r: usize, c0: usize| -> Option<usize> {
-                        let off = (c0 + K - r % K) % K;
-                        let s = r as i64
-                            + if off > REACH {
-                                off as i64 - K as i64
-                            } else {
-                                off as i64
-                            };
-                        (s >= 0).then_some(s as usize)
-                    };
-                    let col = nearest(ar, a0)
-                        .zip(nearest(br, b0))
-                        .and_then(|(a, b)| g.index_of(field, a, b))
-                        .expect("the stencil reaches further than jacobian::REACH");
-                    pattern.push((row, col));
-                }
-            }
+    let probes: Vec<(Field, usize, usize)> = fields
+        .iter()
+        .flat_map(|&f| (0..K).flat_map(move |a0| (0..K).map(move |b0| (f, a0, b0))))
+        .collect();
+    let probe = |&(field, a0, b0): &(Field, usize, usize)| -> Vec<(usize, usize)> {
+        let mut pattern = Vec::new();
+        let mut v = vec![0.0; nu];
+        let mut out = vec![0.0; nu];
+        let mut any = false;
+        for (k, &(f, a, b)) in loc.iter().enumerate() {
+            let on = f == field && a % K == a0 && b % K == b0;
+            v[k] = if on { 1.0 } else { 0.0 };
+            any |= on;
         }
-    }
+        if !any {
+            return pattern;
+        }
+        jvp(model, &x, &v, &mut out);
+        for (row, &d) in out.iter().enumerate() {
+            if d == 0.0 {
+                continue;
+            }
+            let (_, ar, br) = loc[row];
+            // the seeded unknown of this colour nearest the row
+            let nearest = |r: usize, c0: usize| -> Option<usize> {
+                let off = (c0 + K - r % K) % K;
+                let s = r as i64
+                    + if off > REACH {
+                        off as i64 - K as i64
+                    } else {
+                        off as i64
+                    };
+                (s >= 0).then_some(s as usize)
+            };
+            let col = nearest(ar, a0)
+                .zip(nearest(br, b0))
+                .and_then(|(a, b)| g.index_of(field, a, b))
+                .expect("the stencil reaches further than jacobian::REACH");
+            pattern.push((row, col));
+        }
+        pattern
+    };
+    let mut pattern: Vec<(usize, usize)> = if crate::discretization::colouring::parallel_assembly()
+    {
+        probes.par_iter().flat_map_iter(probe).collect()
+    } else {
+        probes.iter().flat_map(probe).collect()
+    };
     pattern.sort_unstable_by_key(|&(r, c)| (c, r));
     pattern.dedup();
     pattern
