@@ -124,6 +124,27 @@ fn profiles_are_per_run_when_runs_share_the_process() {
     }
 }
 
+/// The Newton finish factorizes with the march's symbolic LU (its matrix has the march's
+/// pattern): a run that ends by a Newton finish analyses its 2-D pattern once, and the
+/// finish is the same to the bit as with an analysis of its own (`vibrobed diff --tol 0`
+/// by hand; an analysis in the same column order gives the same factors).
+#[test]
+fn the_newton_finish_shares_the_marchs_symbolic_lu() {
+    let sets: Vec<String> = ["grid.nr=6", "grid.nz=12", "run.error_estimate=false"]
+        .map(String::from)
+        .to_vec();
+    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
+    let model = model_of(&case);
+    let (y0, t0) = initial_state(&case, &model).unwrap();
+    let out = integrate(&model, y0, t0, &settings(&case), &mut Silent);
+    assert!(out.converged(), "{:?}", out.failure);
+    assert!(
+        out.newton_finish.is_some(),
+        "the run ends by a Newton finish"
+    );
+    assert_eq!(out.profile.symbolic_analyses, 1, "{:?}", out.profile);
+}
+
 fn run_to(file: &std::path::Path, extra: &[&str]) {
     let args: Vec<&str> = COARSE.iter().chain(extra).copied().collect();
     runs::run_case("cases/paper-vb1.14.toml", file, &args);

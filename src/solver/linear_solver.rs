@@ -114,6 +114,7 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
                 .symbolic_lu(a.inner()[0].symbolic())
                 .expect("symbolic LU of the stencil"),
         );
+        self.profile.update(|p| p.symbolic_analyses += 1);
         let inner = &a.inner()[0];
         let diagonal = (0..inner.ncols())
             .flat_map(|j| inner.row_idx_of_col_raw(j).iter().map(move |&i| i == j))

@@ -597,7 +597,11 @@ pub fn integrate(
                 // the pattern, colouring and symbolic LU, built at the first try (the
                 // symbolic LU the march's own) and kept for the next
                 if structure.is_none() {
-                    structure = Some(Structure::new(model, Some(&factors)));
+                    let s = Structure::new(model, Some(&factors));
+                    if s.as_ref().is_ok_and(|s| !s.shared) {
+                        recorder.update(|p| p.symbolic_analyses += 1);
+                    }
+                    structure = Some(s);
                 }
                 let n = match structure.as_ref().expect("built above") {
                     Ok(s) => solve_steady_with(model, &y, &opts, Some(s)),

@@ -134,6 +134,8 @@ pub struct Structure {
     /// The border: d = c - e_row over the unknowns (the constraint row without its diagonal).
     border: Vec<f64>,
     lu: Rc<SymbolicLu>,
+    /// Whether `lu` is the one [`Structure::new`] was given (not analysed here).
+    pub shared: bool,
 }
 
 impl Structure {
@@ -155,9 +157,10 @@ impl Structure {
         pattern.sort_unstable_by_key(|&(r, c)| (c, r));
         pattern.dedup();
         let (col_ptr, row_idx) = compress_columns(n, &pattern);
-        let shared = lu.and_then(|h| h.symbolic_for(&col_ptr, &row_idx));
+        let given = lu.and_then(|h| h.symbolic_for(&col_ptr, &row_idx));
+        let shared = given.is_some();
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let lu = match shared {
+        let lu = match given {
             Some(lu) => lu,
             None => Rc::new(
                 ColumnOrder::for_grid(g)
@@ -177,6 +180,7 @@ impl Structure {
             unit,
             border,
             lu,
+            shared,
         })
     }
 }

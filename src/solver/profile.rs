@@ -16,6 +16,9 @@ pub struct Profile {
     /// Numeric LU factorizations, with the assembly of the iteration matrix.
     pub factorizations: usize,
     pub factor_seconds: f64,
+    /// Symbolic LU analyses (the march's, and a Newton finish's when it cannot take the
+    /// march's).
+    pub symbolic_analyses: usize,
     /// Triangular solves with the factors.
     pub solves: usize,
     pub solve_seconds: f64,
