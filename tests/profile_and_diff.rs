@@ -21,6 +21,26 @@ const COARSE: [&str; 6] = [
     "run.error_estimate=false",
 ];
 
+/// `vibrobed run cases/paper-vb1.14.toml --quiet --profile ARGS -o FILE`.
+fn run_profiled(file: &std::path::Path, args: &[&str]) -> std::process::Output {
+    vibrobed()
+        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "--profile"])
+        .args(args)
+        .arg("-o")
+        .arg(file)
+        .output()
+        .unwrap()
+}
+
+/// The march of the Fig. 9 case with `sets`, in this process, from its initial state.
+fn march_with(sets: &[&str]) -> vibrobed::solver::march::Outcome {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
+    let model = model_of(&case);
+    let (y0, t0) = initial_state(&case, &model).unwrap();
+    integrate(&model, y0, t0, &settings(&case), &mut Silent)
+}
+
 /// The number after `label` in `text`, e.g. "LU factorizations 40" or "40 LU".
 fn number_before(text: &str, label: &str) -> usize {
     let at = text
@@ -37,13 +57,7 @@ fn number_before(text: &str, label: &str) -> usize {
 fn profile_traces_every_step_and_its_counts_agree_with_the_summary() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("p.h5");
-    let out = vibrobed()
-        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "--profile"])
-        .args(COARSE)
-        .arg("-o")
-        .arg(&file)
-        .output()
-        .unwrap();
+    let out = run_profiled(&file, &COARSE);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stdout}\n{stderr}");
@@ -95,15 +109,7 @@ fn profile_traces_every_step_and_its_counts_agree_with_the_summary() {
 /// counts alone (process-wide counters would add them up).
 #[test]
 fn profiles_are_per_run_when_runs_share_the_process() {
-    let sets: Vec<String> = ["grid.nr=4", "grid.nz=8", "run.error_estimate=false"]
-        .map(String::from)
-        .to_vec();
-    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
-    let one = || {
-        let model = model_of(&case);
-        let (y0, t0) = initial_state(&case, &model).unwrap();
-        integrate(&model, y0, t0, &settings(&case), &mut Silent).profile
-    };
+    let one = || march_with(&["grid.nr=4", "grid.nz=8", "run.error_estimate=false"]).profile;
     let alone = one();
     assert!(alone.factorizations > 0 && alone.jacobians > 0 && alone.solves > 0);
     let (a, b) = std::thread::scope(|s| {
@@ -130,13 +136,7 @@ fn profiles_are_per_run_when_runs_share_the_process() {
 /// by hand; an analysis in the same column order gives the same factors).
 #[test]
 fn the_newton_finish_shares_the_marchs_symbolic_lu() {
-    let sets: Vec<String> = ["grid.nr=6", "grid.nz=12", "run.error_estimate=false"]
-        .map(String::from)
-        .to_vec();
-    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
-    let model = model_of(&case);
-    let (y0, t0) = initial_state(&case, &model).unwrap();
-    let out = integrate(&model, y0, t0, &settings(&case), &mut Silent);
+    let out = march_with(&["grid.nr=6", "grid.nz=12", "run.error_estimate=false"]);
     assert!(out.converged(), "{:?}", out.failure);
     assert!(
         out.newton_finish.is_some(),
@@ -235,12 +235,7 @@ fn the_first_step_is_the_initial_step() {
     use vibrobed::solver::march::INITIAL_STEP;
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("h.h5");
-    let out = vibrobed()
-        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "--profile"])
-        .args(["--set", "run.error_estimate=false", "-o"])
-        .arg(&file)
-        .output()
-        .unwrap();
+    let out = run_profiled(&file, &["--set", "run.error_estimate=false"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let first = stderr

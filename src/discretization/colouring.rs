@@ -425,10 +425,15 @@ pub fn parallel_assembly() -> bool {
 /// parallel assembly would only take cores from the other runs, and where a rayon worker
 /// waiting on its assembly's other half could pick up a whole other run meanwhile.
 pub fn serial_jacobians<R>(f: impl FnOnce() -> R) -> R {
-    let before = SERIAL.with(|s| s.replace(true));
-    let out = f();
-    SERIAL.with(|s| s.set(before));
-    out
+    /// Restores the thread's setting, also when `f` panics (a sweep worker goes on).
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            SERIAL.with(|s| s.set(self.0));
+        }
+    }
+    let _restore = Restore(SERIAL.with(|s| s.replace(true)));
+    f()
 }
 
 /// The JVP along the columns `cols` seeded together, into `out` (`seed` zero on entry and
@@ -646,5 +651,23 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Inside `serial_jacobians` this thread's Jacobian work stays on it, and the setting
+    /// is restored on the way out, also when the run inside panics.
+    #[test]
+    fn serial_jacobians_holds_inside_and_is_restored_after_a_panic() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            assert!(parallel_assembly());
+            assert!(!serial_jacobians(parallel_assembly));
+            assert!(parallel_assembly());
+            let panicked = std::panic::catch_unwind(|| serial_jacobians(|| panic!("a run fails")));
+            assert!(panicked.is_err());
+            assert!(parallel_assembly(), "restored after the panic");
+        });
     }
 }

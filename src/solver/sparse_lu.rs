@@ -19,7 +19,7 @@
 //! merely has larger units. faer's supernodal LU builds each supernode's rows from the
 //! pivots actually taken, so those pivots cost fill. Equilibrated, the 40 x 144 Newton
 //! finish's factorizations took 0.15 s instead of 0.19 s, and the 128 x 256 run's peak
-//! memory fell from 1.70 to 1.38 GiB.
+//! memory fell from 1.70 to 1.38-1.41 GiB.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::{Perm, PermRef};
@@ -341,6 +341,19 @@ mod tests {
         )
     }
 
+    /// Replace each stored entry a_ij of the pattern by `f(i, j, a_ij)`.
+    fn map_entries(
+        pattern: &SymbolicSparseColMat<usize>,
+        values: &mut [f64],
+        f: impl Fn(usize, usize, f64) -> f64,
+    ) {
+        for j in 0..pattern.ncols() {
+            for (k, &i) in pattern.col_range(j).zip(pattern.row_idx_of_col_raw(j)) {
+                values[k] = f(i, j, values[k]);
+            }
+        }
+    }
+
     fn residual(a: SparseColMatRef<'_, usize, f64>, x: &[f64], b: &[f64], t: bool) -> f64 {
         let mut ax = vec![0.0; b.len()];
         for j in 0..a.ncols() {
@@ -384,11 +397,9 @@ mod tests {
     fn with_colamd_the_solve_is_faers_to_the_bit() {
         let (pattern, mut values) = matrix(17, 23);
         let n = pattern.ncols();
-        for j in 0..n {
-            for (k, &i) in pattern.col_range(j).zip(pattern.row_idx_of_col_raw(j)) {
-                values[k] *= 2f64.powi((i % 7) as i32 - 3);
-            }
-        }
+        map_entries(&pattern, &mut values, |i, _, v| {
+            v * 2f64.powi((i % 7) as i32 - 3)
+        });
         let a = SparseColMatRef::new(pattern.as_ref(), &values);
         let b: Vec<f64> = (0..n).map(|k| (k as f64 * 0.618).fract() - 0.5).collect();
         let mut largest = vec![0.0_f64; n];
@@ -412,11 +423,7 @@ mod tests {
             })
             .collect();
         let mut scaled = values.clone();
-        for j in 0..n {
-            for (k, &i) in pattern.col_range(j).zip(pattern.row_idx_of_col_raw(j)) {
-                scaled[k] *= d[i];
-            }
-        }
+        map_entries(&pattern, &mut scaled, |i, _, v| v * d[i]);
         let da = SparseColMatRef::new(pattern.as_ref(), &scaled);
         let ours = SymbolicLu::colamd(pattern.as_ref()).expect("symbolic LU");
         let mut numeric = ours.numeric();
@@ -501,12 +508,9 @@ mod tests {
     fn equilibrated_rows_pivot_on_the_diagonal() {
         let (pattern, mut values) = matrix(12, 10);
         let n = pattern.ncols();
-        for j in 0..n {
-            for (k, &i) in pattern.col_range(j).zip(pattern.row_idx_of_col_raw(j)) {
-                let v = if i == j { 9.0 } else { values[k] };
-                values[k] = v * 10f64.powi((i % 5) as i32 * 2 - 4);
-            }
-        }
+        map_entries(&pattern, &mut values, |i, j, v| {
+            (if i == j { 9.0 } else { v }) * 10f64.powi((i % 5) as i32 * 2 - 4)
+        });
         let a = SparseColMatRef::new(pattern.as_ref(), &values);
         let symbolic = SymbolicLu::colamd(pattern.as_ref()).expect("symbolic LU");
         let mut numeric = symbolic.numeric();
