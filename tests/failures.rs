@@ -106,11 +106,11 @@ fn t_end_is_its_own_class() {
 }
 
 /// A Garzo-Dufty bed of the random suite (`cargo bench --bench probe`, bed 9) whose
-/// elastic-wall column the march from rest cannot reach (its residual sits near 1e-4 from
-/// t ~ 700, and its steps collapse at t ~ 1078): the march is found stalled, with no
-/// progress in `NO_PROGRESS_STEPS`, the column is found by continuation in the
-/// restitutions from a nearly elastic bed, the run starts from it, says so, and reaches
-/// steady state.
+/// elastic-wall column the march from rest cannot reach (its steps collapse at t ~ 2070;
+/// before the density-gradient heat flux needed particles on both sides of a face, its
+/// residual sat near 1e-4 from t ~ 700 and the no-progress stop ended it): the march is
+/// found stalled, the column is found by continuation in the restitutions from a nearly
+/// elastic bed, the run starts from it, says so, and reaches steady state.
 #[test]
 fn a_column_the_march_misses_is_found_by_continuation() {
     let dir = tempfile::tempdir().unwrap();
@@ -135,7 +135,7 @@ fn a_column_the_march_misses_is_found_by_continuation() {
     assert_eq!(h5::attr_str(&file, "steady", "start"), "continuation");
     let note = h5::attr_str(&file, "steady", "start_note");
     assert!(
-        note.starts_with("the elastic-wall column by continuation in e and eb from 0.99, where its march failed: stalled: no progress: "),
+        note.starts_with("the elastic-wall column by continuation in e and eb from 0.99, where its march failed: stalled: "),
         "{note}"
     );
     assert!(

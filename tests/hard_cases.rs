@@ -6,8 +6,8 @@
 //! converge fails the test until the list is updated. No run writes a NaN or an infinity.
 //!
 //! The two that do not converge today: the narrow cell (no admissible steady state: the
-//! column start packs above 0.65) and Garzo-Dufty at N = 2100 (step-size collapse in the
-//! march, with T the fastest-changing unknown). The list runs a second time with the
+//! column start packs above 0.65) and Garzo-Dufty at N = 2100 (its residual settles at
+//! ~7e-7 and the march reaches t_end). The list runs a second time with the
 //! rarefied-viscosity limit (`hard::RAREFIED`), against each entry's `rarefied` outcome:
 //! there only the narrow cell fails.
 

@@ -87,6 +87,15 @@ impl Regularization {
         smooth_floor(n, self.flux)
     }
 
+    /// How much of its inertia a cell of density n holds: carried / inertial density,
+    /// 1 - O((eps_inertia / n)^2) where n >> eps_inertia, eps_flux / eps_inertia (1e-6)
+    /// in a cell the bed has emptied, 1 without a regularization. It weighs the
+    /// density-gradient heat flux through a face (docs/model.md#near-vacuum).
+    #[inline]
+    pub fn occupancy<S: Real>(&self, n: S) -> S {
+        self.carried_density(n) / self.inertial_density(n)
+    }
+
     /// The density of the steady-state measure, the integrator's tolerances, the packing
     /// check and the output diagnostics: smooth and positive, n to relative order
     /// (eps/n)^2, where the integrator's absolute error can take the raw n through zero.

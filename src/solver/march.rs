@@ -174,13 +174,51 @@ pub const TIGHT_AFTER_FAILED_TRIES: usize = 2;
 
 /// A march whose residual has not fallen below 0.9 of its lowest value (nor risen above
 /// 1 / 0.9 of its highest, as in the start-up) for this many steps is stalled, whatever
-/// its step budget: a march that converges, however slowly, makes that progress sooner
-/// (the slowest converging bed of the random suite, bed 29 at 5276 steps, does), while a
+/// its step budget ([`Progress`]): a march that converges, however slowly, makes that
+/// progress sooner (the slowest converging beds of the random suite take ~5000 steps in
+/// all), while a
 /// stalled one (the step size held at 1e-3 by a collapsing layer, a residual on a floor)
 /// would otherwise spend its whole budget (20000 steps: minutes) before it says so. It
 /// serves the column start most: its fallbacks (continuation, rest) take over after this
 /// many steps.
 pub const NO_PROGRESS_STEPS: usize = 2000;
+
+/// The march's record of progress for [`NO_PROGRESS_STEPS`]: its lowest residual (with
+/// the time and step of it) and its highest.
+#[derive(Clone, Copy, Debug)]
+struct Progress {
+    lowest: f64,
+    lowest_time: f64,
+    /// The step from which the march has made no progress.
+    since: usize,
+    highest: f64,
+}
+
+impl Progress {
+    fn new(residual: f64, time: f64) -> Self {
+        Self {
+            lowest: residual,
+            lowest_time: time,
+            since: 0,
+            highest: residual,
+        }
+    }
+
+    /// Record the residual after step `steps` at `time`; the number of steps without
+    /// progress when they have reached `limit`.
+    fn stalled(&mut self, residual: f64, time: f64, steps: usize, limit: usize) -> Option<usize> {
+        if residual < 0.9 * self.lowest {
+            (self.lowest, self.lowest_time, self.since) = (residual, time, steps);
+        } else if residual > self.highest / 0.9 {
+            // still in the start-up: the residual grows as the roll forms
+            self.highest = residual;
+            self.since = steps;
+        } else if steps - self.since >= limit {
+            return Some(steps - self.since);
+        }
+        None
+    }
+}
 
 /// How a run that converged by a Newton finish got there.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -455,9 +493,7 @@ pub fn integrate(
     // the Newton finish: when to try next, how often it was tried, and its steady state
     // while the march goes on to complete the record
     let mut peak = residual;
-    // the lowest residual so far, its time and step (see NO_PROGRESS_STEPS)
-    let mut lowest = (residual, t0, 0);
-    let mut highest = residual;
+    let mut progress = Progress::new(residual, t0);
     let mut tries = 0;
     let mut last_try = f64::INFINITY;
     let mut found: Option<(Vec<f64>, f64, NewtonFinish)> = None;
@@ -527,17 +563,11 @@ pub fn integrate(
             break (y_now, t_now, residual, Some(f));
         }
         residual = new_residual;
-        if residual < 0.9 * lowest.0 {
-            lowest = (residual, time, steps);
-        } else if residual > highest / 0.9 {
-            // still in the start-up: the residual grows as the roll forms
-            highest = residual;
-            lowest.2 = steps;
-        } else if steps - lowest.2 >= NO_PROGRESS_STEPS {
+        if let Some(stalled) = progress.stalled(residual, time, steps, NO_PROGRESS_STEPS) {
             let f = Failure::NoProgress {
-                steps: steps - lowest.2,
-                best: lowest.0,
-                best_time: lowest.1,
+                steps: stalled,
+                best: progress.lowest,
+                best_time: progress.lowest_time,
                 time,
                 fastest: fastest(model, &y),
             };
@@ -693,6 +723,51 @@ mod tests {
     use super::*;
     use crate::discretization::grid::Grid;
     use crate::model::{Physics, Regularization};
+
+    /// The no-progress stop: a residual on a plateau (within 10% of its lowest) stops the
+    /// march after the limit's steps counted from its last gain; one that keeps falling,
+    /// however slowly (10% per 1000 steps), never does; a start-up whose residual grows as
+    /// the roll forms restarts the count.
+    #[test]
+    fn a_plateau_stalls_after_the_limit_and_slow_progress_never_does() {
+        let limit = 100;
+        let mut plateau = Progress::new(1e-3, 0.0);
+        let mut stalled = None;
+        for step in 1..=1000 {
+            // 20% gains to step 19 (1.44e-5), then a plateau within 10% of that
+            let r = if step < 20 {
+                1e-3 * 0.8f64.powi(step as i32)
+            } else {
+                1.4e-5
+            };
+            if let Some(k) = plateau.stalled(r, step as f64, step, limit) {
+                stalled = Some((step, k));
+                break;
+            }
+        }
+        // the last gain (by 10% or more) at step 19; stalled 100 steps later
+        assert_eq!(stalled, Some((119, limit)));
+        assert_eq!(plateau.lowest_time, 19.0);
+
+        let mut slow = Progress::new(1e-3, 0.0);
+        for step in 1..=10_000 {
+            let r = 1e-3 * 0.9f64.powf(step as f64 / 1000.0 * 1.01);
+            assert_eq!(
+                slow.stalled(r, step as f64, step, 2 * 1000),
+                None,
+                "step {step}"
+            );
+        }
+
+        let mut startup = Progress::new(1e-3, 0.0);
+        for step in 1..=150 {
+            // flat for 90 steps, then growing by 20% a step for ten, then flat again
+            let r = 1e-3 * 1.2f64.powi((step as i32 - 90).clamp(0, 10));
+            let out = startup.stalled(r, step as f64, step, limit);
+            assert_eq!(out, None, "step {step}");
+        }
+        assert_eq!(startup.since, 100);
+    }
 
     /// The tolerances of a column whose density falls by a decade per cell, from 1 to
     /// 1e-11: a density at or above 1e-6 of the densest keeps rtol x n and its T rtol x T;

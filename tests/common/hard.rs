@@ -169,28 +169,44 @@ pub const CASES: &[Hard] = &[
         expect: Expect::Converges,
         rarefied: Expect::Converges,
     },
-    // Garzo-Dufty at N = 2100: the axis cell at the top of the dense layer (z ~ 8.75) cools
-    // towards T = 0 while the dilute gas above it heats to T ~ 5, and the steps collapse
-    // (t ~ 1290); the residual never fell below 1e-5. mu_e has the Garzo-Dufty sign and
-    // size (see the closure's tests); halving it made the collapse come earlier. With
-    // mu_e grad n written as the face mean of mu_e times grad n (the mean of mu_e ~ 1/n is
-    // the dilute side's: unbounded at a sharp surface) the collapse came at t ~ 314 (448 on
-    // 10 x 36, 491 on 16 x 32); as (n mu_e) grad ln n it comes at t ~ 1290. There the
-    // density falls by a factor 10 across the face at z = 10: the run names it
-    // under-resolved
+    // Garzo-Dufty at N = 2100: the axis cell at the top of the dense layer (z ~ 8.75) cooled
+    // towards T = 0 while the dilute gas above it heated to T ~ 5, and the steps collapsed
+    // (t ~ 1290). mu_e has the Garzo-Dufty sign and size (see the closure's tests); halving
+    // it made the collapse come earlier. With mu_e grad n written as the face mean of mu_e
+    // times grad n (the mean of mu_e ~ 1/n is the dilute side's: unbounded at a sharp
+    // surface) the collapse came at t ~ 314 (448 on 10 x 36, 491 on 16 x 32); as
+    // (n mu_e) grad ln n at t ~ 1290. Since that flux needs particles on both sides of a
+    // face (docs/model.md#near-vacuum) the steps no longer collapse, but the residual
+    // settles at ~7e-7 (steady_tol 1e-8) and the run reaches t_end = 1e7
     Hard {
         name: "Garzo-Dufty N = 2100",
         sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
         expect: Expect::Fails(Cause {
-            // well after the roll has formed (t ~ 10)
-            stage: Stage::March { after: 100.0 },
-            begins: "under-resolved: the density scale height ",
-            names: &[
-                "stalled: the integrator failed at t = ",
-                "Step size is too small",
-                "fastest-changing unknown: T at",
-            ],
+            stage: Stage::March { after: 1e6 },
+            begins: "t_end: not converged: reached t_end = ",
+            names: &["with residual "],
         }),
+        rarefied: Expect::Converges,
+    },
+    // A dense Garzo-Dufty bed of the random suite (seed 2, bed 36) with a sharp surface
+    // (density scale height ~0.1 d) and vacuum above: the density-gradient heat flux
+    // through the surface heated the empty cells above to T ~ 2.4, ten times the surface's,
+    // and the march stalled (no progress, 2000 steps; plain and with the limit). Since that
+    // flux needs particles on both sides of a face, the empty top keeps the surface's
+    // temperature and the bed converges in ~100 steps
+    Hard {
+        name: "dense Garzo-Dufty bed with a sharp surface",
+        sets: &[
+            "model.closure=garzo-dufty",
+            "bed.particles=1667",
+            "bed.radius=9.527",
+            "bed.height=41.209",
+            "restitution.particle=0.94",
+            "restitution.base=0.901",
+            "restitution.wall=0.777",
+            "drive.vb=0.856",
+        ],
+        expect: Expect::Converges,
         rarefied: Expect::Converges,
     },
 ];

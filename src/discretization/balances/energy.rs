@@ -17,7 +17,7 @@ use crate::scalar::Real;
 
 impl Model {
     /// The heat flux J along +d through every face of each direction.
-    fn heat_fluxes<S: Real, M: Metric>(
+    pub(super) fn heat_fluxes<S: Real, M: Metric>(
         &self,
         m: &M,
         fl: &Fields<S>,
@@ -52,6 +52,12 @@ impl Model {
         };
         let mut heat = vec![S::zero(); g.face_slots(d)];
         let with_mu_e = p.closure.has_density_gradient_flux();
+        let reg = &self.regularization;
+        let occupancy: Vec<S> = if with_mu_e {
+            fl.n.iter().map(|&n| reg.occupancy(n)).collect()
+        } else {
+            Vec::new()
+        };
         g.for_each_interior_face(d, |j, i| {
             let (a, b) = g.cells_beside(d, j, i);
             let k = d.along(j, i);
@@ -61,8 +67,15 @@ impl Model {
                 // mu_e grad n as (n mu_e) grad ln n: n mu_e ~ T kappa stays finite where
                 // the gas empties, and across a face where n falls by decades the flux
                 // goes as the log of the ratio, not as the ratio (the arithmetic mean of
-                // mu_e ~ 1/n is the dilute side's)
-                let nu = m.interpolate(d, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b]);
+                // mu_e ~ 1/n is the dilute side's). It needs particles on both sides:
+                // n mu_e tends to a constant as n -> 0, and into a cell the bed has
+                // emptied, where ln n is the floor's, it would carry heat that the inertia
+                // floor turns into a hot vacuum; so it is weighted by both cells'
+                // occupancy, 1 - O((eps / n)^2) where they hold more than the inertia
+                // floor, 1e-6 where one is empty (docs/model.md#near-vacuum)
+                let nu = m.interpolate(d, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b])
+                    * occupancy[a]
+                    * occupancy[b];
                 -(conduction + nu * (carried[b].ln() - carried[a].ln())) / m.gap(d, k)
             } else {
                 -conduction / m.gap(d, k)

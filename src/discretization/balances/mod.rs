@@ -388,6 +388,70 @@ mod tests {
         }
     }
 
+    /// The density-gradient heat flux (n mu_e) grad ln n of Garzo-Dufty crosses a face in
+    /// full between two cells that hold particles, and not into a cell the bed has emptied,
+    /// where n mu_e would stay finite and ln n is the floor's: there only conduction is
+    /// left (to the occupancy of the empty cell, 1e-6), where the unweighted flux would
+    /// outweigh it.
+    #[test]
+    fn density_gradient_heat_flux_does_not_enter_an_emptied_cell() {
+        let physics = Physics {
+            closure: crate::model::closure::Closure::GarzoDufty,
+            restitution: 0.8,
+            // a mean density of 0.05, that of the probe state
+            particles: 0.05 * std::f64::consts::PI * 9.0 * 6.0,
+            ..Physics::for_tests()
+        };
+        let model = Model::new(Grid::new(4, 6, 3.0, 6.0), physics);
+        let g = &model.grid;
+        let reg = model.regularization;
+        let mut y = probe_state(&model);
+        // rows 3 and up emptied to the integrator's error either side of zero: the bed's
+        // surface between rows 2 and 3
+        for (j, i) in g.cell_positions() {
+            if j >= 3 {
+                y[g.n_index(j, i)] = if (i + j) % 2 == 0 { 1e-14 } else { -1e-14 };
+            }
+        }
+        let fl = model.fields(&y);
+        let tr = model.transport(&fl);
+        let carried: Vec<f64> = fl.n.iter().map(|&n| reg.carried_density(n)).collect();
+        let heat = model.heat_fluxes(g, &fl, &tr, &carried);
+        let (mut full, mut surface) = (0, 0);
+        for (j, i) in g.interior_faces(Dir::Z) {
+            let (a, b) = g.cells_beside(Dir::Z, j, i);
+            let k = Dir::Z.along(j, i);
+            let gap = g.gap(Dir::Z, k);
+            let kappa = g.interpolate(Dir::Z, k, tr[a].kappa, tr[b].kappa);
+            let conduction = -kappa * (fl.t[b] - fl.t[a]) / gap;
+            let nu = g.interpolate(Dir::Z, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b]);
+            let density_part = -nu * (carried[b].ln() - carried[a].ln()) / gap;
+            let got = heat.z[g.face(Dir::Z, j, i)];
+            if j < 3 {
+                full += 1;
+                let expected = conduction + density_part;
+                assert!(
+                    (got - expected).abs() <= 1e-9 * density_part.abs(),
+                    "face ({j}, {i}) in the bed: {got} against {expected}"
+                );
+            } else if j == 3 {
+                surface += 1;
+                assert!(
+                    density_part.abs() > conduction.abs(),
+                    "face ({j}, {i}): the unweighted flux {density_part} would dominate {conduction}"
+                );
+                assert!(
+                    (got - conduction).abs() <= 1e-5 * density_part.abs(),
+                    "face ({j}, {i}) at the surface: {got} against conduction {conduction}"
+                );
+            }
+        }
+        assert!(
+            full > 0 && surface == g.nr,
+            "{full} faces in the bed, {surface} at the surface"
+        );
+    }
+
     /// Model::new regularizes at the bed's mean density, so what tests build is what runs.
     #[test]
     fn new_models_are_regularized_at_the_mean_density() {
