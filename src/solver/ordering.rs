@@ -18,6 +18,16 @@
 //! less factor memory (the triangular solves, memory bound, are faster by about as much as
 //! the memory allows); on grids 20 cells wide or narrower COLAMD was faster, so
 //! [`ColumnOrder::for_grid`] takes COLAMD there.
+//!
+//! METIS nested dissection (`METIS_NodeND` through `metis-sys` 0.3, which builds its
+//! vendored C with the C compiler alone) was tried on 2026-12-18 in the same example and not
+//! kept. On the graph of A + A^T it factorized 40 x 144 six times slower than the geometric
+//! dissection (its separators do not separate A^T A); on A^T A, postordered by the column
+//! elimination tree, with one vertex per unknown or per cell, it tied at 40 x 144
+//! (0.119-0.125 against 0.119-0.122 s, solves 7.1-7.7 against 7.1-7.4 ms) and was 1-5%
+//! slower at 128 x 256 (1.71-1.81 against 1.62-1.73 s), with 20-50% more factor memory
+//! (79-100 against 66 MiB, 807-818 against 684 MiB), and 30% slower than COLAMD at 10 x 36; its
+//! order also took 0.5-1.8 s to compute at 128 x 256 against 0.1 s.
 
 use crate::discretization::grid::{Field, Grid};
 use crate::solver::sparse_lu::SymbolicLu;
