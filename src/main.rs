@@ -370,11 +370,17 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
             r.max_speed_ratio
         )
     };
+    // a start refused before its rates mean anything (e.g. packed above the maximum) has no
+    // residual to show
+    let residual = if o.residual.is_finite() {
+        format!("{:.3e}", o.residual)
+    } else {
+        "not evaluated".to_string()
+    };
     let text = format!(
-        "{}: {status}\n  file      {}\n  residual  {:.3e} (steady_tol {:.1e}) at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
+        "{}: {status}\n  file      {}\n  residual  {residual} (steady_tol {:.1e}) at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
         report.case_name,
         report.path.display(),
-        o.residual,
         report.steady_tol,
         o.time,
         o.steps,

@@ -175,3 +175,42 @@ fn a_sparse_weak_bed_is_not_held_by_its_empty_top() {
     assert_eq!(out.status.code(), Some(0), "{stdout}");
     assert!(h5::attr(&file, "steady", "steps") < 1000.0, "{stdout}");
 }
+
+/// A bed packed above the maximum in its rest start (N = 3000 in R* = 8, weakly driven and
+/// lossy, so that its isothermal rest column is cold) is
+/// `inadmissible` at t = 0, before any rate is meaningful: its summary says the residual was
+/// not evaluated, instead of printing the NaN of closures evaluated above close packing, and
+/// its file holds no NaN either.
+#[test]
+fn an_overpacked_rest_start_is_inadmissible_without_a_nan() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("overpacked.h5");
+    let out = run_case(
+        "cases/paper-vb1.14.toml",
+        &[
+            "run.error_estimate=false",
+            "run.initial=\"rest\"",
+            "bed.particles=3000",
+            "bed.radius=8",
+            "restitution.particle=0.7",
+            "restitution.base=0.7",
+            "drive.vb=0.6",
+            "grid.nr=6",
+            "grid.nz=12",
+        ],
+        &file,
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.starts_with("paper-vb1.14: inadmissible: packing fraction ")
+            && stdout.contains(" at t = 0.000000 "),
+        "{stdout}"
+    );
+    assert_eq!(h5::attr_str(&file, "steady", "failure"), "inadmissible");
+    assert!(!stdout.contains("NaN"), "{stdout}");
+    assert!(
+        stdout.contains("\n  residual  not evaluated (steady_tol "),
+        "{stdout}"
+    );
+}
