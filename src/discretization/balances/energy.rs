@@ -24,9 +24,16 @@ impl Model {
         tr: &[Transport<S>],
         carried: &[S],
     ) -> PerDir<Vec<S>> {
+        // each cell's occupancy, which weighs the density-gradient flux (none without it)
+        let reg = &self.regularization;
+        let occupancy: Vec<S> = if self.physics.closure.has_density_gradient_flux() {
+            fl.n.iter().map(|&n| reg.occupancy(n)).collect()
+        } else {
+            Vec::new()
+        };
         PerDir {
-            r: self.heat_flux::<S, AlongR, M>(m, fl, tr, carried),
-            z: self.heat_flux::<S, AlongZ, M>(m, fl, tr, carried),
+            r: self.heat_flux::<S, AlongR, M>(m, fl, tr, carried, &occupancy),
+            z: self.heat_flux::<S, AlongZ, M>(m, fl, tr, carried, &occupancy),
         }
     }
 
@@ -37,6 +44,7 @@ impl Model {
         fl: &Fields<S>,
         tr: &[Transport<S>],
         carried: &[S],
+        occupancy: &[S],
     ) -> Vec<S> {
         let (g, d) = (&self.grid, D::DIR);
         let p = &self.physics;
@@ -52,12 +60,6 @@ impl Model {
         };
         let mut heat = vec![S::zero(); g.face_slots(d)];
         let with_mu_e = p.closure.has_density_gradient_flux();
-        let reg = &self.regularization;
-        let occupancy: Vec<S> = if with_mu_e {
-            fl.n.iter().map(|&n| reg.occupancy(n)).collect()
-        } else {
-            Vec::new()
-        };
         g.for_each_interior_face(d, |j, i| {
             let (a, b) = g.cells_beside(d, j, i);
             let k = d.along(j, i);
