@@ -391,7 +391,21 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
     let clock = std::time::Instant::now();
     check_output_path(&opts.output, opts.force)?;
     let model = model_of(case);
-    let begun = start(case, &model).map_err(|e| {
+    // the start (a column, 1-D) on this thread while the other probes the 2-D Jacobian's
+    // sparsity, which the march and a Newton solve need first (at 10 x 36 a third of the
+    // start's time)
+    let begun = if crate::discretization::colouring::parallel_assembly() {
+        rayon::join(
+            || start(case, &model),
+            || {
+                model.sparsity();
+            },
+        )
+        .0
+    } else {
+        start(case, &model)
+    };
+    let begun = begun.map_err(|e| {
         if matches!(case.initial(), Initial::File(_)) {
             RunError::Input(e)
         } else {
