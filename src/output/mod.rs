@@ -132,7 +132,7 @@ mod scales;
 pub mod stability;
 pub mod summary;
 #[cfg(test)]
-mod testing;
+pub(crate) mod testing;
 pub mod writer;
 pub mod xdmf;
 

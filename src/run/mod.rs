@@ -7,7 +7,7 @@ mod observer;
 pub mod stability;
 
 pub use observer::INTERRUPT;
-use observer::{Interruptible, RunObserver, progress_bar};
+use observer::{Interruptible, RunObserver, progress_bar, write_behind};
 
 use crate::diagnostics::estimate::Estimate;
 use crate::diagnostics::{
@@ -632,10 +632,10 @@ fn march(
     if resumed {
         settings.snapshots.origin = writer.first_snapshot_time();
     }
-    let mut outcome = {
+    let (outcome, written) = write_behind(&model, &mut writer, |sink| {
         let mut obs = RunObserver {
             model: &model,
-            writer: &mut writer,
+            sink,
             bar: bar.clone(),
             log_start: None,
             log_tol: case.run.steady_tol.log10(),
@@ -654,7 +654,15 @@ fn march(
             }
             None => integrate(&model, y0, t0, &settings, &mut obs),
         }
-    };
+    });
+    let mut outcome = outcome;
+    // a write that failed stopped the march with the writer's error (the next send failed);
+    // one that failed after the march's last record fails the run the same way
+    if let Err(e) = written
+        && outcome.failure.is_none()
+    {
+        outcome.failure = Some(Failure::Observer(e.to_string()));
+    }
     bar.finish_and_clear();
     // the whole run, initial column included
     outcome.wall_seconds = start.elapsed().as_secs_f64();

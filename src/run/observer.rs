@@ -1,25 +1,89 @@
 //! What a run hangs on its time loop: the output writer and the progress bar (with the
 //! `--profile` trace), and the Ctrl-C flag.
+//!
+//! The writes go to the file on a thread of their own ([`write_behind`]): the time loop
+//! computes each step's series row (the roll's formation is judged from it) and hands the
+//! row, or a snapshot's state, to the writer, which appends and flushes while the next step
+//! is computed. At 10 x 36 the appends and flushes had been a tenth of the Fig. 9 job.
 
 use super::series_row;
 use crate::diagnostics::{AT_REST, field_set, formation_time, formed_before, roll};
 use crate::discretization::balances::Model;
-use crate::output::Writer;
+use crate::output::{SeriesRow, Writer};
 use crate::run::initial;
 use crate::solver::march::{NewtonTry, Observer, StepInfo};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 /// Set by the Ctrl-C handler of the command line: the run stops after its current step,
 /// writes its state and marks the file not converged.
 pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
+/// What the time loop hands the writer thread.
+pub(super) enum Record {
+    Row(SeriesRow),
+    /// A snapshot's time and full-grid state.
+    Snapshot(f64, Vec<f64>),
+}
+
+/// Records in flight at most: the time loop waits when the writer is this far behind.
+const IN_FLIGHT: usize = 16;
+
+/// The time loop's end of the writer thread: a bounded queue, and the writer's first error.
+pub(super) struct Sink<'a> {
+    queue: SyncSender<Record>,
+    error: &'a Mutex<Option<String>>,
+}
+
+impl Sink<'_> {
+    fn send(&self, r: Record) -> Result<()> {
+        self.queue.send(r).map_err(|_| {
+            // the writer stops receiving only after it failed, and it keeps its error first
+            let e = self.error.lock().expect("writer error lock").clone();
+            anyhow::anyhow!(e.unwrap_or_else(|| "the output writer stopped".into()))
+        })
+    }
+}
+
+/// Run `body` with a [`Sink`] whose records `writer` writes on a thread of its own, the
+/// series and snapshots in order, each flushed. Returns what `body` returns and the first
+/// error of the writer (after which it stops taking records: the next send fails with it).
+pub(super) fn write_behind<R>(
+    model: &Model,
+    writer: &mut Writer,
+    body: impl FnOnce(Sink<'_>) -> R,
+) -> (R, Result<()>) {
+    let error = Mutex::new(None);
+    std::thread::scope(|scope| {
+        let (queue, records): (_, Receiver<Record>) = sync_channel(IN_FLIGHT);
+        let written = scope.spawn(|| {
+            let result = records.into_iter().try_for_each(|r| match r {
+                Record::Row(row) => writer.append_series(&row),
+                Record::Snapshot(time, y) => writer.write_snapshot(time, &field_set(model, &y)),
+            });
+            if let Err(e) = &result {
+                *error.lock().expect("writer error lock") = Some(e.to_string());
+            }
+            result
+            // `records` is dropped here, after the error is kept
+        });
+        let out = body(Sink {
+            queue,
+            error: &error,
+        });
+        let written = written.join().expect("the writer thread panicked");
+        (out, written.map_err(anyhow::Error::from))
+    })
+}
+
 /// Writes the series and snapshots, and draws the progress bar.
 pub(super) struct RunObserver<'a> {
     pub(super) model: &'a Model,
-    pub(super) writer: &'a mut Writer,
+    pub(super) sink: Sink<'a>,
     pub(super) bar: ProgressBar,
     pub(super) log_start: Option<f64>,
     pub(super) log_tol: f64,
@@ -51,7 +115,7 @@ impl Observer for RunObserver<'_> {
         let y = &*self.full(y);
         let row = series_row(self.model, info.time, info.residual, y);
         self.omega.push((row.time, row.omega));
-        self.writer.append_series(&row)?;
+        self.sink.send(Record::Row(row))?;
         // progress: log10 of the residual, from the first one toward the tolerance
         let lr = info.residual.max(1e-300).log10();
         let start = *self.log_start.get_or_insert(lr.max(self.log_tol + 1.0));
@@ -112,10 +176,8 @@ impl Observer for RunObserver<'_> {
         INTERRUPT.load(Ordering::Relaxed)
     }
     fn snapshot(&mut self, time: f64, y: &[f64]) -> Result<()> {
-        let y = &*self.full(y);
-        self.writer
-            .write_snapshot(time, &field_set(self.model, y))?;
-        Ok(())
+        let y = self.full(y).into_owned();
+        self.sink.send(Record::Snapshot(time, y))
     }
 }
 
@@ -139,5 +201,44 @@ pub(super) struct Interruptible;
 impl Observer for Interruptible {
     fn interrupted(&self) -> bool {
         INTERRUPT.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::reader::OutputFile;
+    use crate::output::testing::{NR, NZ, files_shared, meta, row};
+
+    /// The writer thread writes every record handed to it, in order, before
+    /// [`write_behind`] returns; a record sent after the queue is full waits for it.
+    #[test]
+    fn every_record_is_on_disk_in_order_when_the_writes_return() {
+        let _files = files_shared();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.h5");
+        let mut writer = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+        let physics = crate::model::Physics {
+            closure: crate::model::closure::Closure::Jenkins,
+            restitution: 0.9,
+            restitution_base: 0.9,
+            restitution_wall: 0.7,
+            vb: 1.2,
+            flux_factor: 1.0,
+            particles: 100.0,
+            mean_free_path_limit: None,
+        };
+        let grid = crate::discretization::grid::Grid::new(NR, NZ, 3.0, 4.0);
+        let model = Model::new(grid, physics);
+        let rows = 3 * IN_FLIGHT + 1;
+        let (sent, written) = write_behind(&model, &mut writer, |sink| {
+            (0..rows).all(|i| sink.send(Record::Row(row(i))).is_ok())
+        });
+        assert!(sent && written.is_ok(), "{written:?}");
+        drop(writer);
+        let series = OutputFile::open(&path).unwrap().series().unwrap();
+        let expected: Vec<f64> = (0..rows).map(|i| row(i).time).collect();
+        assert_eq!(series.time, expected);
+        assert_eq!(series.omega[rows - 1], row(rows - 1).omega);
     }
 }
