@@ -4,7 +4,11 @@
 //! [`Tracking`] wraps the system allocator and keeps, per thread, the bytes it has live and
 //! their peak since [`reset_peak`]. The binary installs it as the global allocator; a
 //! library user who does not gets `None` from [`peak_since_reset`]. A run's integration
-//! is single-threaded, so its thread's peak is the run's peak heap.
+//! is single-threaded, so its thread's peak is the run's peak heap. Its output writer runs
+//! on a thread of its own: a state handed to it leaves the run's count
+//! ([`hand_over`]) and enters the writer's ([`take_over`]), which frees it; what the writer
+//! allocates for itself (a snapshot's fields, a few grid-sized arrays at a time) is not
+//! in the run's peak.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -62,6 +66,17 @@ unsafe impl GlobalAlloc for Tracking {
         }
         p
     }
+}
+
+/// `bytes` this thread allocated now belong to another thread, which will free them: take
+/// them off this thread's live count.
+pub fn hand_over(bytes: usize) {
+    count(-(bytes as isize));
+}
+
+/// `bytes` another thread allocated and [`hand_over`]ed now belong to this one.
+pub fn take_over(bytes: usize) {
+    count(bytes as isize);
 }
 
 impl Tracking {

@@ -39,8 +39,20 @@ pub(super) struct Sink<'a> {
     error: &'a Mutex<Option<String>>,
 }
 
+impl Record {
+    /// The heap bytes it holds.
+    fn heap_bytes(&self) -> usize {
+        match self {
+            Record::Row(_) => 0,
+            Record::Snapshot(_, y) => y.capacity() * std::mem::size_of::<f64>(),
+        }
+    }
+}
+
 impl Sink<'_> {
     fn send(&self, r: Record) -> Result<()> {
+        // the state's bytes are the writer's now: it frees them (crate::memory)
+        crate::memory::hand_over(r.heap_bytes());
         self.queue.send(r).map_err(|_| {
             // the writer stops receiving only after it failed, and it keeps its error first
             let e = self.error.lock().expect("writer error lock").clone();
@@ -61,9 +73,12 @@ pub(super) fn write_behind<R>(
     std::thread::scope(|scope| {
         let (queue, records): (_, Receiver<Record>) = sync_channel(IN_FLIGHT);
         let written = scope.spawn(|| {
-            let result = records.into_iter().try_for_each(|r| match r {
-                Record::Row(row) => writer.append_series(&row),
-                Record::Snapshot(time, y) => writer.write_snapshot(time, &field_set(model, &y)),
+            let result = records.into_iter().try_for_each(|r| {
+                crate::memory::take_over(r.heap_bytes());
+                match r {
+                    Record::Row(row) => writer.append_series(&row),
+                    Record::Snapshot(time, y) => writer.write_snapshot(time, &field_set(model, &y)),
+                }
             });
             if let Err(e) = &result {
                 *error.lock().expect("writer error lock") = Some(e.to_string());
