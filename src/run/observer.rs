@@ -4,7 +4,7 @@
 //! The writes go to the file on a thread of their own ([`write_behind`]): the time loop
 //! computes each step's series row (the roll's formation is judged from it) and hands the
 //! row, or a snapshot's state, to the writer, which appends and flushes while the next step
-//! is computed. At 10 x 36 the appends and flushes had been a tenth of the Fig. 9 job.
+//! is computed. At 10 x 36 the appends and flushes had been a sixth of the Fig. 9 job.
 
 use super::series_row;
 use crate::diagnostics::{AT_REST, field_set, formation_time, formed_before, roll};
