@@ -51,13 +51,21 @@ impl Record {
 
 impl Sink<'_> {
     fn send(&self, r: Record) -> Result<()> {
-        // the state's bytes are the writer's now: it frees them (crate::memory)
-        crate::memory::hand_over(r.heap_bytes());
-        self.queue.send(r).map_err(|_| {
+        let bytes = r.heap_bytes();
+        match self.queue.send(r) {
+            // the state's bytes are the writer's now: it frees them (crate::memory)
+            Ok(()) => {
+                crate::memory::hand_over(bytes);
+                Ok(())
+            }
             // the writer stops receiving only after it failed, and it keeps its error first
-            let e = self.error.lock().expect("writer error lock").clone();
-            anyhow::anyhow!(e.unwrap_or_else(|| "the output writer stopped".into()))
-        })
+            Err(_) => {
+                let e = self.error.lock().expect("writer error lock").clone();
+                Err(anyhow::anyhow!(
+                    e.unwrap_or_else(|| "the output writer stopped".into())
+                ))
+            }
+        }
     }
 }
 
@@ -69,16 +77,26 @@ pub(super) fn write_behind<R>(
     writer: &mut Writer,
     body: impl FnOnce(Sink<'_>) -> R,
 ) -> (R, Result<()>) {
+    let mut write = |r: Record| match r {
+        Record::Row(row) => writer.append_series(&row),
+        Record::Snapshot(time, y) => writer.write_snapshot(time, &field_set(model, &y)),
+    };
+    records_behind(|r| write(r).map_err(anyhow::Error::from), body)
+}
+
+/// [`write_behind`] with the writing of one record given: `write` takes the records on a
+/// thread of its own, in order, until one fails.
+fn records_behind<R>(
+    mut write: impl FnMut(Record) -> Result<()> + Send,
+    body: impl FnOnce(Sink<'_>) -> R,
+) -> (R, Result<()>) {
     let error = Mutex::new(None);
     std::thread::scope(|scope| {
         let (queue, records): (_, Receiver<Record>) = sync_channel(IN_FLIGHT);
         let written = scope.spawn(|| {
             let result = records.into_iter().try_for_each(|r| {
                 crate::memory::take_over(r.heap_bytes());
-                match r {
-                    Record::Row(row) => writer.append_series(&row),
-                    Record::Snapshot(time, y) => writer.write_snapshot(time, &field_set(model, &y)),
-                }
+                write(r)
             });
             if let Err(e) = &result {
                 *error.lock().expect("writer error lock") = Some(e.to_string());
@@ -90,8 +108,7 @@ pub(super) fn write_behind<R>(
             queue,
             error: &error,
         });
-        let written = written.join().expect("the writer thread panicked");
-        (out, written.map_err(anyhow::Error::from))
+        (out, written.join().expect("the writer thread panicked"))
     })
 }
 
@@ -233,16 +250,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("run.h5");
         let mut writer = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
-        let physics = crate::model::Physics {
-            closure: crate::model::closure::Closure::Jenkins,
-            restitution: 0.9,
-            restitution_base: 0.9,
-            restitution_wall: 0.7,
-            vb: 1.2,
-            flux_factor: 1.0,
-            particles: 100.0,
-            mean_free_path_limit: None,
-        };
+        let physics = crate::model::Physics::for_tests();
         let grid = crate::discretization::grid::Grid::new(NR, NZ, 3.0, 4.0);
         let model = Model::new(grid, physics);
         let rows = 3 * IN_FLIGHT + 1;
@@ -255,5 +263,39 @@ mod tests {
         let expected: Vec<f64> = (0..rows).map(|i| row(i).time).collect();
         assert_eq!(series.time, expected);
         assert_eq!(series.omega[rows - 1], row(rows - 1).omega);
+    }
+
+    /// A write that fails stops the writer: the send after it fails with the writer's own
+    /// error, nothing after the failed record is written, and the error is returned.
+    #[test]
+    fn a_failed_write_stops_the_sends_with_its_error() {
+        use std::sync::atomic::AtomicUsize;
+        let calls = AtomicUsize::new(0);
+        let write = |r: Record| {
+            let Record::Row(row) = r else {
+                unreachable!("rows only")
+            };
+            calls.fetch_add(1, Ordering::Relaxed);
+            if row.time == row_time(5) {
+                anyhow::bail!("disk full at row 5")
+            }
+            Ok(())
+        };
+        let (first_failure, written) = records_behind(write, |sink| {
+            (0..200).find_map(|i| sink.send(Record::Row(row(i))).err().map(|e| (i, e)))
+        });
+        let (i, e) = first_failure.expect("a send fails once the writer stopped");
+        assert!(i > 5, "the send of row {i} failed before row 5 was written");
+        assert_eq!(e.to_string(), "disk full at row 5");
+        assert_eq!(written.unwrap_err().to_string(), "disk full at row 5");
+        assert_eq!(
+            calls.load(Ordering::Relaxed),
+            6,
+            "rows 0-5 written, no more"
+        );
+    }
+
+    fn row_time(i: usize) -> f64 {
+        row(i).time
     }
 }
