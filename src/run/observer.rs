@@ -91,18 +91,22 @@ fn records_behind<R>(
     body: impl FnOnce(Sink<'_>) -> R,
 ) -> (R, Result<()>) {
     let error = Mutex::new(None);
+    let kept = &error;
     std::thread::scope(|scope| {
         let (queue, records): (_, Receiver<Record>) = sync_channel(IN_FLIGHT);
-        let written = scope.spawn(|| {
-            let result = records.into_iter().try_for_each(|r| {
+        let written = scope.spawn(move || {
+            // by reference: `records.into_iter()` would take the receiver with it and
+            // drop it as the failed write returns, before the error is kept, and a send
+            // in between would fail without the error
+            let result = records.iter().try_for_each(|r| {
                 crate::memory::take_over(r.heap_bytes());
                 write(r)
             });
             if let Err(e) = &result {
-                *error.lock().expect("writer error lock") = Some(e.to_string());
+                *kept.lock().expect("writer error lock") = Some(e.to_string());
             }
+            drop(records); // only now: after the error is kept
             result
-            // `records` is dropped here, after the error is kept
         });
         let out = body(Sink {
             queue,
