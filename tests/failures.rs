@@ -105,12 +105,14 @@ fn t_end_is_its_own_class() {
     );
 }
 
-/// A Garzo-Dufty bed of the random suite (`cargo bench --bench probe`, bed 9) whose
-/// elastic-wall column the march from rest cannot reach (its steps collapse at t ~ 2070;
-/// before the density-gradient heat flux needed particles on both sides of a face, its
-/// residual sat near 1e-4 from t ~ 700 and the no-progress stop ended it): the march is
-/// found stalled, the column is found by continuation in the restitutions from a nearly
-/// elastic bed, the run starts from it, says so, and reaches steady state.
+/// A sparse, lossy, weakly driven Garzo-Dufty bed of the random suite (`cargo bench
+/// --bench probe -- --seed 2`, bed 24) whose elastic-wall column the march from rest does
+/// not reach: it crawls through its 20000 steps (to t ~ 2100) while the gas under the lid
+/// drains. The march is found stalled, the column is found by continuation in the
+/// restitutions from a nearly elastic bed, the run starts from it, says so, and reaches
+/// steady state. (Until 2026-12-21 this was seed 1's bed 9, whose column march collapsed
+/// at t ~ 2070; with the density-gradient heat flux's harmonic face mean,
+/// docs/model.md#discrete-balances, the march reaches that column itself.)
 #[test]
 fn a_column_the_march_misses_is_found_by_continuation() {
     let dir = tempfile::tempdir().unwrap();
@@ -120,13 +122,13 @@ fn a_column_the_march_misses_is_found_by_continuation() {
         &[
             "run.error_estimate=false",
             "model.closure=\"garzo-dufty\"",
-            "bed.particles=743",
-            "bed.radius=20.247",
-            "bed.height=38.398",
-            "restitution.particle=0.71",
-            "restitution.base=0.662",
-            "restitution.wall=0.698",
-            "drive.vb=0.888",
+            "bed.particles=248",
+            "bed.radius=13.732",
+            "bed.height=38.702",
+            "restitution.particle=0.707",
+            "restitution.base=0.667",
+            "restitution.wall=0.546",
+            "drive.vb=0.678",
         ],
         &file,
     );
@@ -144,7 +146,7 @@ fn a_column_the_march_misses_is_found_by_continuation() {
     );
     // the start holds the bed's N: the series' mass is N from its first row
     let mass = h5::read(&file, "series/mass");
-    assert!((mass[0] / 743.0 - 1.0).abs() < 1e-9, "{}", mass[0]);
+    assert!((mass[0] / 248.0 - 1.0).abs() < 1e-9, "{}", mass[0]);
 }
 
 /// Effort where the mass is: a sparse, lossy, weakly driven bed of the random suite (bed

@@ -40,6 +40,19 @@ pub trait Metric: Sync {
     fn boundary_reach(&self, d: Dir, upper: bool) -> f64;
     /// The value at interior face k along d from the cells below and above it, linearly.
     fn interpolate<S: Real>(&self, d: Dir, k: usize, down: S, up: S) -> S;
+    /// The value at interior face k along d of a coefficient that may jump between the
+    /// cells below and above it: the harmonic mean with the weights of
+    /// [`Metric::interpolate`], 1 / (w_down / down + w_up / up), which the smaller value
+    /// bounds (it is at most twice it on a uniform spacing) and which agrees with the
+    /// linear value to second order where the coefficient is smooth. Zero where the two
+    /// values differ in sign or one is zero.
+    fn harmonic<S: Real>(&self, d: Dir, k: usize, down: S, up: S) -> S {
+        if down.value() * up.value() > 0.0 {
+            down * up / self.interpolate(d, k, up, down)
+        } else {
+            S::zero()
+        }
+    }
     /// (1/m) d(m a)/dx over cell k along d from the values on its faces
     /// ([`Grid::cell_difference`]).
     fn cell_difference<S: Real>(&self, d: Dir, k: usize, down: S, up: S) -> S;

@@ -35,13 +35,19 @@ impl Model {
     }
 
     /// Mass carried by each unknown's control volume (over 2 pi): n V at cells (for n and
-    /// T), the face mean of n times the face's control volume for velocities.
+    /// T), the face mean of n times the face's control volume for velocities, n the
+    /// carried density (docs/model.md#near-vacuum): a cell the bed has emptied, where the
+    /// integrator's error leaves n a few 1e-11 of the mean either side of zero, weighs
+    /// what it holds (1e-12 of the mean at n = 0, less below), not the effective
+    /// density's floor of 1e-9, so that the heating rate of its temperature (divided by
+    /// the inertia floor, and meaningless) cannot hold the verdict above
+    /// `run.steady_tol` once the bed itself has settled.
     pub fn masses(&self, y: &[f64]) -> Vec<f64> {
         let g = &self.grid;
         let nc = g.cells();
         let n: Vec<f64> = y[..nc]
             .iter()
-            .map(|&n| self.effective_density(n).abs())
+            .map(|&n| self.regularization.carried_density(n).abs())
             .collect();
         let mut m = vec![0.0; y.len()];
         for (j, i) in g.cell_positions() {
@@ -139,4 +145,53 @@ pub fn check_state(model: &Model, y: &[f64], time: f64) -> Option<Failure> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discretization::grid::Grid;
+    use crate::discretization::jacobian::probe_state;
+    use crate::model::Physics;
+
+    /// A settled bed under a vacuum whose temperature still drifts: the random suite's
+    /// dense Garzo-Dufty bed (N = 2400, Vb* = 0.61) ended there, its emptied cells at
+    /// n ~ -1e-10 n_mean (the integrator's error) heating at 3% per unit time and the bed
+    /// itself at 1e-10. The vacuum carries no particles, so the verdict must be the bed's:
+    /// steady. With the emptied cells weighed at the effective density's floor (1e-9 of
+    /// the mean) the measure is 4e-7.
+    #[test]
+    fn a_drifting_vacuum_does_not_hold_the_steady_verdict() {
+        let model = Model::new(Grid::new(4, 6, 3.0, 6.0), Physics::for_tests());
+        let g = &model.grid;
+        let mean = model.physics.particles / (std::f64::consts::PI * 9.0 * 6.0);
+        let mut y = probe_state(&model);
+        let mut dy = vec![0.0; y.len()];
+        for (j, i) in g.cell_positions() {
+            let (n, t) = (g.n_index(j, i), g.t_index(j, i));
+            if j == 5 {
+                y[n] = -1e-10 * mean;
+                dy[t] = -0.03 * y[t];
+            } else {
+                dy[n] = 1e-10 * y[n];
+                dy[t] = 1e-10 * y[t];
+            }
+        }
+        let residual = model.scaled_residual(&y, &dy);
+        assert!(
+            residual < 1e-8,
+            "the bed has settled, the measure is {residual:.2e}"
+        );
+        // and the bed's own rates still count in full
+        for (j, i) in g.cell_positions() {
+            if j < 5 {
+                dy[g.t_index(j, i)] = 1e-6 * y[g.t_index(j, i)];
+            }
+        }
+        let residual = model.scaled_residual(&y, &dy);
+        assert!(
+            residual > 5e-7,
+            "the bed drifts at 1e-6, the measure is {residual:.2e}"
+        );
+    }
 }

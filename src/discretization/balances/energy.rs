@@ -69,13 +69,17 @@ impl Model {
                 // mu_e grad n as (n mu_e) grad ln n: n mu_e ~ T kappa stays finite where
                 // the gas empties, and across a face where n falls by decades the flux
                 // goes as the log of the ratio, not as the ratio (the arithmetic mean of
-                // mu_e ~ 1/n is the dilute side's). It needs particles on both sides:
-                // n mu_e tends to a constant as n -> 0, and into a cell the bed has
-                // emptied, where ln n is the floor's, it would carry heat that the inertia
-                // floor turns into a hot vacuum; so it is weighted by both cells'
+                // mu_e ~ 1/n is the dilute side's). n mu_e at the face is the cells'
+                // harmonic mean: it carries heat out of the cell whose density is higher,
+                // and must vanish with that cell's n mu_e ~ T^(3/2), which the hot dilute
+                // side's value in an arithmetic mean would not let it do: the flux drained
+                // the cold surface of a dense layer below T = 0. It needs particles on
+                // both sides: n mu_e tends to a constant as n -> 0, and into a cell the
+                // bed has emptied, where ln n is the floor's, it would carry heat that the
+                // inertia floor turns into a hot vacuum; so it is weighted by both cells'
                 // occupancy, 1 - O((eps / n)^2) where they hold more than the inertia
                 // floor, 1e-6 where one is empty (docs/model.md#near-vacuum)
-                let nu = m.interpolate(d, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b])
+                let nu = m.harmonic(d, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b])
                     * occupancy[a]
                     * occupancy[b];
                 -(conduction + nu * (carried[b].ln() - carried[a].ln())) / m.gap(d, k)

@@ -424,7 +424,7 @@ mod tests {
             let gap = g.gap(Dir::Z, k);
             let kappa = g.interpolate(Dir::Z, k, tr[a].kappa, tr[b].kappa);
             let conduction = -kappa * (fl.t[b] - fl.t[a]) / gap;
-            let nu = g.interpolate(Dir::Z, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b]);
+            let nu = g.harmonic(Dir::Z, k, tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b]);
             let density_part = -nu * (carried[b].ln() - carried[a].ln()) / gap;
             let got = heat.z[g.face(Dir::Z, j, i)];
             if j < 3 {
@@ -449,6 +449,66 @@ mod tests {
         assert!(
             full > 0 && surface == g.nr,
             "{full} faces in the bed, {surface} at the surface"
+        );
+    }
+
+    /// The density-gradient heat flux at the surface of a dense layer, from a cold dense
+    /// cell into a hot dilute one, draws heat out of the cold cell; it must vanish with
+    /// that cell's n mu_e (~ T^(3/2)), or it drains the cell below T = 0 (the random
+    /// suite's dense, lossy Garzo-Dufty beds did, with the face taking the arithmetic
+    /// mean, which the hot side's n mu_e keeps finite). The face's n mu_e is at most twice
+    /// the smaller cell's, and the flux falls as T^(3/2) of the cold cell.
+    #[test]
+    fn density_gradient_heat_flux_vanishes_with_the_cold_side() {
+        let physics = Physics {
+            closure: crate::model::closure::Closure::GarzoDufty,
+            restitution: 0.75,
+            particles: 0.05 * std::f64::consts::PI * 9.0 * 6.0,
+            ..Physics::for_tests()
+        };
+        let model = Model::new(Grid::new(4, 6, 3.0, 6.0), physics);
+        let g = &model.grid;
+        let reg = model.regularization;
+        // the face between rows 2 (dense, cold) and 3 (dilute, hot) above axis column 1
+        let (below, above) = ((2, 1), (3, 1));
+        let face = g.face(Dir::Z, 3, 1);
+        let density_part = |t_cold: f64| {
+            let mut y = probe_state(&model);
+            y[g.n_index(below.0, below.1)] = 0.4 * 6.0 / std::f64::consts::PI;
+            y[g.t_index(below.0, below.1)] = t_cold;
+            y[g.n_index(above.0, above.1)] = 1e-3 * 6.0 / std::f64::consts::PI;
+            y[g.t_index(above.0, above.1)] = 5.0;
+            let fl = model.fields(&y);
+            let tr = model.transport(&fl);
+            let carried: Vec<f64> = fl.n.iter().map(|&n| reg.carried_density(n)).collect();
+            let heat = model.heat_fluxes(g, &fl, &tr, &carried);
+            let (a, b) = (g.cell(below.0, below.1), g.cell(above.0, above.1));
+            let gap = g.gap(Dir::Z, 3);
+            let kappa = g.interpolate(Dir::Z, 3, tr[a].kappa, tr[b].kappa);
+            let conduction = -kappa * (fl.t[b] - fl.t[a]) / gap;
+            let (nu_a, nu_b) = (tr[a].mu_e * fl.n[a], tr[b].mu_e * fl.n[b]);
+            let log_drop = (carried[b].ln() - carried[a].ln()).abs() / gap;
+            (heat.z[face] - conduction, nu_a.min(nu_b) * log_drop)
+        };
+        let (warm, warm_bound) = density_part(0.1);
+        assert!(
+            warm > 0.0,
+            "the flux runs up, out of the dense cell: {warm}"
+        );
+        assert!(
+            warm <= 2.0 * warm_bound * (1.0 + 1e-12),
+            "the flux {warm} exceeds twice the cold cell's {warm_bound}"
+        );
+        let (cold, cold_bound) = density_part(1e-3);
+        assert!(
+            cold <= 2.0 * cold_bound * (1.0 + 1e-12),
+            "{cold} against {cold_bound}"
+        );
+        // T^(3/2) of the cold cell: 1e-3 of the flux for a hundredth of its temperature
+        let ratio = cold / warm;
+        assert!(
+            (ratio / 1e-3 - 1.0).abs() < 0.1,
+            "the flux fell by {ratio:.3e} for a hundredth of T"
         );
     }
 
