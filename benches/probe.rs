@@ -1,7 +1,7 @@
 //! The random suite of issue #11: seeded random beds over the range users sweep, each run
 //! the way `vibrobed run` runs it (column start, march, Newton finish, HDF5 file), on both
-//! closures and two grids. Prints one Markdown row per run (outcome, failure class, steps,
-//! LUs, wall) and then, per closure and grid, how many reached steady state.
+//! closures and two grids. Prints one Markdown row per run (outcome, failure class, start,
+//! steps, LUs, wall) and then, per closure and grid, how many reached steady state.
 //!
 //! `cargo bench --bench probe` (40 beds x 2 closures x 2 grids); arguments:
 //! `--beds N` (default 40), `--seed S` (default 1), `--grid NRxNZ` (repeatable; default
@@ -126,11 +126,18 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
         "{} | {} | {} | {} | {} | {} | {} | {}",
         bed.particles, bed.radius, bed.height, bed.e, bed.eb, bed.ew, bed.vb, closure
     );
-    let (converged, outcome, class, steps, lus) = match result {
-        Err(_) => (false, "PANIC".to_string(), "panic".to_string(), 0, 0),
+    let (converged, outcome, class, steps, lus, start) = match result {
+        Err(_) => (
+            false,
+            "PANIC".to_string(),
+            "panic".to_string(),
+            0,
+            0,
+            String::new(),
+        ),
         Ok(Err(e)) => {
             let r = e.to_string();
-            (false, short(&r), class_of(&r), 0, 0)
+            (false, short(&r), class_of(&r), 0, 0, String::new())
         }
         Ok(Ok(r)) => {
             let o = &r.outcome;
@@ -141,6 +148,7 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
                     String::new(),
                     o.steps,
                     o.profile.factorizations,
+                    r.start.kind.clone(),
                 ),
                 Some(f) => {
                     let s = f.to_string();
@@ -150,6 +158,7 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
                         class_of(&s),
                         o.steps,
                         o.profile.factorizations,
+                        r.start.kind.clone(),
                     )
                 }
             }
@@ -158,7 +167,7 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
     Row {
         converged,
         line: format!(
-            "| {} | {params} | {nr}x{nz} | {outcome} | {class} | {steps} | {lus} | {wall:.2} |",
+            "| {} | {params} | {nr}x{nz} | {outcome} | {class} | {start} | {steps} | {lus} | {wall:.2} |",
             bed.id
         ),
     }
@@ -210,9 +219,9 @@ fn main() {
         }
     }
     println!(
-        "| bed | N | R* | L* | e | eb | ew | Vb* | closure | grid | outcome | class | steps | LUs | wall s |"
+        "| bed | N | R* | L* | e | eb | ew | Vb* | closure | grid | outcome | class | start | steps | LUs | wall s |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let start = Instant::now();
     let rows: Vec<(String, usize, usize, Row)> = runs
         .par_iter()
