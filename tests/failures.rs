@@ -82,7 +82,9 @@ fn a_converged_run_has_no_failure_class() {
     assert_eq!(h5::attr_str(&file, "steady", "start_note"), "");
 }
 
-/// `run.t_end` reached first: class `t_end`.
+/// `run.t_end` reached first: class `t_end`, and the reason says where the residual comes
+/// from: the unknown with the largest share, its place, and the density there against the
+/// mean (a bed still forming at t = 2: dense, not a near-vacuum).
 #[test]
 fn t_end_is_its_own_class() {
     let dir = tempfile::tempdir().unwrap();
@@ -99,9 +101,28 @@ fn t_end_is_its_own_class() {
     );
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(h5::attr_str(&file, "steady", "failure"), "t_end");
+    let reason = h5::attr_str(&file, "steady", "reason");
     assert!(
-        h5::attr_str(&file, "steady", "reason")
-            .starts_with("t_end: not converged: reached t_end = 2 ")
+        reason.starts_with("t_end: not converged: reached t_end = 2 "),
+        "{reason}"
+    );
+    let held = reason
+        .split("); ")
+        .nth(1)
+        .expect("where the residual comes from");
+    let (share, rest) = held.split_once("% of it from ").expect(held);
+    let share: f64 = share.parse().expect(held);
+    assert!(share > 0.0 && share <= 100.0, "{held}");
+    let field = rest.split(' ').next().unwrap();
+    assert!(["n", "T", "u_r", "u_z"].contains(&field), "{held}");
+    let (_, density) = rest.split_once("where the density is ").expect(held);
+    let density: f64 = density
+        .trim_end_matches(" of the mean")
+        .parse()
+        .expect(held);
+    assert!(
+        density > 1e-3,
+        "a forming bed's residual is where its particles are: {held}"
     );
 }
 

@@ -13,7 +13,7 @@ use crate::solver::newton::{NewtonOptions, Structure, solve_steady, solve_steady
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
-use crate::solver::steady::{MAX_PACKING, check_state, fastest};
+use crate::solver::steady::{MAX_PACKING, check_state, fastest, held_by};
 use crate::solver::system::{M, OdeSystem, slice};
 use diffsol::{OdeBuilder, OdeSolverMethod, OdeSolverState};
 use std::time::Instant;
@@ -283,9 +283,15 @@ impl Observer for Silent {}
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum Failure {
     #[error(
-        "t_end: not converged: reached t_end = {t_end} with residual {residual:.3e} (steady_tol {tol:.1e})"
+        "t_end: not converged: reached t_end = {t_end} with residual {residual:.3e} (steady_tol {tol:.1e}); {held}"
     )]
-    NotConverged { t_end: f64, residual: f64, tol: f64 },
+    NotConverged {
+        t_end: f64,
+        residual: f64,
+        tol: f64,
+        /// Where the residual comes from ([`crate::solver::steady::held_by`]).
+        held: String,
+    },
     #[error(
         "stalled: the integrator failed at t = {time:.6}: {message} (step size collapse or Newton failure)"
     )]
@@ -522,6 +528,7 @@ pub fn integrate(
                 t_end: settings.t_end,
                 residual,
                 tol: settings.steady_tol,
+                held: held_by(model, &y_now),
             };
             break (y_now, t_now, residual, Some(f));
         }

@@ -89,7 +89,6 @@ pub fn weighted_residual(scales: &[f64], masses: &[f64], dy: &[f64]) -> f64 {
 /// Where a state changes fastest relative to its own scale: the place a step-size
 /// collapse comes from, e.g. "T at (z = 24.38, r = 7.25)".
 pub fn fastest(model: &Model, y: &[f64]) -> String {
-    let g = &model.grid;
     let mut dy = vec![0.0; y.len()];
     model.rhs(y, &mut dy);
     let s = model.scales(y);
@@ -97,6 +96,54 @@ pub fn fastest(model: &Model, y: &[f64]) -> String {
         .filter(|&k| (dy[k] / s[k]).is_finite())
         .max_by(|&a, &b| (dy[a] / s[a]).abs().total_cmp(&(dy[b] / s[b]).abs()))
         .unwrap_or(0);
+    place(model, k)
+}
+
+/// What holds the steady measure of a state up: the unknown whose mass-weighted term is
+/// the largest, its share of the measure's square, and the density there against the
+/// bed's mean, e.g. "72% of it from T at (z = 21.02, r = 17.94), where the density is
+/// 4.4e-5 of the mean". A share from a place the bed has nearly emptied says the bed
+/// itself has settled and a wisp of gas has not.
+pub fn held_by(model: &Model, y: &[f64]) -> String {
+    let g = &model.grid;
+    let mut dy = vec![0.0; y.len()];
+    model.rhs(y, &mut dy);
+    let (s, m) = (model.scales(y), model.masses(y));
+    let terms: Vec<f64> = (0..y.len())
+        .map(|k| m[k] * (dy[k] / s[k]).powi(2))
+        .map(|t| if t.is_finite() { t } else { 0.0 })
+        .collect();
+    let total: f64 = terms.iter().sum();
+    let Some(k) = (0..y.len()).max_by(|&a, &b| terms[a].total_cmp(&terms[b])) else {
+        return "an empty state".to_string();
+    };
+    // the density at the unknown: its cell's, or the mean of a face's two cells
+    let (field, a, b) = g.locate(k);
+    let n = match field {
+        Field::Density | Field::Temperature => y[g.n_index(a, b)],
+        Field::RadialVelocity | Field::AxialVelocity => {
+            let d = if field == Field::RadialVelocity {
+                Dir::R
+            } else {
+                Dir::Z
+            };
+            let (down, up) = g.cells_beside(d, a, b);
+            mean(y[down], y[up])
+        }
+    };
+    let mean_density =
+        model.physics.particles / (std::f64::consts::PI * g.radius * g.radius * g.height);
+    format!(
+        "{:.0}% of it from {}, where the density is {:.1e} of the mean",
+        100.0 * terms[k] / total.max(f64::MIN_POSITIVE),
+        place(model, k),
+        n / mean_density
+    )
+}
+
+/// Unknown k by field and place, e.g. "T at (z = 24.38, r = 7.25)".
+fn place(model: &Model, k: usize) -> String {
+    let g = &model.grid;
     let (field, a, b) = g.locate(k);
     let (name, (r, z)) = match field {
         Field::Density => ("n", (g.r_centre(b), g.z_centre(a))),
