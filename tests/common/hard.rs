@@ -177,14 +177,17 @@ pub const CASES: &[Hard] = &[
     // surface) the collapse came at t ~ 314 (448 on 10 x 36, 491 on 16 x 32); as
     // (n mu_e) grad ln n at t ~ 1290. Since that flux needs particles on both sides of a
     // face (docs/model.md#near-vacuum) the steps no longer collapse, but the residual
-    // settles at ~7e-7 (steady_tol 1e-8) and the run reaches t_end = 1e7
+    // settles (at ~7e-7, since the harmonic face mean of 2026-12-21 at ~2e-7; steady_tol
+    // 1e-8) and the run reaches t_end = 1e7: a wisp of gas at 1e-6 of the mean density
+    // hangs under the lid at the sidewall, held up by the dilute viscosity, and its
+    // temperature keeps swinging (the reason says where: "... of it from T at ...")
     Hard {
         name: "Garzo-Dufty N = 2100",
         sets: &["model.closure=garzo-dufty", "bed.particles=2100"],
         expect: Expect::Fails(Cause {
             stage: Stage::March { after: 1e6 },
             begins: "t_end: not converged: reached t_end = ",
-            names: &["with residual "],
+            names: &["with residual ", "% of it from "],
         }),
         rarefied: Expect::Converges,
     },
