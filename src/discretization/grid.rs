@@ -628,6 +628,17 @@ impl Grid {
         }
     }
 
+    /// The two cells whose densities make the mass of unknown k's control volume: its own
+    /// cell twice for a density or temperature, the cells beside its face for a velocity.
+    pub fn cells_of_unknown(&self, k: usize) -> (usize, usize) {
+        let (field, a, b) = self.locate(k);
+        match field {
+            Field::Density | Field::Temperature => (self.cell(a, b), self.cell(a, b)),
+            Field::RadialVelocity => self.cells_beside(Dir::R, a, b),
+            Field::AxialVelocity => self.cells_beside(Dir::Z, a, b),
+        }
+    }
+
     /// Index of the unknown of `field` at (a, b) in the numbering of [`Grid::locate`], if any.
     pub fn index_of(&self, field: Field, a: usize, b: usize) -> Option<usize> {
         match field {
@@ -654,6 +665,44 @@ mod tests {
         for k in 0..g.unknowns() {
             let (f, a, b) = g.locate(k);
             assert_eq!(g.index_of(f, a, b), Some(k));
+        }
+    }
+
+    /// The cells of an unknown's control volume, by geometry: a cell unknown's own cell,
+    /// and for a velocity the two cells whose centres lie either side of its face, one
+    /// cell apart, on a uniform and on a stretched grid.
+    #[test]
+    fn the_cells_of_an_unknown_straddle_its_face() {
+        for g in [
+            Grid::new(3, 4, 1.0, 2.0),
+            Grid::stretched(3, 4, 1.0, 2.0, 0.5, 3.0),
+        ] {
+            let centre = |c: usize| (g.r_centre(c % g.nr), g.z_centre(c / g.nr));
+            for k in 0..g.unknowns() {
+                let (f, a, b) = g.locate(k);
+                let (down, up) = g.cells_of_unknown(k);
+                match f {
+                    Field::Density | Field::Temperature => {
+                        assert_eq!((down, up), (g.cell(a, b), g.cell(a, b)))
+                    }
+                    Field::RadialVelocity | Field::AxialVelocity => {
+                        let d = if f == Field::RadialVelocity {
+                            Dir::R
+                        } else {
+                            Dir::Z
+                        };
+                        let (r, z) = g.face_position(d, a, b);
+                        let ((r0, z0), (r1, z1)) = (centre(down), centre(up));
+                        let (lo, at, hi, same) = match d {
+                            Dir::R => (r0, r, r1, (z0, z1, z)),
+                            Dir::Z => (z0, z, z1, (r0, r1, r)),
+                        };
+                        assert!(lo < at && at < hi, "unknown {k}: {lo} {at} {hi}");
+                        assert!(same.0 == same.2 && same.1 == same.2, "unknown {k}");
+                        assert_eq!(up - down, if d == Dir::R { 1 } else { g.nr });
+                    }
+                }
+            }
         }
     }
 

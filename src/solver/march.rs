@@ -6,7 +6,7 @@
 //! its [`Outcome`].
 
 use crate::discretization::balances::Model;
-use crate::discretization::grid::{Dir, Field};
+use crate::discretization::grid::Field;
 pub use crate::model::case::Finish;
 use crate::solver::linear_solver::SupernodalLu;
 use crate::solver::newton::{NewtonOptions, Structure, solve_steady, solve_steady_with};
@@ -88,12 +88,7 @@ pub fn absolute_tolerances(model: &Model, y0: &[f64], rtol: f64) -> Vec<f64> {
                 Field::Density => s.max(floor_n),
                 Field::Temperature => s.max(1e-3 * floor_t) * loose(n[g.cell(a, b)]),
                 Field::RadialVelocity | Field::AxialVelocity => {
-                    let d = if field == Field::RadialVelocity {
-                        Dir::R
-                    } else {
-                        Dir::Z
-                    };
-                    let (down, up) = g.cells_beside(d, a, b);
+                    let (down, up) = g.cells_of_unknown(k);
                     s.max(floor_t.sqrt()) * loose(0.5 * (n[down] + n[up]))
                 }
             };

@@ -118,26 +118,13 @@ pub fn held_by(model: &Model, y: &[f64]) -> String {
         return "an empty state".to_string();
     };
     // the density at the unknown: its cell's, or the mean of a face's two cells
-    let (field, a, b) = g.locate(k);
-    let n = match field {
-        Field::Density | Field::Temperature => y[g.n_index(a, b)],
-        Field::RadialVelocity | Field::AxialVelocity => {
-            let d = if field == Field::RadialVelocity {
-                Dir::R
-            } else {
-                Dir::Z
-            };
-            let (down, up) = g.cells_beside(d, a, b);
-            mean(y[down], y[up])
-        }
-    };
-    let mean_density =
-        model.physics.particles / (std::f64::consts::PI * g.radius * g.radius * g.height);
+    let (down, up) = g.cells_of_unknown(k);
+    let n = mean(y[down], y[up]);
     format!(
         "{:.0}% of it from {}, where the density is {:.1e} of the mean",
         100.0 * terms[k] / total.max(f64::MIN_POSITIVE),
         place(model, k),
-        n / mean_density
+        n / model.mean_density()
     )
 }
 

@@ -84,15 +84,23 @@ impl Model {
     /// The model of `physics` on `grid`, with the near-vacuum regularization of the bed's
     /// mean density N / (pi R^2 L).
     pub fn new(grid: Grid, physics: Physics) -> Self {
-        let mean = physics.particles / (std::f64::consts::PI * grid.radius.powi(2) * grid.height);
-        Self {
+        let mut model = Self {
             grid,
             physics,
             forcing: None,
-            regularization: Regularization::for_mean_density(mean),
+            regularization: Regularization::NONE,
             pattern: Arc::default(),
             closure_blend: None,
-        }
+        };
+        model.regularization = Regularization::for_mean_density(model.mean_density());
+        model
+    }
+
+    /// The bed's mean number density N / (pi R^2 L), the scale of the near-vacuum
+    /// regularization.
+    pub fn mean_density(&self) -> f64 {
+        let g = &self.grid;
+        self.physics.particles / (std::f64::consts::PI * g.radius.powi(2) * g.height)
     }
 
     /// The same model with another regularization (tests of the bare equations use
