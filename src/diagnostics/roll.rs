@@ -98,14 +98,36 @@ fn stencil(x: f64, n: usize) -> (usize, usize) {
 /// accurate for a smooth field.
 pub fn interpolate_corners(a: &Array2<f64>, fr: f64, fz: f64) -> f64 {
     let (nz1, nr1) = a.dim();
-    let (r0, rl) = stencil(fr, nr1);
-    let (z0, zl) = stencil(fz, nz1);
-    let wr = lagrange_weights(fr, r0, rl);
-    let wz = lagrange_weights(fz, z0, zl);
+    interpolate_with(a, &Node::new(fr, nr1), &Node::new(fz, nz1))
+}
+
+/// A place along one direction of the corner grid and its cubic stencil's weights.
+#[derive(Clone, Copy)]
+struct Node {
+    x: f64,
+    first: usize,
+    len: usize,
+    weights: [f64; 4],
+}
+
+impl Node {
+    fn new(x: f64, n: usize) -> Self {
+        let (first, len) = stencil(x, n);
+        Self {
+            x,
+            first,
+            len,
+            weights: lagrange_weights(x, first, len),
+        }
+    }
+}
+
+/// [`interpolate_corners`] with the weights of both directions given.
+fn interpolate_with(a: &Array2<f64>, r: &Node, z: &Node) -> f64 {
     let mut v = 0.0;
-    for (b, wzb) in wz.iter().enumerate().take(zl) {
-        for (c, wrc) in wr.iter().enumerate().take(rl) {
-            v += wzb * wrc * a[[z0 + b, r0 + c]];
+    for (b, wzb) in z.weights.iter().enumerate().take(z.len) {
+        for (c, wrc) in r.weights.iter().enumerate().take(r.len) {
+            v += wzb * wrc * a[[z.first + b, r.first + c]];
         }
     }
     v
@@ -114,7 +136,8 @@ pub fn interpolate_corners(a: &Array2<f64>, fr: f64, fz: f64) -> f64 {
 /// Where `sign * a` peaks near the corner (gz, f), in fractional corner indices: a search
 /// on the bicubic interpolant over the two cells around the corner (17 x 17 samples), then
 /// successive zooms (9 x 9 samples, each window as wide as the last spacing) to ~1e-6 of a
-/// cell.
+/// cell. The weights of a zoom's sample rows and columns are computed once each, not at
+/// each of its samples (the same values: the eye search was half of a series row's cost).
 pub(super) fn peak_of_interpolant(a: &Array2<f64>, gz: usize, f: usize, sign: f64) -> (f64, f64) {
     let (nz1, nr1) = a.dim();
     let (r_max, z_max) = ((nr1 - 1) as f64, (nz1 - 1) as f64);
@@ -123,13 +146,17 @@ pub(super) fn peak_of_interpolant(a: &Array2<f64>, gz: usize, f: usize, sign: f6
     while half > 1e-6 {
         let mut best = (f64::NEG_INFINITY, cr, cz);
         let step = 2.0 * half / samples as f64;
-        for p in 0..=samples {
-            let x = (cr - half + step * p as f64).clamp(0.0, r_max);
-            for q in 0..=samples {
-                let y = (cz - half + step * q as f64).clamp(0.0, z_max);
-                let v = sign * interpolate_corners(a, x, y);
+        let nodes = |c: f64, max: f64, n: usize| -> Vec<Node> {
+            (0..=samples)
+                .map(|p| Node::new((c - half + step * p as f64).clamp(0.0, max), n))
+                .collect()
+        };
+        let (rs, zs) = (nodes(cr, r_max, nr1), nodes(cz, z_max, nz1));
+        for r in &rs {
+            for z in &zs {
+                let v = sign * interpolate_with(a, r, z);
                 if v > best.0 {
-                    best = (v, x, y);
+                    best = (v, r.x, z.x);
                 }
             }
         }
