@@ -519,21 +519,35 @@ impl Writer {
     /// Appends one row to every `/series` dataset and flushes the file (in a file of
     /// format 3, resumed, to those it has: without the energy budget).
     pub fn append_series(&mut self, row: &SeriesRow) -> Result<(), OutputError> {
-        let i = self.n_series;
+        self.append_series_rows(std::slice::from_ref(row))
+    }
+
+    /// Appends `rows` to every `/series` dataset, in order, and flushes the file once: what
+    /// [`Writer::append_series`] of each does, at the cost of one (a run's writer thread
+    /// takes the rows queued behind the time loop at once).
+    pub fn append_series_rows(&mut self, rows: &[SeriesRow]) -> Result<(), OutputError> {
+        let (i, k) = (self.n_series, rows.len());
+        if k == 0 {
+            return Ok(());
+        }
         // Resize all first so the lengths stay equal; if a write fails the
-        // next append resizes to the same length and overwrites this row.
+        // next append resizes to the same length and overwrites these rows.
         for (ds, name) in self.data().series.iter().zip(series_names()) {
-            ds.resize(i + 1)
+            ds.resize(i + k)
                 .ctx(&self.path, || format!("extending /{SERIES}/{name}"))?;
         }
-        let values = row.values().into_iter().chain(row.energy_values());
-        for ((ds, name), v) in self.data().series.iter().zip(series_names()).zip(values) {
-            ds.write_slice(&[v][..], i..i + 1).ctx(&self.path, || {
-                format!("writing row {i} of /{SERIES}/{name}")
+        let values: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| r.values().into_iter().chain(r.energy_values()).collect())
+            .collect();
+        for (j, (ds, name)) in self.data().series.iter().zip(series_names()).enumerate() {
+            let column: Vec<f64> = values.iter().map(|v| v[j]).collect();
+            ds.write_slice(&column[..], i..i + k).ctx(&self.path, || {
+                format!("writing rows {i}-{} of /{SERIES}/{name}", i + k - 1)
             })?;
         }
         self.flush()?;
-        self.n_series = i + 1;
+        self.n_series = i + k;
         Ok(())
     }
 

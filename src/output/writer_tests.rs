@@ -293,3 +293,39 @@ fn the_xdmf_index_lags_by_at_most_a_sixteenth() {
         .unwrap();
     assert_eq!(listed(), 400);
 }
+
+/// Rows appended in batches (as the writer thread takes them) make the same `/series` as
+/// the same rows appended one at a time: every column, every row, in order, after rows
+/// already in the file.
+#[test]
+fn rows_appended_at_once_are_the_rows_appended_one_by_one() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let (one, batched) = (dir.path().join("one.h5"), dir.path().join("batched.h5"));
+    let rows: Vec<SeriesRow> = (0..7).map(row).collect();
+    let mut w = Writer::create(&one, false, &meta(NR, NZ)).unwrap();
+    for r in &rows {
+        w.append_series(r).unwrap();
+    }
+    drop(w);
+    let mut w = Writer::create(&batched, false, &meta(NR, NZ)).unwrap();
+    w.append_series(&rows[0]).unwrap();
+    w.append_series_rows(&rows[1..4]).unwrap();
+    w.append_series_rows(&[]).unwrap();
+    w.append_series_rows(&rows[4..]).unwrap();
+    drop(w);
+    let (a, b) = (File::open(&one).unwrap(), File::open(&batched).unwrap());
+    for name in series_names() {
+        let column = |f: &File| -> Vec<f64> {
+            f.dataset(&format!("series/{name}"))
+                .unwrap()
+                .read_raw()
+                .unwrap()
+        };
+        assert_eq!(column(&a), column(&b), "/series/{name}");
+        assert_eq!(column(&b).len(), rows.len(), "/series/{name}");
+    }
+    let time: Vec<f64> = rows.iter().map(|r| r.time).collect();
+    let read: Vec<f64> = b.dataset("series/time").unwrap().read_raw().unwrap();
+    assert_eq!(read, time);
+}

@@ -92,7 +92,11 @@ pub struct Report {
 
 /// One `/series` row of a state.
 fn series_row(model: &Model, time: f64, residual: f64, y: &[f64]) -> SeriesRow {
-    let r = roll(model, y);
+    series_row_with(model, time, residual, y, &roll(model, y))
+}
+
+/// [`series_row`] with the state's roll given.
+fn series_row_with(model: &Model, time: f64, residual: f64, y: &[f64], r: &Roll) -> SeriesRow {
     SeriesRow {
         time,
         residual,

@@ -2,14 +2,15 @@
 //! `--profile` trace), and the Ctrl-C flag.
 //!
 //! The writes go to the file on a thread of their own ([`write_behind`]): the time loop
-//! computes each step's series row (the roll's formation is judged from it) and hands the
-//! row, or a snapshot's state, to the writer, which appends and flushes while the next step
-//! is computed. At 10 x 36 the appends and flushes had been a sixth of the Fig. 9 job.
+//! computes each step's roll (its formation is judged from Omega*) and hands it with the
+//! state, or a snapshot's state, to the writer, which computes the rest of the series row
+//! (the energy budget above all), appends and flushes while the next step is computed. At
+//! 10 x 36 the appends and flushes had been a sixth of the Fig. 9 job.
 
-use super::series_row;
-use crate::diagnostics::{AT_REST, field_set, formation_time, formed_before, roll};
+use super::series_row_with;
+use crate::diagnostics::{AT_REST, Roll, field_set, formation_time, formed_before, roll};
 use crate::discretization::balances::Model;
-use crate::output::{SeriesRow, Writer};
+use crate::output::Writer;
 use crate::run::initial;
 use crate::solver::march::{NewtonTry, Observer, StepInfo};
 use anyhow::Result;
@@ -25,7 +26,9 @@ pub static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
 /// What the time loop hands the writer thread.
 pub(super) enum Record {
-    Row(SeriesRow),
+    /// A step's state for its series row: time, residual, the state's roll and the
+    /// full-grid state.
+    Step(f64, f64, Roll, Vec<f64>),
     /// A snapshot's time and full-grid state.
     Snapshot(f64, Vec<f64>),
 }
@@ -43,8 +46,9 @@ impl Record {
     /// The heap bytes it holds.
     fn heap_bytes(&self) -> usize {
         match self {
-            Record::Row(_) => 0,
-            Record::Snapshot(_, y) => y.capacity() * std::mem::size_of::<f64>(),
+            Record::Step(.., y) | Record::Snapshot(_, y) => {
+                y.capacity() * std::mem::size_of::<f64>()
+            }
         }
     }
 }
@@ -77,17 +81,33 @@ pub(super) fn write_behind<R>(
     writer: &mut Writer,
     body: impl FnOnce(Sink<'_>) -> R,
 ) -> (R, Result<()>) {
-    let mut write = |r: Record| match r {
-        Record::Row(row) => writer.append_series(&row),
-        Record::Snapshot(time, y) => writer.write_snapshot(time, &field_set(model, &y)),
+    let mut write = |batch: Vec<Record>| -> Result<()> {
+        // the rows between snapshots in one append and one flush
+        let mut rows = Vec::new();
+        for r in batch {
+            match r {
+                Record::Step(time, residual, roll, y) => {
+                    rows.push(series_row_with(model, time, residual, &y, &roll))
+                }
+                Record::Snapshot(time, y) => {
+                    writer.append_series_rows(&rows)?;
+                    rows.clear();
+                    writer.write_snapshot(time, &field_set(model, &y))?;
+                }
+            }
+        }
+        Ok(writer.append_series_rows(&rows)?)
     };
-    records_behind(|r| write(r).map_err(anyhow::Error::from), body)
+    records_behind(&mut write, body)
 }
 
-/// [`write_behind`] with the writing of one record given: `write` takes the records on a
-/// thread of its own, in order, until one fails.
+/// [`write_behind`] with the writing given: `write` takes the records on a thread of its
+/// own, in order, in batches (all those queued when it is ready for more, up to
+/// [`IN_FLIGHT`]), until one fails. Written one by one, each row's append and flush made
+/// the writer the slower of the two threads on long runs of small grids (a 12 x 24 bed of
+/// 2100 steps spent a third of its wall with the time loop waiting on the queue).
 fn records_behind<R>(
-    mut write: impl FnMut(Record) -> Result<()> + Send,
+    mut write: impl FnMut(Vec<Record>) -> Result<()> + Send,
     body: impl FnOnce(Sink<'_>) -> R,
 ) -> (R, Result<()>) {
     let error = Mutex::new(None);
@@ -95,13 +115,25 @@ fn records_behind<R>(
     std::thread::scope(|scope| {
         let (queue, records): (_, Receiver<Record>) = sync_channel(IN_FLIGHT);
         let written = scope.spawn(move || {
-            // by reference: `records.into_iter()` would take the receiver with it and
-            // drop it as the failed write returns, before the error is kept, and a send
-            // in between would fail without the error
-            let result = records.iter().try_for_each(|r| {
-                crate::memory::take_over(r.heap_bytes());
-                write(r)
-            });
+            // the receiver stays here until the error is kept: dropped with a failed
+            // write, a send in between would fail without the error
+            let mut result = Ok(());
+            while let Ok(first) = records.recv() {
+                let mut batch = vec![first];
+                while batch.len() < IN_FLIGHT {
+                    match records.try_recv() {
+                        Ok(r) => batch.push(r),
+                        Err(_) => break,
+                    }
+                }
+                for r in &batch {
+                    crate::memory::take_over(r.heap_bytes());
+                }
+                result = write(batch);
+                if result.is_err() {
+                    break;
+                }
+            }
             if let Err(e) = &result {
                 *kept.lock().expect("writer error lock") = Some(e.to_string());
             }
@@ -148,10 +180,11 @@ const BAR_LENGTH: u64 = 1000;
 
 impl Observer for RunObserver<'_> {
     fn step(&mut self, info: &StepInfo, y: &[f64]) -> Result<()> {
-        let y = &*self.full(y);
-        let row = series_row(self.model, info.time, info.residual, y);
-        self.omega.push((row.time, row.omega));
-        self.sink.send(Record::Row(row))?;
+        let y = self.full(y).into_owned();
+        let r = roll(self.model, &y);
+        self.omega.push((info.time, r.omega));
+        self.sink
+            .send(Record::Step(info.time, info.residual, r, y))?;
         // progress: log10 of the residual, from the first one toward the tolerance
         let lr = info.residual.max(1e-300).log10();
         let start = *self.log_start.get_or_insert(lr.max(self.log_tol + 1.0));
@@ -258,15 +291,19 @@ mod tests {
         let grid = crate::discretization::grid::Grid::new(NR, NZ, 3.0, 4.0);
         let model = Model::new(grid, physics);
         let rows = 3 * IN_FLIGHT + 1;
+        let y = initial::rest(&model, 100.0);
         let (sent, written) = write_behind(&model, &mut writer, |sink| {
-            (0..rows).all(|i| sink.send(Record::Row(row(i))).is_ok())
+            (0..rows).all(|i| sink.send(step(i, y.clone())).is_ok())
         });
         assert!(sent && written.is_ok(), "{written:?}");
         drop(writer);
         let series = OutputFile::open(&path).unwrap().series().unwrap();
-        let expected: Vec<f64> = (0..rows).map(|i| row(i).time).collect();
+        let expected: Vec<f64> = (0..rows).map(row_time).collect();
         assert_eq!(series.time, expected);
         assert_eq!(series.omega[rows - 1], row(rows - 1).omega);
+        // the rest of each row is computed from the state on the writer's thread
+        let mass = model.particles(&y);
+        assert!(series.mass.iter().all(|&m| m == mass), "{:?}", series.mass);
     }
 
     /// A write that fails stops the writer: the send after it fails with the writer's own
@@ -275,18 +312,20 @@ mod tests {
     fn a_failed_write_stops_the_sends_with_its_error() {
         use std::sync::atomic::AtomicUsize;
         let calls = AtomicUsize::new(0);
-        let write = |r: Record| {
-            let Record::Row(row) = r else {
-                unreachable!("rows only")
-            };
-            calls.fetch_add(1, Ordering::Relaxed);
-            if row.time == row_time(5) {
-                anyhow::bail!("disk full at row 5")
+        let write = |batch: Vec<Record>| {
+            for r in batch {
+                let Record::Step(time, ..) = r else {
+                    unreachable!("steps only")
+                };
+                calls.fetch_add(1, Ordering::Relaxed);
+                if time == row_time(5) {
+                    anyhow::bail!("disk full at row 5")
+                }
             }
             Ok(())
         };
         let (first_failure, written) = records_behind(write, |sink| {
-            (0..200).find_map(|i| sink.send(Record::Row(row(i))).err().map(|e| (i, e)))
+            (0..200).find_map(|i| sink.send(step(i, Vec::new())).err().map(|e| (i, e)))
         });
         let (i, e) = first_failure.expect("a send fails once the writer stopped");
         assert!(i > 5, "the send of row {i} failed before row 5 was written");
@@ -301,5 +340,18 @@ mod tests {
 
     fn row_time(i: usize) -> f64 {
         row(i).time
+    }
+
+    /// The record of step `i`: the time and roll of the test's row `i`, and the state `y`.
+    fn step(i: usize, y: Vec<f64>) -> Record {
+        let r = row(i);
+        let roll = Roll {
+            eye_r: r.eye_r,
+            eye_z: r.eye_z,
+            psi: 1.0,
+            omega: r.omega,
+            max_speed_ratio: 1.0,
+        };
+        Record::Step(r.time, r.residual, roll, y)
     }
 }
