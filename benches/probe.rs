@@ -1,7 +1,14 @@
 //! The random suite of issue #11: seeded random beds over the range users sweep, each run
 //! the way `vibrobed run` runs it (column start, march, Newton finish, HDF5 file), on both
 //! closures and two grids. Prints one Markdown row per run (outcome, failure class, start,
-//! steps, LUs, wall) and then, per closure and grid, how many reached steady state.
+//! steps, LUs, wall, and what its file holds) and then, per closure and grid, how many
+//! reached steady state and how many files were other than readable, complete and finite.
+//!
+//! The `file` column checks each run's HDF5 file as a user would meet it: it opens, its
+//! `/steady` is complete, its `failure` attribute is the reason's class (`none` when
+//! converged), and no dataset under `/series`, `/snapshots` or `/steady` holds a NaN or an
+//! infinity. `ok` when all hold, else the first that does not; `none` when the run
+//! stopped before writing a file (its reason says why).
 //!
 //! `cargo bench --bench probe` (40 beds x 2 closures x 2 grids); arguments:
 //! `--beds N` (default 40), `--seed S` (default 1), `--grid NRxNZ` (repeatable; default
@@ -17,6 +24,7 @@ use std::path::Path;
 use std::time::Instant;
 use vibrobed::discretization::colouring::serial_jacobians;
 use vibrobed::model::case::Case;
+use vibrobed::output::reader::{OutputFile, StoredSteady};
 use vibrobed::run::{RunOptions, run};
 
 /// splitmix64: a seeded generator good enough for drawing parameters (and no dependency).
@@ -96,7 +104,63 @@ impl Bed {
 /// The result of one run.
 struct Row {
     converged: bool,
+    /// `ok`, `none` or what is wrong with the run's file.
+    file: String,
     line: String,
+}
+
+/// The first non-finite value in `/series`, `/snapshots` and `/steady`, named.
+fn non_finite(path: &Path) -> Result<Option<String>, String> {
+    let f = hdf5::File::open(path).map_err(|e| e.to_string())?;
+    for group in ["series", "snapshots", "steady"] {
+        let Ok(g) = f.group(group) else { continue };
+        for name in g.member_names().map_err(|e| e.to_string())? {
+            let Ok(ds) = g.dataset(&name) else { continue };
+            if ds.dtype().map_err(|e| e.to_string())?.is::<f64>() {
+                let v: Vec<f64> = ds.read_raw().map_err(|e| e.to_string())?;
+                if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                    return Ok(Some(format!("/{group}/{name} holds {x}")));
+                }
+            }
+        }
+    }
+    Ok(None)
+}
+
+/// What a run's file holds against its outcome: `ok`, `none` (no file) or the first
+/// problem (see the module's comment).
+fn check_file(path: &Path, class: &str) -> String {
+    if !path.exists() {
+        return "none".to_string();
+    }
+    // the reader's handle is closed before the file is opened again below (HDF5 refuses
+    // a second handle with other locking flags)
+    let steady = match OutputFile::open(path) {
+        Ok(f) => f.steady(),
+        Err(e) => return format!("unreadable: {e}"),
+    };
+    match steady {
+        Ok(StoredSteady::Complete(_)) => {}
+        Ok(StoredSteady::Absent) => return "no /steady".to_string(),
+        Ok(StoredSteady::Incomplete { missing }) => {
+            return format!("/steady lacks {}", missing.join(", "));
+        }
+        Err(e) => return format!("/steady unreadable: {e}"),
+    }
+    let failure = hdf5::File::open(path)
+        .and_then(|f| f.group("steady"))
+        .and_then(|g| g.attr("failure"))
+        .and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>());
+    match failure {
+        Ok(f) if f.as_str() == class => {}
+        Ok(f) => return format!("failure attribute `{}` against class `{class}`", f.as_str()),
+        Err(e) => return format!("no failure attribute: {e}"),
+    }
+    match non_finite(path) {
+        Ok(None) => "ok".to_string(),
+        Ok(Some(what)) => what,
+        Err(e) => format!("unreadable: {e}"),
+    }
 }
 
 /// The first word of a failure's reason: its class (issue #11's classes), or the whole
@@ -117,7 +181,7 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
     let out = dir.join(format!("bed{}-{closure}-{nr}x{nz}.h5", bed.id));
     let opts = RunOptions {
         force: true,
-        ..RunOptions::new(out)
+        ..RunOptions::new(out.clone())
     };
     let start = Instant::now();
     let result = std::panic::catch_unwind(|| run(&case, &opts));
@@ -164,12 +228,14 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
             }
         }
     };
+    let file = check_file(&out, if converged { "none" } else { &class });
     Row {
         converged,
         line: format!(
-            "| {} | {params} | {nr}x{nz} | {outcome} | {class} | {start} | {steps} | {lus} | {wall:.2} |",
+            "| {} | {params} | {nr}x{nz} | {outcome} | {class} | {start} | {steps} | {lus} | {wall:.2} | {file} |",
             bed.id
         ),
+        file,
     }
 }
 
@@ -219,9 +285,9 @@ fn main() {
         }
     }
     println!(
-        "| bed | N | R* | L* | e | eb | ew | Vb* | closure | grid | outcome | class | start | steps | LUs | wall s |"
+        "| bed | N | R* | L* | e | eb | ew | Vb* | closure | grid | outcome | class | start | steps | LUs | wall s | file |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let start = Instant::now();
     let rows: Vec<(String, usize, usize, Row)> = runs
         .par_iter()
@@ -235,8 +301,8 @@ fn main() {
         })
         .collect();
     println!();
-    println!("| closure | grid | steady | of |");
-    println!("|---|---|---|---|");
+    println!("| closure | grid | steady | of | files not ok |");
+    println!("|---|---|---|---|---|");
     for &(nr, nz) in &grids {
         for c in &closures {
             let these: Vec<&Row> = rows
@@ -245,7 +311,8 @@ fn main() {
                 .map(|t| &t.3)
                 .collect();
             let ok = these.iter().filter(|r| r.converged).count();
-            println!("| {c} | {nr}x{nz} | {ok} | {} |", these.len());
+            let bad = these.iter().filter(|r| r.file != "ok").count();
+            println!("| {c} | {nr}x{nz} | {ok} | {} | {bad} |", these.len());
         }
     }
     println!(
