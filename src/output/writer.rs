@@ -25,6 +25,11 @@ fn series_names() -> impl Iterator<Item = &'static str> {
     SERIES_NAMES.into_iter().chain(ENERGY_SERIES_NAMES)
 }
 
+/// A snapshot's fields in the order of [`SNAPSHOT_FIELDS`].
+fn snapshot_arrays(f: &FieldSet) -> [&ndarray::Array2<f64>; 5] {
+    [&f.eta, &f.temperature, &f.u_r, &f.u_z, &f.knudsen]
+}
+
 /// The datasets a run appends to.
 struct Appended {
     /// The `/series` datasets in the order of [`series_names`]: without the energy
@@ -554,45 +559,56 @@ impl Writer {
     /// Appends one snapshot (time and eta, T, u_r, u_z) and flushes. The
     /// fields are written and flushed before `/snapshots/time` is extended.
     pub fn write_snapshot(&mut self, time: f64, fields: &FieldSet) -> Result<(), OutputError> {
-        let shape = (self.nz, self.nr);
-        let arrays = [
-            &fields.eta,
-            &fields.temperature,
-            &fields.u_r,
-            &fields.u_z,
-            &fields.knudsen,
-        ];
-        for (arr, name) in arrays.iter().zip(SNAPSHOT_FIELDS) {
-            check_shape(&self.path, &format!("snapshot field {name}"), arr, shape)?;
+        self.write_snapshots(&[(time, fields)])
+    }
+
+    /// Appends the snapshots `snapshots` (time and fields, in order) with two flushes in
+    /// all: what [`Writer::write_snapshot`] of each does, the fields of all written and
+    /// flushed before `/snapshots/time` is extended by their times. Once a run's steps are
+    /// longer than `run.snapshot_every` it writes a snapshot at every step, and their
+    /// flushes, two each, had made the writer thread the slower of the two.
+    pub fn write_snapshots(&mut self, snapshots: &[(f64, &FieldSet)]) -> Result<(), OutputError> {
+        let (k, m) = (self.snapshot_times.len(), snapshots.len());
+        if m == 0 {
+            return Ok(());
         }
-        let k = self.snapshot_times.len();
-        for ((ds, name), arr) in self
+        let shape = (self.nz, self.nr);
+        for (_, fields) in snapshots {
+            for (arr, name) in snapshot_arrays(fields).iter().zip(SNAPSHOT_FIELDS) {
+                check_shape(&self.path, &format!("snapshot field {name}"), arr, shape)?;
+            }
+        }
+        for (field, (ds, name)) in self
             .data()
             .snapshot_fields
             .iter()
             .zip(SNAPSHOT_FIELDS)
-            .zip(arrays)
+            .enumerate()
         {
-            ds.resize((k + 1, self.nz, self.nr))
+            ds.resize((k + m, self.nz, self.nr))
                 .ctx(&self.path, || format!("extending /{SNAPSHOTS}/{name}"))?;
-            ds.write_slice(&arr.as_standard_layout(), (k, .., ..))
-                .ctx(&self.path, || {
-                    format!("writing snapshot {k} of /{SNAPSHOTS}/{name}")
-                })?;
+            for (j, (_, fields)) in snapshots.iter().enumerate() {
+                let arr = snapshot_arrays(fields)[field];
+                ds.write_slice(&arr.as_standard_layout(), (k + j, .., ..))
+                    .ctx(&self.path, || {
+                        format!("writing snapshot {} of /{SNAPSHOTS}/{name}", k + j)
+                    })?;
+            }
         }
         self.flush()?;
+        let times: Vec<f64> = snapshots.iter().map(|(t, _)| *t).collect();
         self.data()
             .snapshot_time
-            .resize(k + 1)
+            .resize(k + m)
             .ctx(&self.path, || format!("extending /{SNAPSHOTS}/{TIME}"))?;
         self.data()
             .snapshot_time
-            .write_slice(&[time][..], k..k + 1)
+            .write_slice(&times[..], k..k + m)
             .ctx(&self.path, || {
-                format!("writing entry {k} of /{SNAPSHOTS}/{TIME}")
+                format!("writing entries {k}-{} of /{SNAPSHOTS}/{TIME}", k + m - 1)
             })?;
         self.flush()?;
-        self.snapshot_times.push(time);
+        self.snapshot_times.extend(times);
         let listed = self.xdmf_blocks.len();
         if self.snapshot_times.len() >= listed + (listed / XDMF_LAG).max(1) {
             self.write_xdmf()

@@ -329,3 +329,50 @@ fn rows_appended_at_once_are_the_rows_appended_one_by_one() {
     let read: Vec<f64> = b.dataset("series/time").unwrap().read_raw().unwrap();
     assert_eq!(read, time);
 }
+
+/// Snapshots written in batches make the same `/snapshots` (fields and times, in order,
+/// after a snapshot already there) and XDMF index as the same snapshots written one at a
+/// time.
+#[test]
+fn snapshots_written_at_once_are_the_snapshots_written_one_by_one() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let (one, batched) = (dir.path().join("one.h5"), dir.path().join("batched.h5"));
+    let snaps: Vec<(f64, FieldSet)> = (0..6)
+        .map(|i| (0.5 * i as f64, fields(NR, NZ, 1.0 + i as f64)))
+        .collect();
+    let mut w = Writer::create(&one, false, &meta(NR, NZ)).unwrap();
+    for (t, f) in &snaps {
+        w.write_snapshot(*t, f).unwrap();
+    }
+    drop(w);
+    let refs: Vec<(f64, &FieldSet)> = snaps.iter().map(|(t, f)| (*t, f)).collect();
+    let mut w = Writer::create(&batched, false, &meta(NR, NZ)).unwrap();
+    w.write_snapshot(refs[0].0, refs[0].1).unwrap();
+    w.write_snapshots(&refs[1..4]).unwrap();
+    w.write_snapshots(&[]).unwrap();
+    w.write_snapshots(&refs[4..]).unwrap();
+    drop(w);
+    let (a, b) = (File::open(&one).unwrap(), File::open(&batched).unwrap());
+    for name in SNAPSHOT_FIELDS.into_iter().chain([TIME]) {
+        let data = |f: &File| -> Vec<f64> {
+            f.dataset(&format!("{SNAPSHOTS}/{name}"))
+                .unwrap()
+                .read_raw()
+                .unwrap()
+        };
+        assert_eq!(data(&a), data(&b), "/snapshots/{name}");
+    }
+    let times: Vec<f64> = snaps.iter().map(|(t, _)| *t).collect();
+    let read: Vec<f64> = b.dataset("snapshots/time").unwrap().read_raw().unwrap();
+    assert_eq!(read, times);
+    let eta: Vec<f64> = b.dataset("snapshots/eta").unwrap().read_raw().unwrap();
+    assert_eq!(eta.len(), snaps.len() * NR * NZ);
+    assert_eq!(eta[3 * NR * NZ], snaps[3].1.eta[[0, 0]]);
+    assert_eq!(
+        std::fs::read_to_string(xdmf::path_of(&one)).unwrap(),
+        std::fs::read_to_string(xdmf::path_of(&batched))
+            .unwrap()
+            .replace("batched.h5", "one.h5")
+    );
+}

@@ -8,7 +8,7 @@
 //! 10 x 36 the appends and flushes had been a sixth of the Fig. 9 job.
 
 use super::series_row_with;
-use crate::diagnostics::{AT_REST, Roll, field_set, formation_time, formed_before, roll};
+use crate::diagnostics::{AT_REST, FieldSet, Roll, field_set, formation_time, formed_before, roll};
 use crate::discretization::balances::Model;
 use crate::output::Writer;
 use crate::run::initial;
@@ -82,21 +82,19 @@ pub(super) fn write_behind<R>(
     body: impl FnOnce(Sink<'_>) -> R,
 ) -> (R, Result<()>) {
     let mut write = |batch: Vec<Record>| -> Result<()> {
-        // the rows between snapshots in one append and one flush
-        let mut rows = Vec::new();
+        // the batch's rows in one append and its snapshots in another, three flushes in all
+        let (mut rows, mut snapshots) = (Vec::new(), Vec::new());
         for r in batch {
             match r {
                 Record::Step(time, residual, roll, y) => {
                     rows.push(series_row_with(model, time, residual, &y, &roll))
                 }
-                Record::Snapshot(time, y) => {
-                    writer.append_series_rows(&rows)?;
-                    rows.clear();
-                    writer.write_snapshot(time, &field_set(model, &y))?;
-                }
+                Record::Snapshot(time, y) => snapshots.push((time, field_set(model, &y))),
             }
         }
-        Ok(writer.append_series_rows(&rows)?)
+        writer.append_series_rows(&rows)?;
+        let snapshots: Vec<(f64, &FieldSet)> = snapshots.iter().map(|(t, f)| (*t, f)).collect();
+        Ok(writer.write_snapshots(&snapshots)?)
     };
     records_behind(&mut write, body)
 }
