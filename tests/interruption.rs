@@ -67,6 +67,12 @@ fn sigkill_leaves_every_snapshot_written_before_it() {
         if !file.exists() {
             continue; // killed before the file was created (during the initial column)
         }
+        // vibrobed's reader opens every killed file: a kill while `/steady` was being
+        // written (SWMR mode ended) leaves HDF5's open-for-writing marks, which it clears
+        // as `h5clear -s` does; a loaded machine lands a kill there now and then
+        if let Err(e) = vibrobed::output::OutputFile::open(&file) {
+            panic!("kill {k} at {at:.2} s: vibrobed cannot read the file: {e}");
+        }
         let time = read(&file, "snapshots/time");
         let temp = read(&file, "snapshots/T");
         assert!(
@@ -114,8 +120,20 @@ fn sigint_stops_cleanly_and_resume_reaches_the_same_steady_state() {
 
     let file = dir.path().join("interrupted.h5");
     let mut child = start(&file, &tight);
-    // interrupt half way
-    std::thread::sleep(full / 2);
+    // interrupt a third of the way through the reference's series, by the rows on disk
+    // (half the reference's wall time interrupted a run that ran faster than the reference
+    // on a loaded machine after it had converged), and no sooner than a quarter of its time
+    let rows_then = read(&reference, "series/time").len() / 3;
+    let t1 = Instant::now();
+    loop {
+        let rows = vibrobed::output::OutputFile::open(&file)
+            .and_then(|f| f.series())
+            .map_or(0, |s| s.rows());
+        if (rows >= rows_then && t1.elapsed() >= full / 4) || t1.elapsed() > 20 * full {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
     let pid = child.id().to_string();
     assert!(
         Command::new("kill")
