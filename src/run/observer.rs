@@ -101,9 +101,10 @@ pub(super) fn write_behind<R>(
 
 /// [`write_behind`] with the writing given: `write` takes the records on a thread of its
 /// own, in order, in batches (all those queued when it is ready for more, up to
-/// [`IN_FLIGHT`]), until one fails. Written one by one, each row's append and flush made
-/// the writer the slower of the two threads on long runs of small grids (a 12 x 24 bed of
-/// 2100 steps spent a third of its wall with the time loop waiting on the queue).
+/// [`IN_FLIGHT`]), until one fails. Written one by one, with a flush for each row and two
+/// for each snapshot, the records made the writer the slower of the two threads on long
+/// runs of small grids, where a snapshot comes at every step (the strong-dissipation hard
+/// case on 12 x 24, 2105 steps: 1.87 s of process wall then, 0.98 s in batches).
 fn records_behind<R>(
     mut write: impl FnMut(Vec<Record>) -> Result<()> + Send,
     body: impl FnOnce(Sink<'_>) -> R,
