@@ -4,6 +4,11 @@ use super::*;
 use crate::output::testing::{NR, NZ, fields, files_shared, meta, row, steady_info, write_run};
 use crate::output::{info, read_last_state};
 
+/// A whole f64 dataset of an open file, e.g. `"series/time"`.
+fn whole(f: &File, name: &str) -> Vec<f64> {
+    f.dataset(name).unwrap().read_raw().unwrap()
+}
+
 fn series_len(path: &Path) -> usize {
     let file = File::open(path).unwrap();
     file.dataset("series/time").unwrap().shape()[0]
@@ -316,18 +321,12 @@ fn rows_appended_at_once_are_the_rows_appended_one_by_one() {
     drop(w);
     let (a, b) = (File::open(&one).unwrap(), File::open(&batched).unwrap());
     for name in series_names() {
-        let column = |f: &File| -> Vec<f64> {
-            f.dataset(&format!("series/{name}"))
-                .unwrap()
-                .read_raw()
-                .unwrap()
-        };
-        assert_eq!(column(&a), column(&b), "/series/{name}");
-        assert_eq!(column(&b).len(), rows.len(), "/series/{name}");
+        let path = format!("{SERIES}/{name}");
+        assert_eq!(whole(&a, &path), whole(&b, &path), "/{path}");
+        assert_eq!(whole(&b, &path).len(), rows.len(), "/{path}");
     }
     let time: Vec<f64> = rows.iter().map(|r| r.time).collect();
-    let read: Vec<f64> = b.dataset("series/time").unwrap().read_raw().unwrap();
-    assert_eq!(read, time);
+    assert_eq!(whole(&b, "series/time"), time);
 }
 
 /// Snapshots written in batches make the same `/snapshots` (fields and times, in order,
@@ -355,18 +354,12 @@ fn snapshots_written_at_once_are_the_snapshots_written_one_by_one() {
     drop(w);
     let (a, b) = (File::open(&one).unwrap(), File::open(&batched).unwrap());
     for name in SNAPSHOT_FIELDS.into_iter().chain([TIME]) {
-        let data = |f: &File| -> Vec<f64> {
-            f.dataset(&format!("{SNAPSHOTS}/{name}"))
-                .unwrap()
-                .read_raw()
-                .unwrap()
-        };
-        assert_eq!(data(&a), data(&b), "/snapshots/{name}");
+        let path = format!("{SNAPSHOTS}/{name}");
+        assert_eq!(whole(&a, &path), whole(&b, &path), "/{path}");
     }
     let times: Vec<f64> = snaps.iter().map(|(t, _)| *t).collect();
-    let read: Vec<f64> = b.dataset("snapshots/time").unwrap().read_raw().unwrap();
-    assert_eq!(read, times);
-    let eta: Vec<f64> = b.dataset("snapshots/eta").unwrap().read_raw().unwrap();
+    assert_eq!(whole(&b, "snapshots/time"), times);
+    let eta = whole(&b, "snapshots/eta");
     assert_eq!(eta.len(), snaps.len() * NR * NZ);
     assert_eq!(eta[3 * NR * NZ], snaps[3].1.eta[[0, 0]]);
     assert_eq!(

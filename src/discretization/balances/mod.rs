@@ -396,6 +396,18 @@ mod tests {
         }
     }
 
+    /// A Garzo-Dufty bed of restitution `e` on 4 x 6 cells of R = 3, L = 6, holding a mean
+    /// density of 0.05, that of the probe state.
+    fn garzo_dufty_model(e: f64) -> Model {
+        let physics = Physics {
+            closure: crate::model::closure::Closure::GarzoDufty,
+            restitution: e,
+            particles: 0.05 * std::f64::consts::PI * 9.0 * 6.0,
+            ..Physics::for_tests()
+        };
+        Model::new(Grid::new(4, 6, 3.0, 6.0), physics)
+    }
+
     /// The density-gradient heat flux (n mu_e) grad ln n of Garzo-Dufty crosses a face in
     /// full between two cells that hold particles, and not into a cell the bed has emptied,
     /// where n mu_e would stay finite and ln n is the floor's: there only conduction is
@@ -403,14 +415,7 @@ mod tests {
     /// outweigh it.
     #[test]
     fn density_gradient_heat_flux_does_not_enter_an_emptied_cell() {
-        let physics = Physics {
-            closure: crate::model::closure::Closure::GarzoDufty,
-            restitution: 0.8,
-            // a mean density of 0.05, that of the probe state
-            particles: 0.05 * std::f64::consts::PI * 9.0 * 6.0,
-            ..Physics::for_tests()
-        };
-        let model = Model::new(Grid::new(4, 6, 3.0, 6.0), physics);
+        let model = garzo_dufty_model(0.8);
         let g = &model.grid;
         let reg = model.regularization;
         let mut y = probe_state(&model);
@@ -468,13 +473,7 @@ mod tests {
     /// the smaller cell's, and the flux falls as T^(3/2) of the cold cell.
     #[test]
     fn density_gradient_heat_flux_vanishes_with_the_cold_side() {
-        let physics = Physics {
-            closure: crate::model::closure::Closure::GarzoDufty,
-            restitution: 0.75,
-            particles: 0.05 * std::f64::consts::PI * 9.0 * 6.0,
-            ..Physics::for_tests()
-        };
-        let model = Model::new(Grid::new(4, 6, 3.0, 6.0), physics);
+        let model = garzo_dufty_model(0.75);
         let g = &model.grid;
         let reg = model.regularization;
         // the face between rows 2 (dense, cold) and 3 (dilute, hot) above axis column 1
