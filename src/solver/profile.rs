@@ -35,7 +35,7 @@ impl Profile {
     /// The breakdown as one line of text, e.g. for `vibrobed run --profile`.
     pub fn breakdown(&self, wall_seconds: f64) -> String {
         format!(
-            "run wall {:.2} s, BDF steps {:.2} s (Jacobians {} in {:.2} s, LU factorizations {} in {:.2} s, {} solves in {:.2} s), observer {:.2} s, Newton finish {:.2} s, {} rhs evaluations",
+            "run wall {:.3} s, BDF steps {:.3} s (Jacobians {} in {:.3} s, LU factorizations {} in {:.3} s, {} solves in {:.3} s), observer {:.3} s, Newton finish {:.3} s, {} rhs evaluations",
             wall_seconds,
             self.step_seconds,
             self.jacobians,
