@@ -48,8 +48,12 @@ fn run(sets: &[&str], file: &Path) -> std::process::Output {
 
 /// The invariants of a converged run: the particle number to 1e-10 at every step, and
 /// eta < 0.65 and T > 0 in every cell of the steady state, eta > 0 too except in cells the
-/// bed has emptied, where the integrator's absolute error may leave it a few 1e-11 below
-/// zero (the dense bed: -2e-11); a packing fraction below -1e-9 is a failure.
+/// bed has emptied, where the integrator's absolute error may leave it slightly below zero
+/// (the dense bed on 12 x 24: -1e-11 in the march that reaches steady state at t = 203,
+/// -1.2e-9 in the one at t = 133 since the bound on steps after a Newton failure, 16
+/// vacuum densities of 1e-9 n_mean each); a packing fraction below -1e-8 (135 vacuum
+/// densities in the dense bed, a seventh of the run's own failure threshold of 1000) is a
+/// failure.
 fn invariants(file: &Path) -> Result<(), String> {
     let mass = h5::read(file, "series/mass");
     let m0 = mass[0];
@@ -58,9 +62,9 @@ fn invariants(file: &Path) -> Result<(), String> {
     }
     if let Some(e) = h5::read(file, "steady/eta")
         .iter()
-        .find(|&&e| !(e > -1e-9 && e < 0.65))
+        .find(|&&e| !(e > -1e-8 && e < 0.65))
     {
-        return Err(format!("eta = {e} out of (-1e-9, 0.65)"));
+        return Err(format!("eta = {e} out of (-1e-8, 0.65)"));
     }
     if let Some(t) = h5::read(file, "steady/T").iter().find(|&&t| t <= 0.0) {
         return Err(format!("T = {t} <= 0"));

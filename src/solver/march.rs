@@ -40,6 +40,62 @@ pub const START_NEWTON_TOLERANCE: f64 = 0.2;
 /// from h ~ 1e-5 to 0.1.
 pub const MAX_STEP_GROWTH: f64 = 10.0;
 
+/// After a BDF step whose Newton iteration failed to converge and was cut shorter, the
+/// next steps stay below this fraction of the length that failed; the bound grows by
+/// [`NEWTON_CAP_RELAX`] with every step after (docs/model.md#time-integration).
+///
+/// diffsol proposes each step from the error estimate alone, up to [`MAX_STEP_GROWTH`]
+/// times the last. In a bed with a vigorous roll (max |u| / sqrt(T) ~ 0.4, many
+/// Garzo-Dufty beds of the random suite) the error allows ten times a step whose Newton
+/// iteration cannot converge: the march cycled through a step that converged, one ten times
+/// longer that failed twice (a fresh Jacobian, then a cut by 0.3, and again), and so on,
+/// 1.5 LU factorizations and 4.4 triangular solves a step (seed 1's bed 29 of the random
+/// suite: 4596 LUs in 3155 steps, 30 s); with the bound 0.5 and 3 (1703 in 3620 steps,
+/// 15 s). A march without such failures never meets the bound (the paper cases take the
+/// same steps to the bit).
+pub const NEWTON_CAP_FRACTION: f64 = 0.5;
+
+/// Growth of the [`NEWTON_CAP_FRACTION`] bound per step: it doubles in about seven steps,
+/// as a slowing bed allows longer steps. 1.05 (14 steps) took fewer factorizations over the
+/// random suite's Garzo-Dufty beds (30,090 against 38,045, seeds 1-10 on 10 x 36) but lost
+/// two more of its marginal beds, whose dense layers are 20 times thinner than a cell.
+pub const NEWTON_CAP_RELAX: f64 = 1.1;
+
+/// The bound on the BDF step that Newton failures leave ([`NEWTON_CAP_FRACTION`]): none
+/// until a step fails.
+#[derive(Clone, Copy, Debug)]
+pub struct NewtonCap {
+    limit: f64,
+}
+
+impl Default for NewtonCap {
+    fn default() -> Self {
+        Self {
+            limit: f64::INFINITY,
+        }
+    }
+}
+
+impl NewtonCap {
+    /// The most the step after one of length `h` may grow (diffsol's
+    /// `maximum_timestep_growth`): [`MAX_STEP_GROWTH`], or less where that would pass the
+    /// bound, but never below 1 (diffsol's error control may still shorten it).
+    pub fn growth(&self, h: f64) -> f64 {
+        (self.limit / h).clamp(1.0, MAX_STEP_GROWTH)
+    }
+
+    /// Account for a step tried at length `tried` and taken at length `taken`, whose Newton
+    /// iteration failed (at least once) or not. A failure at the tried length that left a
+    /// shorter step sets the bound; anything else relaxes it.
+    pub fn after_step(&mut self, tried: f64, taken: f64, failed: bool) {
+        if failed && taken < 0.99 * tried {
+            self.limit = NEWTON_CAP_FRACTION * tried;
+        } else {
+            self.limit *= NEWTON_CAP_RELAX;
+        }
+    }
+}
+
 /// The first BDF step is at least this long (in sqrt(d/g)). diffsol's `bdf_state` picks its
 /// first step by a nonstiff estimate (Hairer, Norsett and Wanner II.4.2) and takes the
 /// problem's h0 only for its sign; on the Fig. 9 bed that estimate is 2e-5 at 40 x 144 and
@@ -485,6 +541,7 @@ pub fn integrate(
         Err(e) => return fail(y0, t0, f64::NAN, solver_failure(e)),
     };
     let mut tight = !loose;
+    let mut newton_cap = NewtonCap::default();
     let mut dy = vec![0.0; y0.len()];
     model.rhs(&y0, &mut dy);
     let mut residual = model.scaled_residual(&y0, &dy);
@@ -527,9 +584,16 @@ pub fn integrate(
             };
             break (y_now, t_now, residual, Some(f));
         }
+        let h_before = solver.state().h;
+        let fails_before = solver.get_statistics().number_of_nonlinear_solver_fails;
+        solver.config_mut().maximum_timestep_growth = newton_cap.growth(h_before);
         let step_start = Instant::now();
         let stepped = solver.step();
         recorder.timed(step_start, |p, s| p.step_seconds += s);
+        if stepped.is_ok() {
+            let failed = solver.get_statistics().number_of_nonlinear_solver_fails > fails_before;
+            newton_cap.after_step(h_before, solver.state().t - t_now, failed);
+        }
         if let Err(e) = stepped {
             let f = Failure::Solver {
                 time: t_now,
@@ -725,6 +789,39 @@ mod tests {
     use super::*;
     use crate::discretization::grid::Grid;
     use crate::model::{Physics, Regularization};
+
+    /// The bound after a Newton failure: none at first (diffsol's growth up to
+    /// MAX_STEP_GROWTH); a step that failed at h = 20 and was taken at 1.8 holds the next
+    /// ones below 10 (growth from 2: at most 5; from 12: none), the bound growing by
+    /// NEWTON_CAP_RELAX a step after; a failure the fresh Jacobian cured (taken at the tried
+    /// length) sets no bound.
+    #[test]
+    fn a_newton_failure_bounds_the_steps_after_it_and_the_bound_relaxes() {
+        let mut cap = NewtonCap::default();
+        assert_eq!(cap.growth(1e-3), MAX_STEP_GROWTH);
+        assert_eq!(cap.growth(1e6), MAX_STEP_GROWTH);
+        cap.after_step(2.0, 2.0, true);
+        assert_eq!(
+            cap.growth(2.0),
+            MAX_STEP_GROWTH,
+            "a cured failure sets no bound"
+        );
+        cap.after_step(20.0, 1.8, true);
+        let bound = NEWTON_CAP_FRACTION * 20.0;
+        assert!((cap.growth(2.0) - bound / 2.0).abs() < 1e-12);
+        assert_eq!(cap.growth(12.0), 1.0, "never below 1");
+        let mut steps = 0;
+        while cap.growth(2.0) < MAX_STEP_GROWTH {
+            cap.after_step(2.0, 2.0, false);
+            steps += 1;
+        }
+        // from 10 to 20 (2 x MAX_STEP_GROWTH) at 1.1 a step: 8 steps
+        let expected = ((2.0 * MAX_STEP_GROWTH / bound).ln() / NEWTON_CAP_RELAX.ln()).ceil();
+        assert_eq!(steps as f64, expected);
+        // a later failure sets the bound anew, also above the current one
+        cap.after_step(40.0, 12.0, true);
+        assert!((cap.growth(4.0) - NEWTON_CAP_FRACTION * 40.0 / 4.0).abs() < 1e-12);
+    }
 
     /// The no-progress stop: a residual on a plateau (within 10% of its lowest) stops the
     /// march after the limit's steps counted from its last gain; one that keeps falling,
