@@ -267,3 +267,26 @@ fn fine_grid_96_x_192_reaches_steady_state() {
     invariants(&file).unwrap();
     finite_datasets(&file).unwrap();
 }
+
+/// The bound on the steps after a Newton failure (`march::NewtonCap`) acts in the march:
+/// the strong-dissipation case e = 0.7 on 12 x 24 fails Newton iterations on steps that
+/// diffsol grew tenfold, and without the bound it took 2105 steps (73 LUs); with it 401
+/// (101 LUs). Fewer than 1000 steps fails if the bound is not applied to the integrator.
+#[test]
+fn the_step_bound_after_newton_failures_shortens_the_strong_dissipation_march() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("e07.h5");
+    let mut sets = BASE.to_vec();
+    sets.push("restitution.particle=0.7");
+    let out = run(&sets, &file);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    let steps: usize = stdout
+        .lines()
+        .find_map(|l| l.trim_start().strip_prefix("steps"))
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no steps line: {stdout}"));
+    assert!(steps < 1000, "{steps} steps (2105 without the bound)");
+    invariants(&file).unwrap();
+}

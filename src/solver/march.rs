@@ -105,9 +105,10 @@ impl NewtonCap {
 /// A stiff bed's cost is chaotic in its first step (its late march may sit on the Newton
 /// tolerance's residual floor just above `run.steady_tol` for long or short): with 1e-3
 /// the hard cases e = 0.7 and e = eb = 0.7 on 12 x 24 take 2108 and 1035 steps, against 522
-/// and 259 without the floor (and 456 and 253 with 3e-3). 3e-3 was not taken: it makes the
-/// start-up record three times less accurate than the tight march's (`tests/finish.rs`),
-/// and 128 x 256 took 14 LUs and 51 s with it against 13 and 45-47 s.
+/// and 259 without the floor (and 456 and 253 with 3e-3; 401 and 252 with 1e-3 since the
+/// bound on the steps after a Newton failure, [`NEWTON_CAP_FRACTION`]). 3e-3 was not
+/// taken: it makes the start-up record three times less accurate than the tight march's
+/// (`tests/finish.rs`), and 128 x 256 took 14 LUs and 51 s with it against 13 and 45-47 s.
 pub const INITIAL_STEP: f64 = 1e-3;
 
 /// Effort where the mass is: a cell whose density is below this fraction of the densest
