@@ -34,7 +34,7 @@ hard="run.max_steps=3000 grid.nr=12 grid.nz=24 run.error_estimate=false"
 runs=()
 for c in cases/*.toml; do runs+=("$(basename "$c" .toml)|$c|"); done
 while IFS='|' read -r name sets; do
-    runs+=("hard-$name|cases/paper-vb1.14.toml|$hard $sets")
+    runs+=("hard-$name|cases/paper-vb1.14-uniform.toml|$hard $sets")
 done <<'LIST'
 dense|bed.particles=2800
 weak-drive|drive.vb=0.6
@@ -50,7 +50,7 @@ narrow|bed.radius=4
 coarse|grid.nr=4 grid.nz=8
 garzo-dufty-2100|model.closure=garzo-dufty bed.particles=2100
 LIST
-runs+=("garzo-dufty-vb1.14|cases/paper-vb1.14.toml|model.closure=garzo-dufty")
+runs+=("garzo-dufty-vb1.14|cases/paper-vb1.14-uniform.toml|model.closure=garzo-dufty")
 
 status=0
 for entry in "${runs[@]}"; do
@@ -88,9 +88,9 @@ for entry in "${runs[@]}"; do
     fi
 done
 # the Newton baseline on the Fig. 9 case
-"$old" run cases/paper-vb1.14.toml --method newton --set run.error_estimate=false -o "$work/a/newton.h5" --force --quiet >/dev/null 2>&1 || true
+"$old" run cases/paper-vb1.14-uniform.toml --method newton --set run.error_estimate=false -o "$work/a/newton.h5" --force --quiet >/dev/null 2>&1 || true
 # shellcheck disable=SC2086
-"$new" run cases/paper-vb1.14.toml --method newton --set run.error_estimate=false ${RUN_ARGS:-} -o "$work/b/newton.h5" --force --quiet >/dev/null 2>&1 || true
+"$new" run cases/paper-vb1.14-uniform.toml --method newton --set run.error_estimate=false ${RUN_ARGS:-} -o "$work/b/newton.h5" --force --quiet >/dev/null 2>&1 || true
 # shellcheck disable=SC2086
 if line=$("$new" diff "$work/a/newton.h5" "$work/b/newton.h5" --tol "$tol" ${DIFF_ARGS:-} | tail -n 1); then
     echo "newton: $line"

@@ -177,7 +177,8 @@ fn short(reason: &str) -> String {
 fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &Path) -> Row {
     let mut sets = bed.sets(closure, nr, nz);
     sets.extend(extra.iter().cloned());
-    let case = Case::load(Path::new("cases/paper-vb1.14.toml"), &sets).expect("probe case loads");
+    let case =
+        Case::load(Path::new("cases/paper-vb1.14-uniform.toml"), &sets).expect("probe case loads");
     let out = dir.join(format!("bed{}-{closure}-{nr}x{nz}.h5", bed.id));
     let opts = RunOptions {
         force: true,

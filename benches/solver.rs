@@ -1,4 +1,5 @@
-//! Benchmarks of the pieces of the solver on the paper's Fig. 9 case (paper-vb1.14):
+//! Benchmarks of the pieces of the solver on the paper's Fig. 9 case on the uniform grid
+//! (`cases/paper-vb1.14-uniform.toml`, 10 x 36, the paper cases' grid until 2026-12-22):
 //!
 //! - `residual/NRxNZ`: one evaluation of the right-hand side `Model::rhs::<f64>`;
 //! - `jacobian/NRxNZ`: one assembly of the sparse Jacobian by the rhs op's
@@ -10,7 +11,7 @@
 //!   geometric nested dissection of `vibrobed::solver::ordering` (`nd`);
 //! - `lu_solve/ORDER/NRxNZ`: one solve by those factors (the two triangular solves);
 //! - `run/10x36`: a whole `integrate` from the initial column state to steady state;
-//! - `job/10x36`: the whole job of `vibrobed run cases/paper-vb1.14.toml`: the column
+//! - `job/10x36`: the whole job of `vibrobed run cases/paper-vb1.14-uniform.toml`: the column
 //!   start, the march, the HDF5 file, and the error estimate's second solve on 5 x 18 (the
 //!   answer within 1% in eye and Omega*).
 //!
@@ -40,7 +41,10 @@ use vibrobed::solver::system::OdeSystem;
 type M = FaerSparseMat<f64>;
 type V = FaerVec<f64>;
 
-const CASE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/paper-vb1.14.toml");
+const CASE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/cases/paper-vb1.14-uniform.toml"
+);
 
 /// The grids (nr, nz); the first is the case's own.
 const GRIDS: [(usize, usize); 3] = [(10, 36), (20, 72), (40, 144)];
@@ -63,7 +67,7 @@ fn setup(nr: usize, nz: usize, default: bool) -> Setup {
     } else {
         vec![format!("grid.nr={nr}"), format!("grid.nz={nz}")]
     };
-    let case = Case::load(Path::new(CASE), &sets).expect("load paper-vb1.14");
+    let case = Case::load(Path::new(CASE), &sets).expect("load paper-vb1.14-uniform");
     // the model exactly as `vibrobed run` builds it
     let model = model_of(&case);
     assert_eq!((model.grid.nr, model.grid.nz), (nr, nz), "grid of the case");

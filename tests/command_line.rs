@@ -30,9 +30,18 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
     assert!(stdout.contains(&file.display().to_string()), "{stdout}");
 
     let h5 = hdf5::File::open(&file).unwrap();
-    let (nr, nz) = (10, 36);
+    // the case's grid: 10 x 24, the top row 4 times as tall as the bottom one, the wall
+    // column 0.7 times as wide as the axis column
+    let (nr, nz) = (10, 24);
     assert_eq!(h5.dataset("grid/r").unwrap().shape(), vec![nr]);
     assert_eq!(h5.dataset("grid/z_faces").unwrap().shape(), vec![nz + 1]);
+    let z: Vec<f64> = h5.dataset("grid/z_faces").unwrap().read_raw().unwrap();
+    let r: Vec<f64> = h5.dataset("grid/r_faces").unwrap().read_raw().unwrap();
+    let z_ratio = (z[nz] - z[nz - 1]) / (z[1] - z[0]);
+    let r_ratio = (r[nr] - r[nr - 1]) / (r[1] - r[0]);
+    assert!((z_ratio - 4.0).abs() < 1e-9, "{z_ratio}");
+    assert!((r_ratio - 0.7).abs() < 1e-9, "{r_ratio}");
+    assert!((z[nz] - 30.0).abs() < 1e-12 && (r[nr] - 14.5).abs() < 1e-12);
     for name in ["eta", "T", "P", "u_r", "u_z", "Kn"] {
         assert_eq!(
             h5.dataset(&format!("steady/{name}")).unwrap().shape(),
@@ -73,7 +82,7 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
         .unwrap()
         .read_scalar()
         .unwrap();
-    assert_eq!(coarse.as_str(), "5x18");
+    assert_eq!(coarse.as_str(), "5x12");
     for name in [
         "omega_error",
         "omega_extrapolated",

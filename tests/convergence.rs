@@ -56,6 +56,9 @@ fn fields_on(p: &GridRun, nr: usize, nz: usize) -> [Vec<f64>; 2] {
     ]
 }
 
+/// The Fig. 9 case on the uniform grid.
+const UNIFORM: &str = "cases/paper-vb1.14-uniform.toml";
+
 /// The judged grids: 4 x 8 and 8 x 16 (and 4 x 8 again at another integrator tolerance).
 const JUDGED: [(usize, usize); 2] = [(4, 8), (8, 16)];
 /// The reference: Richardson (order 2) from 12 x 24 and 24 x 48, finer than either judged
@@ -67,18 +70,17 @@ const FIELD_ORDER: f64 = 1.7;
 
 #[test]
 fn errors_fall_with_refinement() {
-    let case = Case::load(Path::new("cases/paper-vb1.14.toml"), &[]).unwrap();
+    // on uniform grids (the shipped case's stretched mapping converges as fast, README
+    // "Stretched grids", but its coarse grids are already within the reference's own
+    // uncertainty in the eye's height, so that it cannot be judged against this reference)
+    let case = Case::load(Path::new(UNIFORM), &[]).unwrap();
     let s = study(&case, &JUDGED, &[1e-4], 2).unwrap();
     eprintln!("{}", s.markdown("paper-vb1.14 (judged)"));
     assert_eq!(s.points.len(), 3);
     assert!(s.points.iter().all(|p| p.converged));
     // the reference, independent of the judged runs (the steady state does not depend on
     // the integrator's tolerance, checked below, so it runs at the looser one)
-    let loose = Case::load(
-        Path::new("cases/paper-vb1.14.toml"),
-        &["run.rtol=1e-4".to_string()],
-    )
-    .unwrap();
+    let loose = Case::load(Path::new(UNIFORM), &["run.rtol=1e-4".to_string()]).unwrap();
     let reference = study(&loose, &REFERENCE, &[], 2).unwrap();
     eprintln!("{}", reference.markdown("paper-vb1.14 (reference)"));
     assert!(reference.points.iter().all(|p| p.converged));

@@ -9,31 +9,34 @@ use vibrobed::output::OutputFile;
 use vibrobed::output::reader::EnergySeries;
 
 const CASE: &str = "cases/paper-vb1.14.toml";
+/// The Fig. 9 case on the uniform 10 x 36 grid, where the start-up's numbers below were
+/// measured.
+const UNIFORM: &str = "cases/paper-vb1.14-uniform.toml";
 const STEADY_TOL: f64 = 1e-8;
 
 #[path = "common/run.rs"]
 mod runs;
 
-/// Runs the Fig. 9 case (without the error estimate's second solve) into `file` with
-/// `extra` settings; its summary.
-fn run(file: &Path, extra: &[&str]) -> String {
+/// Runs the Fig. 9 case `case` (without the error estimate's second solve) into `file`
+/// with `extra` settings; its summary.
+fn run(case: &str, file: &Path, extra: &[&str]) -> String {
     let args: Vec<&str> = ["--set", "run.error_estimate=false"]
         .into_iter()
         .chain(extra.iter().copied())
         .collect();
-    runs::run_case(CASE, file, &args)
+    runs::run_case(case, file, &args)
 }
 
-/// E = 2 pi sum r_i dr dz (3/2) n T of stored fields (n = 6 eta / pi), from the file's grid.
+/// E = 2 pi sum r_i dr_i dz_j (3/2) n T of stored fields (n = 6 eta / pi), from the file's
+/// grid: the cell centres' radii and the widths between the stored faces (the case's grid
+/// is stretched toward the base and the wall).
 fn stored_energy(file: &OutputFile, eta: &ndarray::Array2<f64>, t: &ndarray::Array2<f64>) -> f64 {
     let grid = file.grid().unwrap();
-    let (dr, dz) = (
-        grid.r_faces[1] - grid.r_faces[0],
-        grid.z_faces[1] - grid.z_faces[0],
-    );
     let mut e = 0.0;
     for ((j, i), eta) in eta.indexed_iter() {
         let n = eta * 6.0 / std::f64::consts::PI;
+        let dr = grid.r_faces[i + 1] - grid.r_faces[i];
+        let dz = grid.z_faces[j + 1] - grid.z_faces[j];
         e += grid.r[i] * dr * dz * 1.5 * n * t[[j, i]];
     }
     e * 2.0 * std::f64::consts::PI
@@ -64,6 +67,7 @@ fn the_steady_budget_closes_to_round_off_and_is_printed() {
     for (closure, finish) in [("jenkins", "newton"), ("garzo-dufty", "march")] {
         let path = dir.path().join(format!("{closure}.h5"));
         let summary = run(
+            CASE,
             &path,
             &[
                 "--set",
@@ -148,7 +152,7 @@ fn the_steady_budget_closes_to_round_off_and_is_printed() {
 fn the_start_up_budget_integrates_to_the_change_of_the_stored_energy() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fig9.h5");
-    run(&path, &["--set", "run.finish=\"march\""]);
+    run(UNIFORM, &path, &["--set", "run.finish=\"march\""]);
     let file = OutputFile::open(&path).unwrap();
     let series = file.series().unwrap();
     let s = series.energy.as_ref().unwrap();

@@ -28,7 +28,7 @@ fn a_stalled_column_start_falls_back_to_rest() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("budget.h5");
     let out = run_case(
-        "cases/paper-vb1.14.toml",
+        "cases/paper-vb1.14-uniform.toml",
         &[
             "run.max_steps=10",
             "run.error_estimate=false",
@@ -67,7 +67,7 @@ fn a_converged_run_has_no_failure_class() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("ok.h5");
     let out = run_case(
-        "cases/paper-vb1.14.toml",
+        "cases/paper-vb1.14-uniform.toml",
         &["run.error_estimate=false", "grid.nr=6", "grid.nz=12"],
         &file,
     );
@@ -90,7 +90,7 @@ fn t_end_is_its_own_class() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("t_end.h5");
     let out = run_case(
-        "cases/paper-vb1.14.toml",
+        "cases/paper-vb1.14-uniform.toml",
         &[
             "run.error_estimate=false",
             "grid.nr=6",
@@ -139,7 +139,7 @@ fn a_column_the_march_misses_is_found_by_continuation() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("continued.h5");
     let out = run_case(
-        "cases/paper-vb1.14.toml",
+        "cases/paper-vb1.14-uniform.toml",
         &[
             "run.error_estimate=false",
             "model.closure=\"garzo-dufty\"",
@@ -180,7 +180,7 @@ fn a_sparse_weak_bed_is_not_held_by_its_empty_top() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("sparse.h5");
     let out = run_case(
-        "cases/paper-vb1.14.toml",
+        "cases/paper-vb1.14-uniform.toml",
         &[
             "run.error_estimate=false",
             "run.max_steps=2000",
@@ -209,7 +209,7 @@ fn an_overpacked_rest_start_is_inadmissible_without_a_nan() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("overpacked.h5");
     let out = run_case(
-        "cases/paper-vb1.14.toml",
+        "cases/paper-vb1.14-uniform.toml",
         &[
             "run.error_estimate=false",
             "run.initial=\"rest\"",
@@ -226,7 +226,7 @@ fn an_overpacked_rest_start_is_inadmissible_without_a_nan() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
     assert!(
-        stdout.starts_with("paper-vb1.14: inadmissible: packing fraction ")
+        stdout.starts_with("paper-vb1.14-uniform: inadmissible: packing fraction ")
             && stdout.contains(" at t = 0.000000 "),
         "{stdout}"
     );

@@ -167,6 +167,11 @@ fn run_out_of_steps_with_its_drift() {
         // marched only: a Newton finish would reach steady state within the budget
         "--set",
         "run.finish=march",
+        // on the uniform grid, whose file has no ratios (the case's are 4 and 0.7)
+        "--set",
+        "grid.z_ratio=1",
+        "--set",
+        "grid.r_ratio=1",
     ];
     run(&file, &budget);
     let v = info_json(&file);

@@ -21,10 +21,15 @@ const COARSE: [&str; 6] = [
     "run.error_estimate=false",
 ];
 
-/// `vibrobed run cases/paper-vb1.14.toml --quiet --profile ARGS -o FILE`.
+/// `vibrobed run cases/paper-vb1.14-uniform.toml --quiet --profile ARGS -o FILE`.
 fn run_profiled(file: &std::path::Path, args: &[&str]) -> std::process::Output {
     vibrobed()
-        .args(["run", "cases/paper-vb1.14.toml", "--quiet", "--profile"])
+        .args([
+            "run",
+            "cases/paper-vb1.14-uniform.toml",
+            "--quiet",
+            "--profile",
+        ])
         .args(args)
         .arg("-o")
         .arg(file)
@@ -35,7 +40,7 @@ fn run_profiled(file: &std::path::Path, args: &[&str]) -> std::process::Output {
 /// The march of the Fig. 9 case with `sets`, in this process, from its initial state.
 fn march_with(sets: &[&str]) -> vibrobed::solver::march::Outcome {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
+    let case = Case::load("cases/paper-vb1.14-uniform.toml".as_ref(), &sets).unwrap();
     let model = model_of(&case);
     let (y0, t0) = initial_state(&case, &model).unwrap();
     integrate(&model, y0, t0, &settings(&case), &mut Silent)
@@ -147,7 +152,7 @@ fn the_newton_finish_shares_the_marchs_symbolic_lu() {
 
 fn run_to(file: &std::path::Path, extra: &[&str]) {
     let args: Vec<&str> = COARSE.iter().chain(extra).copied().collect();
-    runs::run_case("cases/paper-vb1.14.toml", file, &args);
+    runs::run_case("cases/paper-vb1.14-uniform.toml", file, &args);
 }
 
 #[test]

@@ -89,9 +89,10 @@ fn matches_dense_spectrum(file: &Path, re: &[f64], im: &[f64], tol: f64) {
     }
 }
 
-/// The Fig. 9 case on its paper grid (10 x 36, 1394 unknowns) is stable: its rightmost
-/// eigenvalues, the slow relaxation of the near-empty top (about -2.3e-4 +- 4.3e-4 i),
-/// are those of the dense spectrum to 1e-7.
+/// The Fig. 9 case on its paper grid (10 x 24 stretched, 926 unknowns; on the uniform
+/// 10 x 36 the same holds, with the modes at -2.3e-4 +- 4.3e-4 i) is stable: its rightmost
+/// eigenvalues, the slow relaxation of the near-empty top, are those of the dense
+/// spectrum to 1e-7.
 #[test]
 fn fig9_case_on_its_paper_grid_is_stable() {
     let dir = tempfile::tempdir().unwrap();
@@ -112,9 +113,15 @@ fn fig9_case_on_its_paper_grid_is_stable() {
     let re: Vec<f64> = g.dataset("eigenvalues_re").unwrap().read_raw().unwrap();
     let im: Vec<f64> = g.dataset("eigenvalues_im").unwrap().read_raw().unwrap();
     let z: Vec<f64> = g.dataset("mode_z").unwrap().read_raw().unwrap();
+    let rows: Vec<f64> = h5.dataset("grid/z").unwrap().read_raw().unwrap();
     drop((g, h5));
-    // the slowest modes live in the top row of cells (z* = 29.6 of 30)
-    assert!(z[0] > 29.0, "{z:?}");
+    // the slowest modes live in the top row of cells
+    let top = rows[rows.len() - 1];
+    assert!(
+        top > 28.0 && (z[0] - top).abs() < 1e-9,
+        "{z:?}, top row at {top}"
+    );
+    eprintln!("rightmost: {:?} +- {:?} i", &re[..2], &im[..2]);
     // the dense solve of the unscaled J is accurate only to about eps ||J||_1 (4e-11 here):
     // 1e-7 of the eigenvalues
     matches_dense_spectrum(&file, &re[..10], &im[..10], 1e-7);

@@ -6,7 +6,7 @@
 #![allow(dead_code)]
 
 /// The case file every hard case starts from.
-pub const CASE: &str = "cases/paper-vb1.14.toml";
+pub const CASE: &str = "cases/paper-vb1.14-uniform.toml";
 
 /// Settings common to every hard case: the grid they were tuned on, without the
 /// grid-error companion solve, and a budget of 3000 steps: the weak drive takes ~1350, the
