@@ -57,6 +57,6 @@ $B sweep cases/paper-a0.toml --vary drive.a0=0.2,0.3,0.4,0.5,0.6 \
 $B plot output/paper-a0-rarefied-sweep/summary.h5 > /dev/null
 cp output/paper-a0-rarefied-sweep/summary-drive.a0-bed.particles_700.png "$F/a0-n700-rarefied.png"
 
-# accuracy against cost
-$B convergence cases/paper-vb1.14.toml --grids 5x18,10x36,20x72,40x144 --rtol 1e-4,1e-6 --jobs 2
-cp output/paper-vb1.14-convergence.png "$F/work-precision.png"
+# accuracy against cost, on the uniform grids (README, "Accuracy")
+$B convergence cases/paper-vb1.14-uniform.toml --grids 5x18,10x36,20x72,40x144 --rtol 1e-4,1e-6 --jobs 2
+cp output/paper-vb1.14-uniform-convergence.png "$F/work-precision.png"
