@@ -28,6 +28,15 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
         "{stdout}"
     );
     assert!(stdout.contains(&file.display().to_string()), "{stdout}");
+    // the grid line: n and T in the 240 cells, u_r on the 9 x 24 interior radial faces, u_z
+    // on the 10 x 23 interior axial ones
+    assert!(
+        stdout.contains(&format!(
+            "\n  grid      10 x 24 cells, {} unknowns, stretched: z_ratio 4 (top row / bottom row), r_ratio 0.7 (wall column / axis column)\n",
+            2 * 240 + 9 * 24 + 10 * 23
+        )),
+        "{stdout}"
+    );
 
     let h5 = hdf5::File::open(&file).unwrap();
     // the case's grid: 10 x 24, the top row 4 times as tall as the bottom one, the wall
@@ -134,5 +143,51 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
     assert_eq!(
         std::fs::metadata(&file).unwrap().modified().unwrap(),
         before
+    );
+}
+
+/// The summary names the grid it ran on, with the ratios the grid has: those of a
+/// stretched case's own grid when only its size is set, none on a uniform one.
+#[test]
+fn the_summary_names_the_grid_and_its_ratios() {
+    let dir = tempfile::tempdir().unwrap();
+    let grid_line = |case: &str, sets: &[&str]| {
+        let file = dir.path().join("g.h5");
+        let mut cmd = vibrobed();
+        cmd.args(["run", case, "--force", "-o"]).arg(&file);
+        for s in ["grid.nr=4", "grid.nz=8", "run.error_estimate=false"]
+            .iter()
+            .chain(sets)
+        {
+            cmd.args(["--set", s]);
+        }
+        let out = cmd.output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        stdout
+            .lines()
+            .find(|l| l.starts_with("  grid "))
+            .unwrap_or_else(|| panic!("no grid line in {stdout}"))
+            .to_string()
+    };
+    // 4 x 8: 2 * 32 cell unknowns, 3 * 8 radial and 4 * 7 axial interior faces
+    let unknowns = 2 * 32 + 3 * 8 + 4 * 7;
+    assert_eq!(
+        grid_line("cases/paper-vb1.14-uniform.toml", &[]),
+        format!("  grid      4 x 8 cells, {unknowns} unknowns, uniform")
+    );
+    assert_eq!(
+        grid_line("cases/paper-vb1.14.toml", &[]),
+        format!(
+            "  grid      4 x 8 cells, {unknowns} unknowns, stretched: z_ratio 4 (top row / bottom row), r_ratio 0.7 (wall column / axis column)"
+        )
+    );
+    assert_eq!(
+        grid_line(
+            "cases/paper-vb1.14.toml",
+            &["grid.z_ratio=1", "grid.r_ratio=0.35"]
+        ),
+        format!(
+            "  grid      4 x 8 cells, {unknowns} unknowns, stretched: z_ratio 1 (top row / bottom row), r_ratio 0.35 (wall column / axis column)"
+        )
     );
 }
