@@ -142,27 +142,29 @@ fn attr_u64(file: &Path, name: &str) -> u64 {
         .unwrap()
 }
 
-/// A march whose residual plateaus above the steady tolerance (here at 1.0e-7, with steps
-/// growing to t = 1e7: the BDF's Newton tolerance leaves a floor) after three failed tries
-/// gets another once its time has grown a hundredfold: it converges by Newton's method, in
-/// one more try, where without it the run ends at t_end. A lossy-wall bed of the random
-/// suite (`cargo bench --bench probe`, bed 17).
+/// A march whose residual plateaus above the steady tolerance (steps growing to t = 1e7:
+/// the BDF's Newton tolerance leaves a floor) after three failed tries gets another once
+/// its time has grown a hundredfold: it converges by Newton's method, in one more try,
+/// where without it (`STALL_TRIES = 0`) the run ends at t_end with a residual of 1.4e-7. A
+/// Garzo-Dufty bed of the random suite (`cargo bench --bench probe -- --seed 4`, bed 3, on
+/// its base case, the uniform file). Until 2026-12-22 it was seed 1's bed 17, which the
+/// finish's give-up fraction of 0.6 now takes at its second try.
 #[test]
 fn a_stalled_march_gets_a_later_try() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("plateau.h5");
-    let summary = fig9(
-        &file,
-        &[
-            "bed.particles=809",
-            "bed.radius=19.793",
-            "bed.height=52.206",
-            "restitution.particle=0.962",
-            "restitution.base=0.96",
-            "restitution.wall=0.452",
-            "drive.vb=1.072",
-        ],
-    );
+    let sets = runs::sets(&[
+        "run.error_estimate=false",
+        "model.closure=\"garzo-dufty\"",
+        "bed.particles=155",
+        "bed.radius=18.433",
+        "bed.height=33.981",
+        "restitution.particle=0.845",
+        "restitution.base=0.886",
+        "restitution.wall=0.695",
+        "drive.vb=2.687",
+    ]);
+    let summary = runs::run_case("cases/paper-vb1.14-uniform.toml", &file, &sets);
     assert_eq!(attr_str(&file, "steady", "finish"), "newton");
     assert!(summary.contains(", try 4\n"), "{summary}");
     // the plateau: tries 1 to 3 came before t = 300, the fourth a hundredfold later

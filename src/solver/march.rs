@@ -191,9 +191,15 @@ pub struct NewtonTry {
     pub failure: Option<String>,
 }
 
-/// A try of the Newton finish stops as soon as a step cuts the merit by less than this
-/// factor: damped steps mean the march's state is not yet in Newton's fast basin.
-pub const FINISH_CONTRACTION: f64 = 0.5;
+/// A try of the Newton finish stops as soon as a step with a fresh Jacobian leaves more
+/// than this fraction of the merit: damped steps mean the march's state is not yet in
+/// Newton's fast basin. It was 0.5 until 2026-12-22: on the paper cases' stretched grid
+/// refined (40 x 96 to 64 x 128) the first try's first step leaves 0.56-0.57 and then
+/// converges in 10-11 iterations, where stopping it cost a second try a decade later and
+/// 30 more march steps (40 x 144: 3.3 s against 5.3 s); the uniform grids from 20 x 72 to
+/// 128 x 256 are bit for bit the same, and the random suite's outcomes too (seeds 1-5,
+/// both closures, on 10 x 36 and on the stretched 10 x 24), for 1-4% more LUs.
+pub const FINISH_CONTRACTION: f64 = 0.6;
 
 /// From this many unknowns on, the march's LU factors are freed while a Newton finish
 /// holds its own (at 128 x 256 each takes most of a GiB); below, keeping them saves the
