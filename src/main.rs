@@ -465,33 +465,20 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     }
 }
 
-/// The summary's grid line: "10 x 24 cells, 926 unknowns, stretched: z_ratio 4 (top row /
-/// bottom row), r_ratio 0.7 (wall column / axis column)", or "..., uniform". The ratios
-/// are read off the grid's own widths, so a case's `grid.nr` and `grid.nz` set on the
-/// command line show the ratios they kept.
+/// The summary's grid line: "10 x 24 cells, 926 unknowns, stretched: r_ratio 0.7 (wall
+/// column / axis column), z_ratio 4 (top row / bottom row)" (the wording of `vibrobed
+/// info`), or "..., uniform": a case's `grid.nr` and `grid.nz` set on the command line
+/// keep the case's ratios, and this says so.
 fn grid_text(g: &vibrobed::discretization::grid::Grid) -> String {
     use vibrobed::discretization::grid::Dir;
-    let ratio = |d: Dir, n: usize| g.width(d, n - 1) / g.width(d, 0);
-    let (z, r) = (ratio(Dir::Z, g.nz), ratio(Dir::R, g.nr));
+    let stretched =
+        vibrobed::output::info::stretching(g.spacing(Dir::R).ratio(), g.spacing(Dir::Z).ratio());
     let shape = format!("{} x {} cells, {} unknowns", g.nr, g.nz, g.unknowns());
-    // the ratios of a uniform grid are 1 to round-off
-    let uniform = |x: f64| (x - 1.0).abs() < 1e-9;
-    if uniform(z) && uniform(r) {
+    if stretched.is_empty() {
         format!("{shape}, uniform")
     } else {
-        format!(
-            "{shape}, stretched: z_ratio {} (top row / bottom row), r_ratio {} (wall column / axis column)",
-            round(z),
-            round(r)
-        )
+        format!("{shape}{stretched}")
     }
-}
-
-/// A ratio as the case would write it: 4, 0.7 (six significant digits, trailing zeros off).
-fn round(x: f64) -> String {
-    let s = format!("{:.6}", x);
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
 }
 
 /// Peak resident memory of this process (Linux), for the summary.

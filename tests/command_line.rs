@@ -32,7 +32,7 @@ fn run_writes_documented_layout_and_refuses_to_overwrite() {
     // on the 10 x 23 interior axial ones
     assert!(
         stdout.contains(&format!(
-            "\n  grid      10 x 24 cells, {} unknowns, stretched: z_ratio 4 (top row / bottom row), r_ratio 0.7 (wall column / axis column)\n",
+            "\n  grid      10 x 24 cells, {} unknowns, stretched: r_ratio 0.7 (wall column / axis column), z_ratio 4 (top row / bottom row)\n",
             2 * 240 + 9 * 24 + 10 * 23
         )),
         "{stdout}"
@@ -178,7 +178,7 @@ fn the_summary_names_the_grid_and_its_ratios() {
     assert_eq!(
         grid_line("cases/paper-vb1.14.toml", &[]),
         format!(
-            "  grid      4 x 8 cells, {unknowns} unknowns, stretched: z_ratio 4 (top row / bottom row), r_ratio 0.7 (wall column / axis column)"
+            "  grid      4 x 8 cells, {unknowns} unknowns, stretched: r_ratio 0.7 (wall column / axis column), z_ratio 4 (top row / bottom row)"
         )
     );
     assert_eq!(
@@ -187,7 +187,7 @@ fn the_summary_names_the_grid_and_its_ratios() {
             &["grid.z_ratio=1", "grid.r_ratio=0.35"]
         ),
         format!(
-            "  grid      4 x 8 cells, {unknowns} unknowns, stretched: z_ratio 1 (top row / bottom row), r_ratio 0.35 (wall column / axis column)"
+            "  grid      4 x 8 cells, {unknowns} unknowns, stretched: r_ratio 0.35 (wall column / axis column), z_ratio 1 (top row / bottom row)"
         )
     );
 }

@@ -204,15 +204,7 @@ impl Info {
         };
         let _ = writeln!(w, "complete:    {complete}");
         let g = &self.grid;
-        let stretched = if g.r_ratio == 1.0 && g.z_ratio == 1.0 {
-            String::new()
-        } else {
-            format!(
-                ", stretched: r_ratio {} (wall column / axis column), z_ratio {} (top row / bottom row)",
-                num(g.r_ratio),
-                num(g.z_ratio)
-            )
-        };
+        let stretched = stretching(g.r_ratio, g.z_ratio);
         let _ = writeln!(w, "grid:        nr x nz = {} x {}{stretched}", g.nr, g.nz);
 
         let s = &self.series;
@@ -320,6 +312,21 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
         }),
         energy: s.energy,
         start: s.start.clone(),
+    }
+}
+
+/// How a grid is stretched, as `info` and the run summary say it: ", stretched: r_ratio
+/// 0.7 (wall column / axis column), z_ratio 4 (top row / bottom row)", or "" for a uniform
+/// grid (both ratios 1).
+pub fn stretching(r_ratio: f64, z_ratio: f64) -> String {
+    if r_ratio == 1.0 && z_ratio == 1.0 {
+        String::new()
+    } else {
+        format!(
+            ", stretched: r_ratio {} (wall column / axis column), z_ratio {} (top row / bottom row)",
+            num(r_ratio),
+            num(z_ratio)
+        )
     }
 }
 
