@@ -14,7 +14,12 @@
 //! `--beds N` (default 40), `--seed S` (default 1), `--grid NRxNZ` (repeatable; default
 //! 10x36 and 12x24), `--closure jenkins|garzo-dufty` (repeatable; default both),
 //! `--jobs J` (runs at once, default the machine's cores: the wall times are then those
-//! of runs sharing the machine), `--set KEY=VALUE` (repeatable, added to every run).
+//! of runs sharing the machine), `--set KEY=VALUE` (repeatable, added to every run),
+//! `--alongside` (the runs one at a time, each with the machine as a lone `vibrobed run`
+//! has it: its Jacobians on both cores and Newton's method from the start alongside the
+//! march; the outcome then says `steady, alongside` where the run took that solve's state),
+//! `--states` (the outcome of a converged run gives its Omega* and eye, to compare the
+//! steady states of two suites).
 //!
 //! The ranges: N 150-3000 (log-uniform), R* 8-25, L* 30-60, e 0.70-0.97, eb = e +- 0.05
 //! (at most 1), ew 0.3-1, Vb* 0.6-3.
@@ -163,6 +168,26 @@ fn check_file(path: &Path, class: &str) -> String {
     }
 }
 
+/// `steady`, `steady, alongside` when the state is that of the Newton solve alongside the
+/// march, and with `states` its Omega* and eye.
+fn steady_outcome(r: &vibrobed::run::Report, states: bool) -> String {
+    let mut s = "steady".to_string();
+    if r.outcome
+        .newton_finish
+        .is_some_and(|f| f.alongside.is_some())
+    {
+        s.push_str(", alongside");
+    }
+    if states {
+        let roll = &r.roll;
+        s.push_str(&format!(
+            " (Omega* {:.6}, eye {:.4}, {:.4})",
+            roll.omega, roll.eye_r, roll.eye_z
+        ));
+    }
+    s
+}
+
 /// The first word of a failure's reason: its class (issue #11's classes), or the whole
 /// reason's first words when it has none.
 fn class_of(reason: &str) -> String {
@@ -174,7 +199,15 @@ fn short(reason: &str) -> String {
     r.replace('|', "/")
 }
 
-fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &Path) -> Row {
+fn one(
+    bed: &Bed,
+    closure: &str,
+    nr: usize,
+    nz: usize,
+    extra: &[String],
+    dir: &Path,
+    states: bool,
+) -> Row {
     let mut sets = bed.sets(closure, nr, nz);
     sets.extend(extra.iter().cloned());
     let case =
@@ -209,7 +242,7 @@ fn one(bed: &Bed, closure: &str, nr: usize, nz: usize, extra: &[String], dir: &P
             match &o.failure {
                 None => (
                     true,
-                    "steady".to_string(),
+                    steady_outcome(&r, states),
                     String::new(),
                     o.steps,
                     o.profile.factorizations,
@@ -244,6 +277,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let (mut count, mut seed, mut jobs) = (40usize, 1u64, 0usize);
     let (mut grids, mut closures, mut extra) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut alongside, mut states) = (false, false);
     while let Some(a) = args.next() {
         let mut value = |name: &str| {
             args.next()
@@ -260,6 +294,8 @@ fn main() {
             }
             "--closure" => closures.push(value("--closure")),
             "--set" => extra.push(value("--set")),
+            "--alongside" => alongside = true,
+            "--states" => states = true,
             _ => {}
         }
     }
@@ -290,17 +326,23 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let start = Instant::now();
-    let rows: Vec<(String, usize, usize, Row)> = runs
-        .par_iter()
-        .map(|(b, c, nr, nz)| {
+    let each = |(b, c, nr, nz): &(Bed, String, usize, usize)| {
+        let row = if alongside {
+            one(b, c, *nr, *nz, &extra, dir.path(), states)
+        } else {
             // the beds share the machine: each assembles its Jacobians on its own thread
-            let row = serial_jacobians(|| one(b, c, *nr, *nz, &extra, dir.path()));
-            println!("{}", row.line);
-            // the run's file is not needed once its row is out
-            let _ = std::fs::remove_file(dir.path().join(format!("bed{}-{c}-{nr}x{nz}.h5", b.id)));
-            (c.clone(), *nr, *nz, row)
-        })
-        .collect();
+            serial_jacobians(|| one(b, c, *nr, *nz, &extra, dir.path(), states))
+        };
+        println!("{}", row.line);
+        // the run's file is not needed once its row is out
+        let _ = std::fs::remove_file(dir.path().join(format!("bed{}-{c}-{nr}x{nz}.h5", b.id)));
+        (c.clone(), *nr, *nz, row)
+    };
+    let rows: Vec<(String, usize, usize, Row)> = if alongside {
+        runs.iter().map(each).collect()
+    } else {
+        runs.par_iter().map(each).collect()
+    };
     println!();
     println!("| closure | grid | steady | of | files not ok |");
     println!("|---|---|---|---|---|");

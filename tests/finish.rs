@@ -4,7 +4,15 @@
 //! and where the tries fail, the march goes on to the same answer it reaches alone.
 
 use std::path::Path;
+use vibrobed::discretization::balances::Model;
+use vibrobed::model::case::Case;
 use vibrobed::output::diff::relative_difference as relative;
+use vibrobed::run::{initial_state, model_of, settings};
+use vibrobed::solver::march::{
+    ALONGSIDE_HEADING, Alongside, Observer, Settings, Silent, StepInfo, heading, integrate,
+    integrate_alongside,
+};
+use vibrobed::solver::newton::{NewtonOptions, NewtonOutcome, solve_steady};
 
 #[path = "common/h5.rs"]
 mod h5;
@@ -12,14 +20,80 @@ use h5::{attr, attr_str, read};
 #[path = "common/run.rs"]
 mod runs;
 
-/// Run the Fig. 9 case on its paper grid (no error estimate) with `extra` settings; the
+/// Run the Fig. 9 case on its paper grid (no error estimate) with `extra` settings, on one
+/// thread (so that the finish is the march's own: no Newton solve alongside it); the
 /// summary it printed.
 fn fig9(file: &Path, extra: &[&str]) -> String {
+    fig9_env(file, extra, ONE_THREAD)
+}
+
+/// [`fig9`] with the environment `env`.
+fn fig9_env(file: &Path, extra: &[&str], env: &[(&str, &str)]) -> String {
     let sets: Vec<&str> = ["run.error_estimate=false"]
         .into_iter()
         .chain(extra.iter().copied())
         .collect();
-    runs::run_case("cases/paper-vb1.14.toml", file, &runs::sets(&sets))
+    runs::run_case_env("cases/paper-vb1.14.toml", file, &runs::sets(&sets), env)
+}
+
+/// A run on one thread: its Jacobians assembled there, and no solve alongside the march.
+const ONE_THREAD: &[(&str, &str)] = &[("RAYON_NUM_THREADS", "1")];
+
+/// Two threads, as on the 2-core machines the project runs on: the Newton solve from the
+/// initial state runs alongside the march.
+const TWO_THREADS: &[(&str, &str)] = &[("RAYON_NUM_THREADS", "2")];
+
+/// With two threads the steady state is that of Newton's method from the initial state,
+/// solved alongside the march and taken where the march would try its own finish: the
+/// series is the one-thread run's bit for bit (the same march, stopped at the same step),
+/// the steady state that of the march alone to the steady tolerance, and the summary and
+/// the file say where it came from. On the Garzo-Dufty bed, whose tries from the march's
+/// states fail until its late plateau (test below), the solve from the start converges,
+/// and the run ends at the hand-over.
+#[test]
+fn the_solve_alongside_the_march_gives_the_marched_steady_state() {
+    let dir = tempfile::tempdir().unwrap();
+    for closure in ["jenkins", "garzo-dufty"] {
+        let set = format!("model.closure={closure}");
+        let (two, one, march) = (
+            dir.path().join(format!("two-{closure}.h5")),
+            dir.path().join(format!("one-{closure}.h5")),
+            dir.path().join(format!("march-{closure}.h5")),
+        );
+        let summary = fig9_env(&two, &[&set], TWO_THREADS);
+        fig9(&one, &[&set]);
+        fig9(&march, &[MARCH_ALONE, &[set.as_str()]].concat());
+        assert!(
+            summary.contains("  finish    Newton's method from the start (t = 0.0000e0"),
+            "{summary}"
+        );
+        assert!(summary.contains("alongside the march"), "{summary}");
+        assert_eq!(attr_str(&two, "steady", "finish"), "newton");
+        assert_eq!(attr(&two, "steady", "finish_from_time"), 0.0);
+        let taken = attr(&two, "steady", "finish_taken_time");
+        assert_eq!(*read(&two, "series/time").last().unwrap(), taken);
+        let heading = attr(&two, "steady", "finish_heading");
+        assert!((0.5..=1.0).contains(&heading), "{heading}");
+        for field in ["eta", "T", "u_r_faces", "u_z_faces"] {
+            let path = format!("steady/{field}");
+            let d = relative(&read(&march, &path), &read(&two, &path));
+            assert!(d < STEADY_AGREEMENT, "{closure} {field}: {d:e}");
+        }
+        let formation = attr(&two, "steady", "formation_time");
+        assert!(formation > 1.0 && formation < taken, "{formation} {taken}");
+        if closure == "jenkins" {
+            // the same march to the same step as the one-thread run's finish
+            assert_eq!(attr(&one, "steady", "finish_from_time"), taken);
+            for series in ["time", "omega", "eye_r", "residual"] {
+                let path = format!("series/{series}");
+                assert_eq!(read(&two, &path), read(&one, &path), "{series}");
+            }
+        } else {
+            // the march's own tries fail until its plateau; the solve from the start does not
+            assert!(attr(&one, "steady", "finish_from_time") > 1e3);
+            assert!(taken < 20.0, "{taken}");
+        }
+    }
 }
 
 #[test]
@@ -164,9 +238,126 @@ fn a_stalled_march_gets_a_later_try() {
         "restitution.wall=0.695",
         "drive.vb=2.687",
     ]);
-    let summary = runs::run_case("cases/paper-vb1.14-uniform.toml", &file, &sets);
+    let summary = runs::run_case_env("cases/paper-vb1.14-uniform.toml", &file, &sets, ONE_THREAD);
     assert_eq!(attr_str(&file, "steady", "finish"), "newton");
     assert!(summary.contains(", try 4\n"), "{summary}");
     // the plateau: tries 1 to 3 came before t = 300, the fourth a hundredfold later
     assert!(attr(&file, "steady", "finish_from_time") > 1e4, "{summary}");
+}
+
+/// The Fig. 9 case on its paper grid without the error estimate, with `extra` settings:
+/// the case, its model and its initial state.
+fn fig9_start(extra: &[&str]) -> (Case, Model, Vec<f64>, f64) {
+    let sets: Vec<String> = ["run.error_estimate=false"]
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect();
+    let case = Case::load("cases/paper-vb1.14.toml".as_ref(), &sets).unwrap();
+    let model = model_of(&case);
+    let (y0, t0) = initial_state(&case, &model).unwrap();
+    (case, model, y0, t0)
+}
+
+/// Newton's method from `y0` to the case's steady tolerance.
+fn newton_from(case: &Case, model: &Model, y0: &[f64]) -> NewtonOutcome {
+    let mut opts = NewtonOptions::new(case.bed.particles);
+    opts.tol = case.run.steady_tol;
+    solve_steady(model, y0, &opts)
+}
+
+/// The heading is a cosine in the steady measure's weights: 1 toward y + c f(y), -1 toward
+/// y - c f(y), 0 toward a direction weighted-orthogonal to f (f on the first half of the
+/// unknowns that carry weight, -a f on the second, a chosen to cancel the weighted product),
+/// whatever c.
+#[test]
+fn heading_is_the_cosine_between_the_rate_and_the_way() {
+    let (_, model, y, _) = fig9_start(&[]);
+    let mut f = vec![0.0; y.len()];
+    model.rhs(&y, &mut f);
+    let shifted =
+        |c: f64, g: &[f64]| -> Vec<f64> { y.iter().zip(g).map(|(a, d)| a + c * d).collect() };
+    for c in [1e-6, 1e-3, 0.1] {
+        assert!((heading(&model, &y, &shifted(c, &f)) - 1.0).abs() < 1e-12);
+        assert!((heading(&model, &y, &shifted(-c, &f)) + 1.0).abs() < 1e-12);
+    }
+    let (scales, masses) = (model.scales(&y), model.masses(&y));
+    let w: Vec<f64> = (0..y.len())
+        .map(|k| masses[k] / (scales[k] * scales[k]) * f[k] * f[k])
+        .collect();
+    let half = y.len() / 2;
+    let (first, second): (f64, f64) = (w[..half].iter().sum(), w[half..].iter().sum());
+    assert!(first > 0.0 && second > 0.0);
+    let a = first / second;
+    let g: Vec<f64> = (0..y.len())
+        .map(|k| if k < half { f[k] } else { -a * f[k] })
+        .collect();
+    assert!(heading(&model, &y, &shifted(1e-3, &g)).abs() < 1e-9);
+}
+
+/// The march takes the state of the solve alongside it when it is heading toward it, and
+/// refuses one it is not heading toward: handed the steady state of the same bed with a
+/// more elastic wall (ew = 0.8 instead of 0.68, heading cosine 0.28 at the hand-over), it
+/// tries its own finish, which converges to the state the solve from the start finds; a
+/// failed solve is refused too.
+#[test]
+fn the_march_takes_the_state_alongside_only_when_heading_toward_it() {
+    let (case, model, y0, t0) = fig9_start(&[]);
+    let settings = settings(&case);
+    let right = newton_from(&case, &model, &y0);
+    assert!(right.converged());
+    let march = |given: NewtonOutcome| {
+        let a = Alongside::given(given);
+        integrate_alongside(&model, y0.clone(), t0, &settings, &mut Silent, Some(&a))
+    };
+    let taken = march(right.clone());
+    assert!(taken.converged());
+    let how = taken.newton_finish.expect("a Newton finish");
+    let check = how.alongside.expect("the state alongside taken");
+    assert!(check.heading >= ALONGSIDE_HEADING, "{}", check.heading);
+    assert_eq!((how.from_time, how.tries), (t0, 0));
+    assert_eq!(taken.y, right.y);
+
+    let (other_case, other_model, other_y0, _) = fig9_start(&["restitution.wall=0.8"]);
+    let other = newton_from(&other_case, &other_model, &other_y0);
+    assert!(other.converged());
+    let heading_there = heading(
+        &model,
+        &march_state_at_handover(&model, &y0, t0, &settings),
+        &other.y,
+    );
+    assert!(heading_there < ALONGSIDE_HEADING, "{heading_there}");
+    let refused = march(other);
+    assert!(refused.converged());
+    let how = refused.newton_finish.expect("its own finish");
+    assert!(how.alongside.is_none() && how.tries >= 1);
+    let d = relative(&refused.y, &right.y);
+    assert!(d < STEADY_AGREEMENT, "{d:e}");
+
+    let mut failed = right.clone();
+    failed.failure = Some("iteration limit".into());
+    let own = march(failed);
+    assert!(own.converged());
+    assert!(
+        own.newton_finish
+            .expect("its own finish")
+            .alongside
+            .is_none()
+    );
+}
+
+/// The march's state where it hands over to a Newton finish (its own finish's start).
+fn march_state_at_handover(model: &Model, y0: &[f64], t0: f64, settings: &Settings) -> Vec<f64> {
+    struct Last(Vec<f64>);
+    impl Observer for Last {
+        fn step(&mut self, _: &StepInfo, y: &[f64]) -> anyhow::Result<()> {
+            self.0 = y.to_vec();
+            Ok(())
+        }
+    }
+    let mut last = Last(Vec::new());
+    let out = integrate(model, y0.to_vec(), t0, settings, &mut last);
+    let from = out.newton_finish.expect("a Newton finish").from_time;
+    assert!(from > t0);
+    last.0
 }

@@ -121,6 +121,7 @@ fn options(particles: f64, tol: f64) -> NewtonOptions {
         max_iterations: 50,
         particles,
         min_contraction: 1.0,
+        cancel: None,
     }
 }
 

@@ -98,9 +98,12 @@ fn profile_traces_every_step_and_its_counts_agree_with_the_summary() {
         .unwrap();
     assert_eq!(lus_summary, lus_profile, "{steps_line}\n{profile}");
     assert_eq!(last_lus, lus_summary, "{last}\n{steps_line}");
-    // the case ends by a Newton finish (the default), traced and summarized
+    // the case ends by a Newton finish (the default: the march's own try, or the solve
+    // alongside it when the run has two threads), traced and summarized
     assert!(
-        last.starts_with("profile: Newton finish try ") && last.ends_with("converged"),
+        (last.starts_with("profile: Newton finish try ")
+            || last.starts_with("profile: Newton alongside the march "))
+            && last.ends_with("converged"),
         "{stderr}"
     );
     assert!(

@@ -69,8 +69,20 @@ fn small_fig9_bed_is_stable_and_matches_the_dense_spectrum() {
 }
 
 /// The file's /steady state's dense spectrum (`dense_spectrum`) has its zero mode first,
-/// then the eigenvalues (re, im), each to `tol` relative.
+/// then the eigenvalues (re, im), each to `tol` relative, beyond the dense eigensolver's
+/// own round-off: a backward error of about eps ||J~|| moves a well-conditioned eigenvalue
+/// by as much, which for the slowest modes of the 6 x 12 bed (|lambda| ~ 3e-4 against
+/// ||J~||_1 = 5.6e4) is 2e-8 of |lambda|; ten times that, in absolute terms, is allowed.
 fn matches_dense_spectrum(file: &Path, re: &[f64], im: &[f64], tol: f64) {
+    let scale: f64 = hdf5::File::open(file)
+        .unwrap()
+        .group("stability")
+        .unwrap()
+        .attr("spectrum_scale")
+        .unwrap()
+        .read_scalar()
+        .unwrap();
+    let round_off = 10.0 * f64::EPSILON * scale;
     let stored = OutputFile::open(file).unwrap().last_state().unwrap();
     let case = Case::from_toml(&stored.case_toml, "dense", "dense", &[]).unwrap();
     let model = model_of(&case);
@@ -81,7 +93,7 @@ fn matches_dense_spectrum(file: &Path, re: &[f64], im: &[f64], tol: f64) {
     for (k, d) in dense[1..=re.len()].iter().enumerate() {
         let err = ((re[k] - d.re).powi(2) + (im[k] - d.im).powi(2)).sqrt();
         assert!(
-            err <= tol * d.norm(),
+            err <= tol * d.norm() + round_off,
             "{k}: {} {} against {d:?}",
             re[k],
             im[k]

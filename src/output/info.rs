@@ -114,6 +114,19 @@ pub struct NewtonFinish {
     pub from_time: f64,
     pub from_residual: f64,
     pub iterations: usize,
+    /// When the steady state is that of Newton's method alongside the march (from the
+    /// initial state): where the march took it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alongside: Option<TakenAlongside>,
+}
+
+/// The march's time and residual where it took the steady state of the solve alongside it,
+/// and the cosine between its rate there and its way to that state.
+#[derive(Clone, Debug, Serialize)]
+pub struct TakenAlongside {
+    pub taken_time: f64,
+    pub taken_residual: f64,
+    pub heading: f64,
 }
 
 /// The largest relative change of Omega* from its last value, from time `from` on.
@@ -309,6 +322,11 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
             from_time: f.from_time,
             from_residual: f.from_residual,
             iterations: f.iterations,
+            alongside: f.alongside.map(|c| TakenAlongside {
+                taken_time: c.time,
+                taken_residual: c.residual,
+                heading: c.heading,
+            }),
         }),
         energy: s.energy,
         start: s.start.clone(),
@@ -370,13 +388,23 @@ fn ended_text(w: &mut String, s: &Ended) {
         let _ = writeln!(w, "  formation:    t* = {}", num(t));
     }
     if let Some(f) = &s.newton_finish {
-        let _ = writeln!(
+        let _ = write!(
             w,
             "  finish:       Newton's method from t = {} (residual {}), {} iterations",
             num(f.from_time),
             num(f.from_residual),
             f.iterations
         );
+        let _ = match &f.alongside {
+            Some(c) => writeln!(
+                w,
+                ", alongside the march; taken at t = {} (residual {}, heading cosine {})",
+                num(c.taken_time),
+                num(c.taken_residual),
+                num(c.heading)
+            ),
+            None => writeln!(w),
+        };
     }
     if let Some(d) = &s.drift {
         let _ = writeln!(

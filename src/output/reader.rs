@@ -5,7 +5,7 @@
 //! ([`read_last_state`]), `vibrobed plot`, `vibrobed info` and the sweep's summary all read
 //! through it, and every error names the file and what is wrong.
 
-use crate::solver::march::NewtonFinish;
+use crate::solver::march::{AlongsideCheck, NewtonFinish};
 use std::path::{Path, PathBuf};
 
 use hdf5::types::VarLenUnicode;
@@ -187,11 +187,26 @@ fn read_newton_finish(steady: &Group, path: &Path) -> Result<Option<NewtonFinish
     if !newton || !all.into_iter().all(|n| has_attr(steady, n)) {
         return Ok(None);
     }
+    let taken = [
+        a::FINISH_TAKEN_TIME,
+        a::FINISH_TAKEN_RESIDUAL,
+        a::FINISH_HEADING,
+    ];
+    let alongside = if taken.into_iter().all(|n| has_attr(steady, n)) {
+        Some(AlongsideCheck {
+            time: read_num_attr(steady, path, a::FINISH_TAKEN_TIME)?,
+            residual: read_num_attr(steady, path, a::FINISH_TAKEN_RESIDUAL)?,
+            heading: read_num_attr(steady, path, a::FINISH_HEADING)?,
+        })
+    } else {
+        None
+    };
     Ok(Some(NewtonFinish {
         from_time: read_num_attr(steady, path, a::FINISH_FROM_TIME)?,
         from_residual: read_num_attr(steady, path, a::FINISH_FROM_RESIDUAL)?,
         iterations: read_num_attr::<u64>(steady, path, a::FINISH_ITERATIONS)? as usize,
-        tries: 1,
+        tries: if alongside.is_some() { 0 } else { 1 },
+        alongside,
     }))
 }
 

@@ -105,6 +105,7 @@ pub fn steady_info() -> SteadyInfo {
             from_residual: 6e-3,
             iterations: 5,
             tries: 1,
+            alongside: None,
         }),
         energy: Some(energy(2).fractions()),
         start: Some(crate::output::layout::StartInfo {

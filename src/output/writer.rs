@@ -750,6 +750,11 @@ impl Writer {
                 write_scalar_attr(&group, path, a::FINISH_FROM_TIME, &f.from_time)?;
                 write_scalar_attr(&group, path, a::FINISH_FROM_RESIDUAL, &f.from_residual)?;
                 write_scalar_attr(&group, path, a::FINISH_ITERATIONS, &(f.iterations as u64))?;
+                if let Some(c) = &f.alongside {
+                    write_scalar_attr(&group, path, a::FINISH_TAKEN_TIME, &c.time)?;
+                    write_scalar_attr(&group, path, a::FINISH_TAKEN_RESIDUAL, &c.residual)?;
+                    write_scalar_attr(&group, path, a::FINISH_HEADING, &c.heading)?;
+                }
             }
             None => write_string_attr(&group, path, a::FINISH, "march")?,
         }

@@ -146,6 +146,7 @@ fn follow(family: &dyn Fn(f64) -> Member, y0: Vec<f64>, tol: f64) -> Result<Path
             // the merit with the weights of the iterate may rise where the line search's
             // frozen weights fell: judged by the iteration limit only
             min_contraction: f64::INFINITY,
+            cancel: None,
         };
         solve_steady(&member.0, guess, &opts)
     };

@@ -20,7 +20,9 @@ use crate::discretization::restrict::restrict;
 use crate::model::case::{Case, Initial};
 use crate::output::layout::StartInfo;
 use crate::output::{Meta, SeriesRow, SteadyInfo, Writer, read_last_state};
-use crate::solver::march::{Failure, Outcome, Settings, Silent, integrate};
+use crate::solver::march::{
+    Alongside, Failure, Outcome, Settings, Silent, integrate, integrate_alongside,
+};
 use crate::solver::schedule::SnapshotSchedule;
 use anyhow::{Context, Result, anyhow, bail};
 use std::path::{Path, PathBuf};
@@ -494,6 +496,7 @@ fn newton(
         from_residual: model.scaled_residual(&y0, &f0),
         iterations: n.iterations,
         tries: 1,
+        alongside: None,
     });
     let failure = n.failure.clone().map(crate::solver::march::Failure::Newton);
     let y = if failure.is_none() {
@@ -636,28 +639,39 @@ fn march(
     if resumed {
         settings.snapshots.origin = writer.first_snapshot_time();
     }
-    let (outcome, written) = write_behind(&model, &mut writer, |sink| {
-        let mut obs = RunObserver {
-            model: &model,
-            sink,
-            bar: bar.clone(),
-            log_start: None,
-            log_tol: case.run.steady_tol.log10(),
-            resumed,
-            reduced,
-            trace: opts.profile,
-            omega: Vec::new(),
-            steady_roll: None,
-        };
-        match column {
-            Some(c) => {
-                let col_model = initial::column_model(&model);
-                let mut out = integrate(&col_model, c, t0, &settings, &mut obs);
-                out.y = initial::broadcast_column(&out.y, &model.grid);
-                out
-            }
-            None => integrate(&model, y0, t0, &settings, &mut obs),
+    // Newton's method from the start on the other core while the march records the
+    // start-up (not for a march on one column: the 2-D solve would be of no use to it)
+    let alongside = (!reduced && Alongside::wanted(&model, &settings)).then(Alongside::new);
+    let (outcome, written) = std::thread::scope(|scope| {
+        if let Some(a) = &alongside {
+            let (model, y, particles) = (&model, y0.clone(), model.particles(&y0));
+            scope.spawn(move || a.solve(model, &y, particles, case.run.steady_tol));
         }
+        write_behind(&model, &mut writer, |sink| {
+            let mut obs = RunObserver {
+                model: &model,
+                sink,
+                bar: bar.clone(),
+                log_start: None,
+                log_tol: case.run.steady_tol.log10(),
+                resumed,
+                reduced,
+                trace: opts.profile,
+                omega: Vec::new(),
+                steady_roll: None,
+            };
+            match column {
+                Some(c) => {
+                    let col_model = initial::column_model(&model);
+                    let mut out = integrate(&col_model, c, t0, &settings, &mut obs);
+                    out.y = initial::broadcast_column(&out.y, &model.grid);
+                    out
+                }
+                None => {
+                    integrate_alongside(&model, y0, t0, &settings, &mut obs, alongside.as_ref())
+                }
+            }
+        })
     });
     let mut outcome = outcome;
     // a write that failed stopped the march with the writer's error (the next send failed);
@@ -695,6 +709,7 @@ fn estimate_error(case: &Case, grid: &Grid, y: &[f64], fine: &Roll) -> Result<Es
         max_iterations: crate::solver::march::FINISH_ITERATIONS,
         particles: coarse.bed.particles,
         min_contraction: crate::solver::march::FINISH_CONTRACTION,
+        cancel: None,
     };
     let newton = crate::solver::newton::solve_steady(&model, &start, &opts);
     // as in the Newton finish: a state with negative densities in the vacuum is refused

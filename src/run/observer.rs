@@ -216,10 +216,15 @@ impl Observer for RunObserver<'_> {
                 None => "converged".to_string(),
                 Some(why) => format!("failed: {why}"),
             };
+            let which = if t.alongside {
+                "Newton alongside the march".to_string()
+            } else {
+                format!("Newton finish try {}", t.number)
+            };
             self.bar.suspend(|| {
                 eprintln!(
-                    "profile: Newton finish try {} from t {:.4e}: {} iterations, LUs {}, {outcome}",
-                    t.number, t.time, t.iterations, t.factorizations
+                    "profile: {which} from t {:.4e}: {} iterations, LUs {}, {outcome}",
+                    t.time, t.iterations, t.factorizations
                 )
             });
         }

@@ -6,16 +6,21 @@
 //! its [`Outcome`].
 
 use crate::discretization::balances::Model;
+use crate::discretization::colouring::{parallel_assembly, serial_jacobians};
 use crate::discretization::grid::Field;
 pub use crate::model::case::Finish;
 use crate::solver::linear_solver::SupernodalLu;
-use crate::solver::newton::{NewtonOptions, Structure, solve_steady, solve_steady_with};
+use crate::solver::newton::{
+    NewtonOptions, NewtonOutcome, Structure, solve_steady, solve_steady_with,
+};
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
 use crate::solver::steady::{MAX_PACKING, check_state, fastest, held_by};
 use crate::solver::system::{M, OdeSystem, slice};
 use diffsol::{OdeBuilder, OdeSolverMethod, OdeSolverState};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::Instant;
 
 /// Newton convergence factor of each BDF step when the march itself must reach the steady
@@ -189,6 +194,8 @@ pub struct NewtonTry {
     pub factorizations: usize,
     /// `None` when it converged (and was kept), else why not.
     pub failure: Option<String>,
+    /// The solve alongside the march ([`Alongside`]), from the initial state at `time`.
+    pub alongside: bool,
 }
 
 /// A try of the Newton finish stops as soon as a step with a fresh Jacobian leaves more
@@ -200,6 +207,135 @@ pub struct NewtonTry {
 /// 128 x 256 are bit for bit the same, and the random suite's outcomes too (seeds 1-5,
 /// both closures, on 10 x 36 and on the stretched 10 x 24), for 1-4% more LUs.
 pub const FINISH_CONTRACTION: f64 = 0.6;
+
+/// A Newton solve from the march's initial state on another core, while the march records
+/// the start-up: when the march would try its Newton finish ([`HANDOVER_DROP`]), it takes
+/// this solve's steady state instead, if that converged and the march is heading toward
+/// it ([`ALONGSIDE_HEADING`]); otherwise it tries its own finish as before. On one run that
+/// has the machine's two cores the finish's factorizations then overlap the record (the
+/// Fig. 9 job on its stretched 10 x 24: 0.11 s against 0.13 s; 40 x 144: 2.6-2.8 s against
+/// 3.9-4.4 s). The march waits for the solve at that step, so that a run's outcome does not
+/// depend on which thread was faster; the solve is cancelled when the march ends first.
+pub struct Alongside {
+    result: Mutex<Option<NewtonOutcome>>,
+    done: Condvar,
+    cancel: Arc<AtomicBool>,
+}
+
+/// The march takes the steady state of the solve alongside it only when its own rate of
+/// change points toward that state: the cosine between f(y) and y* - y, in the steady
+/// measure's weights at the march's state (each unknown relative to its scale, weighted by
+/// mass), at least this. On the Fig. 9 case it is 0.91 at the hand-over (t* = 12.4, the
+/// march's state still 8% from the steady one); toward the steady states of the same bed
+/// with ew = 0.6, 0.72 or 0.8 it is 0.94, 0.86 and 0.28: the test tells a state of another
+/// bed only when it is far, and the march's state at the hand-over is too far from the
+/// steady state to tell more (as it is for the Newton finish from it).
+pub const ALONGSIDE_HEADING: f64 = 0.5;
+
+impl Default for Alongside {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Alongside {
+    pub fn new() -> Self {
+        Alongside {
+            result: Mutex::new(None),
+            done: Condvar::new(),
+            cancel: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// One whose solve has already ended with `outcome` (a solve done elsewhere, or a state
+    /// a test hands the march).
+    pub fn given(outcome: NewtonOutcome) -> Self {
+        let a = Self::new();
+        *a.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+        a
+    }
+
+    /// Whether a run of `model` with `settings` gets a solve alongside: a Newton finish is
+    /// to come, the Jacobian work may use the other core (one run has the machine, see
+    /// [`parallel_assembly`]), and the grid is small enough for two factorizations at once
+    /// (below [`RELEASE_FACTORS_ABOVE`] unknowns).
+    pub fn wanted(model: &Model, settings: &Settings) -> bool {
+        settings.finish == Finish::Newton
+            && parallel_assembly()
+            && model.grid.unknowns() < RELEASE_FACTORS_ABOVE
+    }
+
+    /// Newton's method from `y0` holding `particles`, to `tol`, on the calling thread (not
+    /// the march's), its Jacobians assembled there alone; the outcome is kept for
+    /// [`Alongside::wait`], also when the solve panics.
+    pub fn solve(&self, model: &Model, y0: &[f64], particles: f64, tol: f64) {
+        /// Hands a failed outcome to the march if the solve unwinds before it kept one.
+        struct Kept<'a>(&'a Alongside, &'a [f64]);
+        impl Drop for Kept<'_> {
+            fn drop(&mut self) {
+                let mut r = self.0.result.lock().unwrap_or_else(|e| e.into_inner());
+                if r.is_none() {
+                    let why = "the solve alongside the march panicked".to_string();
+                    *r = Some(NewtonOutcome::failed(self.1, why));
+                }
+                self.0.done.notify_all();
+            }
+        }
+        let kept = Kept(self, y0);
+        let opts = NewtonOptions {
+            tol,
+            max_iterations: FINISH_ITERATIONS,
+            particles,
+            min_contraction: 1.0,
+            cancel: Some(self.cancel.clone()),
+        };
+        let out = serial_jacobians(|| solve_steady(model, y0, &opts));
+        *self.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(out);
+        drop(kept);
+    }
+
+    /// The solve's outcome, once it has one.
+    fn wait(&self) -> NewtonOutcome {
+        let mut r = self.result.lock().unwrap_or_else(|e| e.into_inner());
+        loop {
+            if let Some(out) = r.take() {
+                return out;
+            }
+            r = self.done.wait(r).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    /// Stop the solve at its next iteration.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Newton's measure, like the march's, weighs cells by their mass: in the vacuum under the
+/// lid it may settle on densities the march would not reach; a steady state whose lowest
+/// density (of the first `cells` unknowns) is below the march's, and negative, is refused.
+fn below_march(steady: &[f64], march: &[f64], cells: usize) -> bool {
+    let lowest = |v: &[f64]| v[..cells].iter().copied().fold(f64::INFINITY, f64::min);
+    lowest(steady) < lowest(march).min(0.0)
+}
+
+/// The cosine between the march's rate f(y) and its way to `target`, target - y, in the
+/// steady measure's weights at `y` (each unknown over its scale, weighted by mass).
+pub fn heading(model: &Model, y: &[f64], target: &[f64]) -> f64 {
+    let mut f = vec![0.0; y.len()];
+    model.rhs(y, &mut f);
+    let (scales, masses) = (model.scales(y), model.masses(y));
+    let (mut fd, mut ff, mut dd) = (0.0, 0.0, 0.0);
+    for k in 0..y.len() {
+        let w = masses[k] / (scales[k] * scales[k]);
+        let d = target[k] - y[k];
+        fd += w * f[k] * d;
+        ff += w * f[k] * f[k];
+        dd += w * d * d;
+    }
+    let c = fd / (ff.sqrt() * dd.sqrt());
+    if c.is_finite() { c } else { 0.0 }
+}
 
 /// From this many unknowns on, the march's LU factors are freed while a Newton finish
 /// holds its own (at 128 x 256 each takes most of a GiB); below, keeping them saves the
@@ -287,8 +423,20 @@ pub struct NewtonFinish {
     pub from_residual: f64,
     /// Newton iterations of the successful try.
     pub iterations: usize,
-    /// Tries, the successful one included.
+    /// Tries, the successful one included (0: the solve alongside the march was taken).
     pub tries: usize,
+    /// Set when the steady state is that of the solve alongside the march ([`Alongside`]):
+    /// `from_time` is then the march's initial time.
+    pub alongside: Option<AlongsideCheck>,
+}
+
+/// Where the march took the steady state of the solve alongside it: the march's time and
+/// residual there, and the cosine between the march's rate and its way to that state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AlongsideCheck {
+    pub time: f64,
+    pub residual: f64,
+    pub heading: f64,
 }
 
 /// What the observer sees after every accepted step.
@@ -483,6 +631,29 @@ pub fn integrate(
     settings: &Settings,
     observer: &mut dyn Observer,
 ) -> Outcome {
+    integrate_alongside(model, y0, t0, settings, observer, None)
+}
+
+/// [`integrate`] with a Newton solve from `y0` running alongside ([`Alongside`]), which the
+/// march cancels when it ends.
+pub fn integrate_alongside(
+    model: &Model,
+    y0: Vec<f64>,
+    t0: f64,
+    settings: &Settings,
+    observer: &mut dyn Observer,
+    alongside: Option<&Alongside>,
+) -> Outcome {
+    /// Cancels the solve alongside on every way out, a panic's too.
+    struct CancelOnExit<'a>(Option<&'a Alongside>);
+    impl Drop for CancelOnExit<'_> {
+        fn drop(&mut self) {
+            if let Some(a) = self.0 {
+                a.cancel();
+            }
+        }
+    }
+    let _cancel = CancelOnExit(alongside);
     let start = Instant::now();
     let atol = absolute_tolerances(model, &y0, settings.rtol);
     // a start that is already unphysical (e.g. a bed that does not fit below the packing
@@ -563,6 +734,9 @@ pub fn integrate(
     let mut last_try = f64::INFINITY;
     let mut found: Option<(Vec<f64>, f64, NewtonFinish)> = None;
     let particles = model.particles(&y0);
+    // the solve alongside, until the march takes (or refuses) its outcome
+    let mut pending = alongside.filter(|_| settings.finish == Finish::Newton);
+    let start_residual = residual;
     let initial = if observer.snapshot_initial_state() {
         observer.snapshot(t0, &y0)
     } else {
@@ -682,7 +856,50 @@ pub fn integrate(
             let stalled = tries > 0
                 && tries < FINISH_TRIES + STALL_TRIES
                 && time >= STALL_TIME_FACTOR * last_try;
-            if (dropped || stalled) && residual >= settings.steady_tol {
+            let due = (dropped || stalled) && residual >= settings.steady_tol;
+            if due && let Some(a) = pending.take() {
+                let wait_start = Instant::now();
+                let n = a.wait();
+                recorder.timed(wait_start, |p, s| {
+                    p.jacobians += n.jacobians;
+                    p.factorizations += n.factorizations;
+                    p.newton_finish_seconds += s;
+                });
+                let cos = n.converged().then(|| heading(model, &y, &n.y));
+                let failure = match cos {
+                    None => n.failure.clone(),
+                    Some(_) if below_march(&n.y, &y, model.grid.cells()) => {
+                        Some("a density below the march's in the vacuum".into())
+                    }
+                    Some(c) if c < ALONGSIDE_HEADING => Some(format!(
+                        "the march is not heading toward it (cosine {c:.2} between its rate and its way there)"
+                    )),
+                    Some(_) => None,
+                };
+                observer.newton_try(&NewtonTry {
+                    number: 0,
+                    time: t0,
+                    iterations: n.iterations,
+                    factorizations: recorder.get().factorizations,
+                    failure: failure.clone(),
+                    alongside: true,
+                });
+                if let (None, Some(heading)) = (failure, cos) {
+                    let how = NewtonFinish {
+                        from_time: t0,
+                        from_residual: start_residual,
+                        iterations: n.iterations,
+                        tries: 0,
+                        alongside: Some(AlongsideCheck {
+                            time,
+                            residual,
+                            heading,
+                        }),
+                    };
+                    found = Some((n.y, n.residual, how));
+                }
+            }
+            if due && found.is_none() {
                 tries += 1;
                 last_try = time;
                 let opts = NewtonOptions {
@@ -690,6 +907,7 @@ pub fn integrate(
                     max_iterations: FINISH_ITERATIONS,
                     particles,
                     min_contraction: FINISH_CONTRACTION,
+                    cancel: None,
                 };
                 let finish_start = Instant::now();
                 // on a large grid the march's factors make room for Newton's (if Newton
@@ -715,12 +933,8 @@ pub fn integrate(
                     p.factorizations += n.factorizations;
                     p.newton_finish_seconds += s;
                 });
-                // Newton's measure, like the march's, weighs cells by their mass: in the
-                // vacuum under the lid it may settle on densities the march would not
-                // reach; a steady state less physical there than the march's is refused
-                let cells = model.grid.cells();
-                let lowest = |v: &[f64]| v[..cells].iter().copied().fold(f64::INFINITY, f64::min);
-                let refused = n.converged() && lowest(&n.y) < lowest(&y).min(0.0);
+                // a steady state less physical in the vacuum than the march's is refused
+                let refused = n.converged() && below_march(&n.y, &y, model.grid.cells());
                 observer.newton_try(&NewtonTry {
                     number: tries,
                     time,
@@ -731,6 +945,7 @@ pub fn integrate(
                     } else {
                         n.failure.clone()
                     },
+                    alongside: false,
                 });
                 if n.converged() && !refused {
                     let how = NewtonFinish {
@@ -738,6 +953,7 @@ pub fn integrate(
                         from_residual: residual,
                         iterations: n.iterations,
                         tries,
+                        alongside: None,
                     };
                     found = Some((n.y, n.residual, how));
                 } else {

@@ -49,6 +49,8 @@ use faer::MatMut;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use std::f64::consts::PI;
 use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Most halvings of a Newton step before the line search gives up.
@@ -80,6 +82,9 @@ pub struct NewtonOptions {
     /// a Newton finish that must be damped is not near its solution, and the march is
     /// the cheaper way on.
     pub min_contraction: f64,
+    /// Stop (failed, "cancelled") before the next iteration once this is set: a solve
+    /// alongside the march that the march no longer needs.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl NewtonOptions {
@@ -90,6 +95,7 @@ impl NewtonOptions {
             max_iterations: 50,
             particles,
             min_contraction: 1.0,
+            cancel: None,
         }
     }
 }
@@ -115,6 +121,27 @@ pub struct NewtonOutcome {
 impl NewtonOutcome {
     pub fn converged(&self) -> bool {
         self.failure.is_none()
+    }
+
+    /// No iteration taken: `y0`, stopped for `why`.
+    pub fn failed(y0: &[f64], why: String) -> Self {
+        NewtonOutcome {
+            failure: Some(why),
+            ..Self::unstarted(y0)
+        }
+    }
+
+    /// No iteration taken yet, at `y0`.
+    fn unstarted(y0: &[f64]) -> Self {
+        NewtonOutcome {
+            y: y0.to_vec(),
+            residual: f64::NAN,
+            iterations: 0,
+            jacobians: 0,
+            factorizations: 0,
+            wall_seconds: 0.0,
+            failure: None,
+        }
     }
 }
 
@@ -335,15 +362,7 @@ pub fn solve_steady_with(
     structure: Option<&Structure>,
 ) -> NewtonOutcome {
     let start = Instant::now();
-    let mut out = NewtonOutcome {
-        y: y0.to_vec(),
-        residual: f64::NAN,
-        iterations: 0,
-        jacobians: 0,
-        factorizations: 0,
-        wall_seconds: 0.0,
-        failure: None,
-    };
+    let mut out = NewtonOutcome::unstarted(y0);
     let finish = |mut out: NewtonOutcome, failure: Option<String>| {
         out.failure = failure;
         out.wall_seconds = start.elapsed().as_secs_f64();
@@ -388,6 +407,15 @@ pub fn solve_steady_with(
         if eval.residual < opts.tol && eval.mass_error <= MASS_TOL {
             out.y = y;
             return finish(out, None);
+        }
+        if opts
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::Relaxed))
+        {
+            out.y = y;
+            let msg = format!("cancelled after {} iterations", out.iterations);
+            return finish(out, Some(msg));
         }
         if out.iterations >= opts.max_iterations {
             let msg = format!(
