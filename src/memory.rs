@@ -8,7 +8,9 @@
 //! on a thread of its own: a state handed to it leaves the run's count
 //! ([`hand_over`]) and enters the writer's ([`take_over`]), which frees it; what the writer
 //! allocates for itself (a snapshot's fields, a few grid-sized arrays at a time) is not
-//! in the run's peak.
+//! in the run's peak, nor is the Newton solve that a lone run starts alongside its march
+//! (`march::Alongside`, on a thread of its own: its Jacobian and LU factors). The process's
+//! peak (`VmHWM`, the run summary's) holds both.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
