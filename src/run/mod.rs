@@ -645,7 +645,12 @@ fn march(
     let (outcome, written) = std::thread::scope(|scope| {
         if let Some(a) = &alongside {
             let (model, y, particles) = (&model, y0.clone(), model.particles(&y0));
-            scope.spawn(move || a.solve(model, &y, particles, case.run.steady_tol));
+            // a panic in the solve is the solve's failure (kept for the march, which then
+            // tries its own finish), not the run's
+            scope.spawn(move || {
+                let solve = || a.solve(model, &y, particles, case.run.steady_tol);
+                let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve));
+            });
         }
         write_behind(&model, &mut writer, |sink| {
             let mut obs = RunObserver {
