@@ -213,8 +213,8 @@ pub const FINISH_CONTRACTION: f64 = 0.6;
 /// this solve's steady state instead, if that converged and the march is heading toward
 /// it ([`ALONGSIDE_HEADING`]); otherwise it tries its own finish as before. On one run that
 /// has the machine's two cores the finish's factorizations then overlap the record (the
-/// Fig. 9 job on its stretched 10 x 24: 0.11 s against 0.13 s; 40 x 144: 2.6-2.8 s against
-/// 3.9-4.4 s). The march waits for the solve at that step, so that a run's outcome does not
+/// Fig. 9 job on its stretched 10 x 24: medians 0.087-0.100 s against 0.096-0.115 s;
+/// 40 x 144 with its estimate: 2.1 s against 3.3-3.5 s; README "Speed"). The march waits for the solve at that step, so that a run's outcome does not
 /// depend on which thread was faster; the solve is cancelled when the march ends first.
 pub struct Alongside {
     result: Mutex<Option<NewtonOutcome>>,
