@@ -144,6 +144,8 @@ fn a_plan_run_by_gnu_parallel_and_slurm_collects_to_the_sweeps_table() {
             "{line}"
         );
         assert!(line.contains(" run /") && line.contains(" -o /"), "{line}");
+        // one thread each, as the sweep's points: its numbers
+        assert!(line.starts_with("RAYON_NUM_THREADS=1 /"), "{line}");
     }
     let slurm = std::fs::read_to_string(dir.join("slurm.sh")).unwrap();
     assert!(slurm.contains("#SBATCH --array=0-2\n"), "{slurm}");

@@ -485,8 +485,10 @@ pub fn write_plan(
             let from = after
                 .map(|f| format!(" --continue-from {}", shell_path(f)))
                 .unwrap_or_default();
+            // one thread, as a sweep's point and the Slurm task's one CPU: no Newton
+            // solve alongside the march, so the same numbers as `vibrobed sweep`
             commands.push(format!(
-                "{} run {} -o {} -q --force{from} 2> {}",
+                "RAYON_NUM_THREADS=1 {} run {} -o {} -q --force{from} 2> {}",
                 shell_path(&program),
                 shell_path(&case),
                 shell_path(&p.file),
