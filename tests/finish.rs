@@ -278,8 +278,8 @@ fn heading_is_the_cosine_between_the_rate_and_the_way() {
     let shifted =
         |c: f64, g: &[f64]| -> Vec<f64> { y.iter().zip(g).map(|(a, d)| a + c * d).collect() };
     for c in [1e-6, 1e-3, 0.1] {
-        assert!((heading(&model, &y, &shifted(c, &f)) - 1.0).abs() < 1e-12);
-        assert!((heading(&model, &y, &shifted(-c, &f)) + 1.0).abs() < 1e-12);
+        assert!((heading(&model, &y, &f, &shifted(c, &f)) - 1.0).abs() < 1e-12);
+        assert!((heading(&model, &y, &f, &shifted(-c, &f)) + 1.0).abs() < 1e-12);
     }
     let (scales, masses) = (model.scales(&y), model.masses(&y));
     let w: Vec<f64> = (0..y.len())
@@ -292,7 +292,7 @@ fn heading_is_the_cosine_between_the_rate_and_the_way() {
     let g: Vec<f64> = (0..y.len())
         .map(|k| if k < half { f[k] } else { -a * f[k] })
         .collect();
-    assert!(heading(&model, &y, &shifted(1e-3, &g)).abs() < 1e-9);
+    assert!(heading(&model, &y, &f, &shifted(1e-3, &g)).abs() < 1e-9);
 }
 
 /// The march takes the state of the solve alongside it when it is heading toward it, and
@@ -321,11 +321,10 @@ fn the_march_takes_the_state_alongside_only_when_heading_toward_it() {
     let (other_case, other_model, other_y0, _) = fig9_start(&["restitution.wall=0.8"]);
     let other = newton_from(&other_case, &other_model, &other_y0);
     assert!(other.converged());
-    let heading_there = heading(
-        &model,
-        &march_state_at_handover(&model, &y0, t0, &settings),
-        &other.y,
-    );
+    let there = march_state_at_handover(&model, &y0, t0, &settings);
+    let mut rates = vec![0.0; there.len()];
+    model.rhs(&there, &mut rates);
+    let heading_there = heading(&model, &there, &rates, &other.y);
     assert!(heading_there < ALONGSIDE_HEADING, "{heading_there}");
     let refused = march(other);
     assert!(refused.converged());

@@ -319,11 +319,10 @@ fn below_march(steady: &[f64], march: &[f64], cells: usize) -> bool {
     lowest(steady) < lowest(march).min(0.0)
 }
 
-/// The cosine between the march's rate f(y) and its way to `target`, target - y, in the
-/// steady measure's weights at `y` (each unknown over its scale, weighted by mass).
-pub fn heading(model: &Model, y: &[f64], target: &[f64]) -> f64 {
-    let mut f = vec![0.0; y.len()];
-    model.rhs(y, &mut f);
+/// The cosine between the march's rate `f` = f(y) (the right-hand side the march has
+/// already evaluated at `y`) and its way to `target`, target - y, in the steady measure's
+/// weights at `y` (each unknown over its scale, weighted by mass).
+pub fn heading(model: &Model, y: &[f64], f: &[f64], target: &[f64]) -> f64 {
     let (scales, masses) = (model.scales(y), model.masses(y));
     let (mut fd, mut ff, mut dd) = (0.0, 0.0, 0.0);
     for k in 0..y.len() {
@@ -865,7 +864,7 @@ pub fn integrate_alongside(
                     p.factorizations += n.factorizations;
                     p.newton_finish_seconds += s;
                 });
-                let cos = n.converged().then(|| heading(model, &y, &n.y));
+                let cos = n.converged().then(|| heading(model, &y, &dy, &n.y));
                 let failure = match cos {
                     None => n.failure.clone(),
                     Some(_) if below_march(&n.y, &y, model.grid.cells()) => {
