@@ -2,6 +2,7 @@
 //! [`crate::output`]).
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use hdf5::{Dataset, File, FileBuilder, Group};
 use ndarray::Array2;
@@ -88,6 +89,10 @@ pub struct Writer {
     snapshot_times: Vec<f64>,
     /// The XDMF of each snapshot written so far ([`xdmf::snapshot_block`]).
     xdmf_blocks: Vec<String>,
+    /// When the XDMF index was last rewritten, and the least wall time between two
+    /// rewrites for snapshots ([`XDMF_INTERVAL`]).
+    xdmf_written: Option<Instant>,
+    xdmf_interval: Duration,
     /// Whether /steady has been written (for the XDMF index).
     has_steady: bool,
     /// Whether the file is in SWMR write mode: readers may open it (SWMR read) while the
@@ -129,6 +134,14 @@ fn claim(path: &Path) -> Result<Claim, OutputError> {
 /// snapshot was quadratic (a hard case's 2044 snapshots: 10 of its 14 s). A killed run's
 /// index may miss the last 1 / XDMF_LAG of its snapshots, which its HDF5 file holds.
 pub const XDMF_LAG: usize = 16;
+
+/// Nor is the index rewritten for snapshots more often than this (wall time), except for
+/// the first snapshot; `/steady` rewrites it at once. Each rewrite replaces the file by a
+/// rename, which on ext4 starts the new file's writeback: 0.4-0.7 ms, and the Fig. 9 run
+/// writes 22 snapshots in its first 50 ms, while the march and the Newton solve alongside
+/// it share the two cores with the writer. A killed run's index may also miss the
+/// snapshots of its last XDMF_INTERVAL.
+pub const XDMF_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The name a new file is built under next to `path`: `NAME.partial.PID`.
 pub fn partial_path(path: &Path) -> PathBuf {
@@ -390,6 +403,8 @@ impl Writer {
             n_series: 0,
             snapshot_times: Vec::new(),
             xdmf_blocks: Vec::new(),
+            xdmf_written: None,
+            xdmf_interval: XDMF_INTERVAL,
             has_steady: false,
             swmr: false,
             _claim: claim,
@@ -459,6 +474,8 @@ impl Writer {
             n_series,
             snapshot_times,
             xdmf_blocks: Vec::new(),
+            xdmf_written: None,
+            xdmf_interval: XDMF_INTERVAL,
             has_steady,
             swmr: false,
             _claim: claim,
@@ -610,7 +627,12 @@ impl Writer {
         self.flush()?;
         self.snapshot_times.extend(times);
         let listed = self.xdmf_blocks.len();
-        if self.snapshot_times.len() >= listed + (listed / XDMF_LAG).max(1) {
+        let lagging = self.snapshot_times.len() >= listed + (listed / XDMF_LAG).max(1);
+        let due = listed == 0
+            || self
+                .xdmf_written
+                .is_none_or(|t| t.elapsed() >= self.xdmf_interval);
+        if lagging && due {
             self.write_xdmf()
         } else {
             Ok(())
@@ -630,7 +652,15 @@ impl Writer {
             snapshot_times: &self.snapshot_times,
             has_steady: self.has_steady,
         };
+        self.xdmf_written = Some(Instant::now());
         xdmf::write(&self.path, &index, &mut self.xdmf_blocks)
+    }
+
+    /// The least wall time between two rewrites of the XDMF index for snapshots
+    /// ([`XDMF_INTERVAL`] unless set here).
+    #[cfg(test)]
+    pub(crate) fn set_xdmf_interval(&mut self, interval: Duration) {
+        self.xdmf_interval = interval;
     }
 
     /// Writes (or overwrites, if called twice) the `/steady` group and its

@@ -265,13 +265,15 @@ fn create_gives_the_file_its_name_in_swmr_mode() {
 
 /// The XDMF index lists each of the first `XDMF_LAG` snapshots as it is written,
 /// later never lags by more than 1 / XDMF_LAG of those it lists (and is not rewritten at
-/// every snapshot), and lists them all once `/steady` is written.
+/// every snapshot), and lists them all once `/steady` is written (snapshots written
+/// further apart than `XDMF_INTERVAL`: here without that interval).
 #[test]
 fn the_xdmf_index_lags_by_at_most_a_sixteenth() {
     let _files = files_shared();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.h5");
     let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    w.set_xdmf_interval(Duration::ZERO);
     let listed = || {
         std::fs::read_to_string(dir.path().join("run.xdmf"))
             .map(|t| t.matches("<Time Value=").count())
@@ -368,4 +370,40 @@ fn snapshots_written_at_once_are_the_snapshots_written_one_by_one() {
             .unwrap()
             .replace("batched.h5", "one.h5")
     );
+}
+
+/// Snapshots written in quick succession are listed in the XDMF index once the interval
+/// since its last rewrite has passed (the first one at once), and all of them with
+/// `/steady`.
+#[test]
+fn the_xdmf_index_is_rewritten_at_most_once_an_interval() {
+    let _files = files_shared();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.h5");
+    let mut w = Writer::create(&path, false, &meta(NR, NZ)).unwrap();
+    let interval = Duration::from_millis(300);
+    w.set_xdmf_interval(interval);
+    let listed = || {
+        std::fs::read_to_string(dir.path().join("run.xdmf"))
+            .map(|t| t.matches("<Time Value=").count())
+            .unwrap_or(0)
+    };
+    let start = std::time::Instant::now();
+    for k in 1..=5 {
+        w.write_snapshot(k as f64, &fields(NR, NZ, 1.0)).unwrap();
+    }
+    if start.elapsed() < interval {
+        assert_eq!(listed(), 1);
+    }
+    std::thread::sleep(interval);
+    w.write_snapshot(6.0, &fields(NR, NZ, 1.0)).unwrap();
+    let rewritten = std::time::Instant::now();
+    assert_eq!(listed(), 6);
+    w.write_snapshot(7.0, &fields(NR, NZ, 1.0)).unwrap();
+    if rewritten.elapsed() < interval {
+        assert_eq!(listed(), 6);
+    }
+    w.write_steady(&fields(NR, NZ, 2.0), &steady_info())
+        .unwrap();
+    assert_eq!(listed(), 7);
 }

@@ -1,6 +1,7 @@
 //! The XDMF index beside a run file (`X.xdmf` beside `X.h5`), rewritten by the
 //! [`crate::output::Writer`] as snapshots are added (at most
-//! [`crate::output::writer::XDMF_LAG`]ths of them behind) and after `/steady`, so ParaView opens the
+//! [`crate::output::writer::XDMF_LAG`]ths of them behind, and at most once every
+//! [`crate::output::writer::XDMF_INTERVAL`]) and after `/steady`, so ParaView opens the
 //! snapshots as a time series on the r-z grid, and `/steady` as a grid of its own.
 //!
 //! Each grid carries the cell-centred fields as scalars and the velocity as a vector `u`
