@@ -1,6 +1,9 @@
 //! The hard-case list of issue #5 (`tests/common/hard.rs`), timed: each case run once
-//! the way `vibrobed run` runs it (column start, march, HDF5 file), on its own thread so
-//! that the counting allocator's per-thread peak is that run's heap. Prints a Markdown
+//! the way `vibrobed run` runs it (column start, march, HDF5 file), on its own thread and
+//! in a memory account of its own, so that the counting allocator's peak is that run's
+//! heap, the Newton solve's alongside its march included (`vibrobed::memory::Account`;
+//! each thread's share includes a 64 MiB gemm scratch buffer that is mostly never
+//! touched, see `vibrobed::memory`). Prints a Markdown
 //! table of outcome, steps, factorizations, wall time, peak heap and the roll, then the
 //! fine grid 96 x 192 that CI does not run.
 //!
@@ -32,14 +35,14 @@ fn row(name: &str, sets: &[&str], dir: &Path) -> String {
         force: true,
         ..RunOptions::new(dir.join(format!("{}.h5", name.replace([' ', '=', '.'], "_"))))
     };
-    // a fresh thread: the peak counts this run's allocations only
+    // a fresh thread and an account of its own: the peak counts this run's allocations
+    // only, those of the Newton solve alongside its march included
     let (result, wall, peak) = std::thread::spawn(move || {
-        let live = vibrobed::memory::live();
-        vibrobed::memory::reset_peak();
+        let account = std::sync::Arc::new(vibrobed::memory::Account::default());
         let start = Instant::now();
-        let result = run(&case, &opts);
+        let result = vibrobed::memory::joined(&account, || run(&case, &opts));
         let wall = start.elapsed().as_secs_f64();
-        let peak = vibrobed::memory::peak_since_reset(live).unwrap_or(0);
+        let peak = account.peak().unwrap_or(0);
         (result, wall, peak as f64 / (1024.0 * 1024.0))
     })
     .join()
