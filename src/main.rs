@@ -453,8 +453,13 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
         ""
     };
     let profile = if profile {
+        let estimate = if report.estimate_alongside {
+            "; the error estimate made alongside the march"
+        } else {
+            ""
+        };
         format!(
-            "  profile   main solve: {}\n",
+            "  profile   main solve: {}{estimate}\n",
             o.profile.breakdown(o.wall_seconds)
         )
     } else {

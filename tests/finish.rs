@@ -7,6 +7,7 @@ use std::path::Path;
 use vibrobed::discretization::balances::Model;
 use vibrobed::model::case::Case;
 use vibrobed::output::diff::relative_difference as relative;
+use vibrobed::output::layout::ESTIMATE_ATTRS;
 use vibrobed::run::{initial_state, model_of, settings};
 use vibrobed::solver::march::{
     ALONGSIDE_HEADING, Alongside, Observer, Settings, Silent, StepInfo, heading, integrate,
@@ -94,6 +95,44 @@ fn the_solve_alongside_the_march_gives_the_marched_steady_state() {
             assert!(taken < 20.0, "{taken}");
         }
     }
+}
+
+/// The error estimate of the steady state of the solve alongside is made on the solve's
+/// thread while the march records the start-up, and it is the estimate the finish makes
+/// itself of that state: `--method newton` reaches the same steady state to the bit from
+/// the same start and makes its estimate after its solve. Where the march refuses the
+/// solve's state (`paper-vb1.54-rarefied`, cosine 0.41) and finishes itself, the estimate
+/// is that of its own state, made after it, as on one thread.
+#[test]
+fn the_estimate_made_alongside_is_the_one_made_after() {
+    let dir = tempfile::tempdir().unwrap();
+    let estimates = |file: &Path| ESTIMATE_ATTRS.map(|key| attr(file, "steady", key));
+    let (along, newton) = (dir.path().join("a.h5"), dir.path().join("n.h5"));
+    let profiled =
+        |case: &str, file: &Path| runs::run_case_env(case, file, &["--profile"], TWO_THREADS);
+    let fig9 = "cases/paper-vb1.14.toml";
+    let summary = profiled(fig9, &along);
+    assert!(
+        summary.contains("; the error estimate made alongside the march"),
+        "{summary}"
+    );
+    runs::run_case(fig9, &newton, &["--method", "newton"]);
+    for field in ["eta", "T", "u_r_faces", "u_z_faces"] {
+        let path = format!("steady/{field}");
+        assert_eq!(read(&along, &path), read(&newton, &path), "{field}");
+    }
+    assert_eq!(estimates(&along), estimates(&newton));
+
+    let (two, one) = (dir.path().join("two.h5"), dir.path().join("one.h5"));
+    let refused = "cases/paper-vb1.54-rarefied.toml";
+    let summary = profiled(refused, &two);
+    assert!(
+        summary.contains("  finish    Newton's method from the state at t = "),
+        "{summary}"
+    );
+    assert!(!summary.contains("made alongside"), "{summary}");
+    runs::run_case_env(refused, &one, &[], ONE_THREAD);
+    assert_eq!(estimates(&two), estimates(&one));
 }
 
 #[test]

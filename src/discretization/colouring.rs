@@ -328,12 +328,41 @@ impl ColouredJacobian {
     /// coloured by [`dsatur`]. The entries in `fixed_row`, if given, are never written:
     /// the caller keeps its own values there (the Newton finish's constraint row).
     pub fn new(col_ptr: &[usize], row_idx: &[usize], fixed_row: Option<usize>) -> Self {
+        Self::with_classes(
+            col_ptr,
+            row_idx,
+            fixed_row,
+            &dsatur_columns(col_ptr, row_idx),
+        )
+    }
+
+    /// [`ColouredJacobian::new`] with the colour classes given: columns of one class share
+    /// no row of the pattern (as [`dsatur_columns`] colours them; checked in debug builds).
+    pub fn with_classes(
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        fixed_row: Option<usize>,
+        classes: &[Vec<usize>],
+    ) -> Self {
         let n = col_ptr.len() - 1;
         assert!(
             u32::try_from(row_idx.len()).is_ok(),
             "more entries than 32-bit indices hold"
         );
-        let classes = dsatur_columns(col_ptr, row_idx);
+        debug_assert!(
+            classes.iter().all(|cols| {
+                let mut rows: Vec<usize> = cols
+                    .iter()
+                    .flat_map(|&c| row_idx[col_ptr[c]..col_ptr[c + 1]].iter().copied())
+                    .collect();
+                let all = rows.len();
+                rows.sort_unstable();
+                rows.dedup();
+                rows.len() == all
+            }),
+            "colour classes whose columns share a row"
+        );
+        let classes = classes.to_vec();
         let mut starts = vec![0];
         let mut scatter = Vec::with_capacity(row_idx.len());
         for cols in &classes {

@@ -79,6 +79,9 @@ pub struct Report {
     pub estimate: Result<Estimate, String>,
     /// The case asked for the estimate.
     pub error_estimate_requested: bool,
+    /// The estimate was made on the thread of the Newton solve alongside the march, while
+    /// the march went on (of that solve's steady state, which the march took).
+    pub estimate_alongside: bool,
     /// How long after the initial state Omega* first reached 90% of its steady value
     /// (converged runs with a roll).
     pub formation_time: Option<f64>,
@@ -418,8 +421,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
             RunError::Runtime(e)
         }
     })?;
-    let writer = Writer::create(&opts.output, opts.force, &meta(case, &model.grid))
-        .map_err(|e| RunError::Input(e.into()))?;
+    let meta = meta(case, &model.grid);
+    let create =
+        || Writer::create(&opts.output, opts.force, &meta).map_err(|e| RunError::Input(e.into()));
     let Start {
         y: y0,
         time: t0,
@@ -427,11 +431,11 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<Report, RunError> {
         failure,
     } = begun;
     if let Some(f) = failure {
-        return refuse(case, model, writer, y0, t0, f, info, clock);
+        return refuse(case, model, create()?, y0, t0, f, info, clock);
     }
     match opts.method {
-        Method::Bdf => march(case, model, writer, y0, t0, opts, false, clock, info),
-        Method::Newton => newton(case, model, writer, y0, t0, clock, info),
+        Method::Bdf => march(case, model, create, y0, t0, opts, false, clock, info),
+        Method::Newton => newton(case, model, create()?, y0, t0, clock, info),
     }
 }
 
@@ -468,7 +472,7 @@ fn refuse(
         failure: Some(failure),
         newton_finish: None,
     };
-    finish(case, model, writer, outcome, false, info)
+    finish(case, model, writer, outcome, false, info, None)
 }
 
 /// `--method newton`: the initial state as the first snapshot, Newton's steady state as the
@@ -531,7 +535,7 @@ fn newton(
             &outcome.y,
         ))
         .map_err(|e| runtime(e.into()))?;
-    finish(case, model, writer, outcome, false, info)
+    finish(case, model, writer, outcome, false, info, None)
 }
 
 /// The case a file stores and its model, checked against the grid of the file's state
@@ -605,7 +609,7 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
     march(
         &case,
         model,
-        writer,
+        || Ok(writer),
         y0,
         stored.time,
         opts,
@@ -615,12 +619,14 @@ pub fn resume(path: &Path, opts: &RunOptions) -> Result<Report, RunError> {
     )
 }
 
-/// The time loop with its observer, then the steady group and the summary.
+/// The time loop with its observer, then the steady group and the summary; `writer` opens
+/// the output file (after the solve alongside has started: creating the file takes ~10 ms
+/// on the Fig. 9 case, which the solve spends on the other core).
 #[allow(clippy::too_many_arguments)]
 fn march(
     case: &Case,
     model: Model,
-    mut writer: Writer,
+    writer: impl FnOnce() -> Result<Writer, RunError>,
     y0: Vec<f64>,
     t0: f64,
     opts: &RunOptions,
@@ -635,24 +641,52 @@ fn march(
         .flatten();
     let reduced = column.is_some();
     let mut settings = settings(case);
-    // a resumed run continues the schedule of the run it resumes, counted from its start
-    if resumed {
-        settings.snapshots.origin = writer.first_snapshot_time();
-    }
     // Newton's method from the start on the other core while the march records the
     // start-up (not for a march on one column: the 2-D solve would be of no use to it)
-    let alongside = (!reduced && Alongside::wanted(&model, &settings)).then(Alongside::new);
-    let (outcome, written) = std::thread::scope(|scope| {
-        if let Some(a) = &alongside {
+    let alongside =
+        (!reduced && Alongside::wanted(&model, &settings)).then(|| Alongside::new(&model));
+    let marched = std::thread::scope(|scope| {
+        let solve = if let Some(a) = &alongside {
             let (model, y, particles) = (&model, y0.clone(), model.particles(&y0));
-            // a panic in the solve is the solve's failure (kept for the march, which then
-            // tries its own finish), not the run's
-            scope.spawn(move || {
-                let solve = || a.solve(model, &y, particles, case.run.steady_tol);
-                let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve));
-            });
+            // once the solve has converged, the error estimate of its steady state follows
+            // on its thread, ready for the finish should the march take that state; a
+            // panic in either is its failure (the march then tries its own finish, the
+            // finish makes its own estimate), not the run's; their heap is counted with
+            // the run's where the run is counted (memory::Account)
+            let account = crate::memory::current();
+            Some(scope.spawn(move || {
+                let work = || {
+                    let solve = || a.solve(model, &y, particles, case.run.steady_tol);
+                    let steady = std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve))
+                        .ok()
+                        .flatten()?;
+                    let cancel = a.cancelled();
+                    let estimate = || early_estimate(case, model, &steady, cancel);
+                    let e = std::panic::catch_unwind(std::panic::AssertUnwindSafe(estimate));
+                    Some((steady, e.ok().flatten()?))
+                };
+                match &account {
+                    Some(acc) => crate::memory::joined(acc, work),
+                    None => work(),
+                }
+            }))
+        } else {
+            None
+        };
+        let mut writer = match writer() {
+            Ok(w) => w,
+            Err(e) => {
+                if let Some(a) = &alongside {
+                    a.cancel();
+                }
+                return Err(e);
+            }
+        };
+        // a resumed run continues the schedule of the run it resumes, counted from its start
+        if resumed {
+            settings.snapshots.origin = writer.first_snapshot_time();
         }
-        write_behind(&model, &mut writer, |sink| {
+        let (outcome, written) = write_behind(&model, &mut writer, |sink| {
             let mut obs = RunObserver {
                 model: &model,
                 sink,
@@ -676,9 +710,12 @@ fn march(
                     integrate_alongside(&model, y0, t0, &settings, &mut obs, alongside.as_ref())
                 }
             }
-        })
+        });
+        let estimated = solve.and_then(|h| h.join().ok().flatten());
+        Ok((outcome, writer, written, estimated))
     });
-    let mut outcome = outcome;
+    let (mut outcome, writer, written, estimated) =
+        marched.inspect_err(|_| bar.finish_and_clear())?;
     // a write that failed stopped the march with the writer's error (the next send failed);
     // one that failed after the march's last record fails the run the same way
     if let Err(e) = written
@@ -689,7 +726,7 @@ fn march(
     bar.finish_and_clear();
     // the whole run, initial column included
     outcome.wall_seconds = start.elapsed().as_secs_f64();
-    finish(case, model, writer, outcome, reduced, info)
+    finish(case, model, writer, outcome, reduced, info, estimated)
 }
 
 /// `run.error_estimate`: solve the case again, in memory, on the grid half as fine (pairs
@@ -699,46 +736,110 @@ fn march(
 /// ([`restrict`]) finds it in a few iterations; should it not converge, the half grid is
 /// marched from its own initial state as the case was.
 fn estimate_error(case: &Case, grid: &Grid, y: &[f64], fine: &Roll) -> Result<Estimate, String> {
-    let half = grid.coarsened();
-    let mut coarse = case.clone();
-    coarse.grid.nr /= 2;
-    coarse.grid.nz /= 2;
-    coarse.grid.r_ratio = half.spacing(Dir::R).ratio();
-    coarse.grid.z_ratio = half.spacing(Dir::Z).ratio();
-    coarse.run.error_estimate = false;
-    let (nr, nz) = (coarse.grid.nr as usize, coarse.grid.nz as usize);
-    let model = Model::new(half, coarse.physics());
-    let start = restrict(grid, &model.grid, y);
-    let opts = crate::solver::newton::NewtonOptions {
-        tol: coarse.run.steady_tol,
-        max_iterations: crate::solver::march::FINISH_ITERATIONS,
-        particles: coarse.bed.particles,
-        min_contraction: crate::solver::march::FINISH_CONTRACTION,
-        cancel: None,
-    };
-    let newton = crate::solver::newton::solve_steady(&model, &start, &opts);
-    // as in the Newton finish: a state with negative densities in the vacuum is refused
-    let cells = model.grid.cells();
-    let admissible = newton.y[..cells].iter().all(|&n| n >= 0.0);
-    let steady = if newton.converged() && admissible {
-        newton.y
-    } else {
-        let (y0, t0) = initial_state(&coarse, &model).map_err(|e| format!("{e:#}"))?;
-        let out = integrate(&model, y0, t0, &settings(&coarse), &mut Interruptible);
-        if let Some(f) = out.failure {
-            return Err(format!("the {nr} x {nz} grid did not converge: {f}"));
+    let half = HalfGrid::of(case, grid);
+    let steady = match half.newton(grid, y, None) {
+        Some(steady) => steady,
+        None => {
+            let (coarse, model) = (&half.case, &half.model);
+            let (y0, t0) = initial_state(coarse, model).map_err(|e| format!("{e:#}"))?;
+            let out = integrate(model, y0, t0, &settings(coarse), &mut Interruptible);
+            if let Some(f) = out.failure {
+                let (nr, nz) = half.cells();
+                return Err(format!("the {nr} x {nz} grid did not converge: {f}"));
+            }
+            out.y
         }
-        out.y
     };
-    let half = roll(&model, &steady);
-    if half.max_speed_ratio < crate::diagnostics::AT_REST {
-        return Err(format!("no roll on the {nr} x {nz} grid"));
+    half.estimate(fine, &steady)
+}
+
+/// [`estimate_error`] of the steady state `y` of the solve alongside the march, on that
+/// solve's thread while the march goes on: None when the case asks for no estimate, `y`
+/// has no roll, the half grid's Newton solve does not converge (the finish then makes the
+/// estimate as usual, marching the half grid) or `cancel` is set (the march has ended
+/// without taking `y`).
+fn early_estimate(
+    case: &Case,
+    model: &Model,
+    y: &[f64],
+    cancel: &std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> Option<Result<Estimate, String>> {
+    let fine = roll(model, y);
+    if !case.run.error_estimate
+        || fine.max_speed_ratio < crate::diagnostics::AT_REST
+        || cancel.load(std::sync::atomic::Ordering::Relaxed)
+    {
+        return None;
     }
-    Ok(Estimate::richardson(
-        (nr, nz),
-        [fine.eye_r, fine.eye_z, fine.omega],
-        [half.eye_r, half.eye_z, half.omega],
-    ))
+    let half = HalfGrid::of(case, &model.grid);
+    let steady = crate::discretization::colouring::serial_jacobians(|| {
+        half.newton(&model.grid, y, Some(cancel.clone()))
+    })?;
+    Some(half.estimate(&fine, &steady))
+}
+
+/// The grid of the error estimate: the case's grid with pairs of cells merged.
+struct HalfGrid {
+    case: Case,
+    model: Model,
+}
+
+impl HalfGrid {
+    fn of(case: &Case, grid: &Grid) -> Self {
+        let half = grid.coarsened();
+        let mut coarse = case.clone();
+        coarse.grid.nr /= 2;
+        coarse.grid.nz /= 2;
+        coarse.grid.r_ratio = half.spacing(Dir::R).ratio();
+        coarse.grid.z_ratio = half.spacing(Dir::Z).ratio();
+        coarse.run.error_estimate = false;
+        let model = Model::new(half, coarse.physics());
+        HalfGrid {
+            case: coarse,
+            model,
+        }
+    }
+
+    fn cells(&self) -> (usize, usize) {
+        (self.case.grid.nr as usize, self.case.grid.nz as usize)
+    }
+
+    /// Newton's method from the steady state `y` of the case's grid `grid` carried here;
+    /// None unless it converged to a state without negative densities.
+    fn newton(
+        &self,
+        grid: &Grid,
+        y: &[f64],
+        cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    ) -> Option<Vec<f64>> {
+        let start = restrict(grid, &self.model.grid, y);
+        let opts = crate::solver::newton::NewtonOptions {
+            tol: self.case.run.steady_tol,
+            max_iterations: crate::solver::march::FINISH_ITERATIONS,
+            particles: self.case.bed.particles,
+            min_contraction: crate::solver::march::FINISH_CONTRACTION,
+            cancel,
+        };
+        let newton = crate::solver::newton::solve_steady(&self.model, &start, &opts);
+        // as in the Newton finish: a state with negative densities in the vacuum is refused
+        let cells = self.model.grid.cells();
+        let admissible = newton.y[..cells].iter().all(|&n| n >= 0.0);
+        (newton.converged() && admissible).then_some(newton.y)
+    }
+
+    /// The estimate from the case's roll `fine` and this grid's steady state.
+    fn estimate(&self, fine: &Roll, steady: &[f64]) -> Result<Estimate, String> {
+        let (nr, nz) = self.cells();
+        let half = roll(&self.model, steady);
+        if half.max_speed_ratio < crate::diagnostics::AT_REST {
+            return Err(format!("no roll on the {nr} x {nz} grid"));
+        }
+        Ok(Estimate::richardson(
+            (nr, nz),
+            [fine.eye_r, fine.eye_z, fine.omega],
+            [half.eye_r, half.eye_z, half.omega],
+        ))
+    }
 }
 
 /// A residual that can be written: a run that failed before one was computed (e.g. the
@@ -747,7 +848,8 @@ fn reportable(residual: f64) -> f64 {
     if residual.is_finite() { residual } else { -1.0 }
 }
 
-/// Write /steady and close the file.
+/// Write /steady and close the file. `estimated`: a steady state and its error estimate,
+/// made while the march went on (used when it is the outcome's state, to the bit).
 fn finish(
     case: &Case,
     model: Model,
@@ -755,6 +857,7 @@ fn finish(
     mut outcome: Outcome,
     reduced: bool,
     info: StartInfo,
+    estimated: Option<(Vec<f64>, Result<Estimate, String>)>,
 ) -> Result<Report, RunError> {
     let runtime = |e: anyhow::Error| RunError::Runtime(e);
     outcome.failure = outcome.failure.map(|f| diagnose(&model, f, &outcome.y));
@@ -763,6 +866,7 @@ fn finish(
     let energy = model.energy_budget(&outcome.y);
     let residual = reportable(outcome.residual);
     let has_roll = roll.max_speed_ratio >= crate::diagnostics::AT_REST;
+    let mut estimate_alongside = false;
     let estimate = if !case.run.error_estimate {
         Err("not requested (run.error_estimate = false)".to_string())
     } else if !outcome.converged() {
@@ -770,10 +874,18 @@ fn finish(
     } else if !has_roll {
         Err("no roll to estimate".to_string())
     } else {
-        let start = std::time::Instant::now();
-        let e = estimate_error(case, &model.grid, &outcome.y, &roll);
-        outcome.wall_seconds += start.elapsed().as_secs_f64();
-        e
+        match estimated {
+            Some((steady, e)) if steady == outcome.y => {
+                estimate_alongside = true;
+                e
+            }
+            _ => {
+                let start = std::time::Instant::now();
+                let e = estimate_error(case, &model.grid, &outcome.y, &roll);
+                outcome.wall_seconds += start.elapsed().as_secs_f64();
+                e
+            }
+        }
     };
     let formation = if outcome.converged() && has_roll {
         let time = writer.read_series("time").map_err(|e| runtime(e.into()))?;
@@ -833,6 +945,7 @@ fn finish(
         energy,
         estimate,
         error_estimate_requested: case.run.error_estimate,
+        estimate_alongside,
         start: info,
         model,
     })

@@ -19,6 +19,7 @@
 
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::Recorder;
+use crate::solver::shared::SharedAnalyses;
 use crate::solver::sparse_lu::{NumericLu, SymbolicLu};
 use diffsol::{FaerContext, FaerSparseMat, FaerVec, Matrix, MatrixCommon};
 use diffsol_la::LinearOp;
@@ -27,6 +28,7 @@ use diffsol_la::linear_solver::LinearSolver;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::Arc;
 use std::time::Instant;
 
 struct Factors {
@@ -39,7 +41,7 @@ struct Factors {
     /// The scale of a solve by the factors of I - c0 J for the matrix I - c J with the same
     /// J: 2 / (1 + c / c0), 1 when `a` itself is factorized (see [`reuse`]).
     gamma: f64,
-    symbolic: Rc<SymbolicLu>,
+    symbolic: Arc<SymbolicLu>,
     /// The numeric factors of `a` and their scratch: `None` once released
     /// ([`LuHandle::release`]), until the next solve factorizes `a` again.
     numeric: Option<NumericLu>,
@@ -70,6 +72,8 @@ impl Factors {
 pub struct SupernodalLu {
     factors: Rc<RefCell<Option<Factors>>>,
     order: ColumnOrder,
+    /// The symbolic LU shared with the run's other solvers ([`SupernodalLu::sharing`]).
+    shared: Option<Arc<SharedAnalyses>>,
     profile: Recorder,
 }
 
@@ -89,7 +93,7 @@ impl LuHandle {
     /// The symbolic LU of the iteration matrix, when its pattern is exactly the compressed
     /// columns `col_ptr`, `row_idx` (and so is another matrix's with that pattern, such as
     /// the Newton finish's Jacobian with its constraint's unit row).
-    pub fn symbolic_for(&self, col_ptr: &[usize], row_idx: &[usize]) -> Option<Rc<SymbolicLu>> {
+    pub fn symbolic_for(&self, col_ptr: &[usize], row_idx: &[usize]) -> Option<Arc<SymbolicLu>> {
         let factors = self.0.borrow();
         let f = factors.as_ref()?;
         let pattern = f.a.inner()[0].symbolic();
@@ -109,12 +113,15 @@ impl LinearSolver<FaerSparseMat<f64>> for SupernodalLu {
     ) {
         let a =
             FaerSparseMat::new_from_sparsity(op.nrows(), op.ncols(), op.sparsity(), *op.context());
-        let symbolic = Rc::new(
-            self.order
-                .symbolic_lu(a.inner()[0].symbolic())
-                .expect("symbolic LU of the stencil"),
-        );
-        self.profile.update(|p| p.symbolic_analyses += 1);
+        let pattern = a.inner()[0].symbolic();
+        let (symbolic, analysed) = match &self.shared {
+            Some(shared) => shared.symbolic_lu(pattern),
+            None => self.order.symbolic_lu(pattern).map(|s| (Arc::new(s), true)),
+        }
+        .expect("symbolic LU of the stencil");
+        if analysed {
+            self.profile.update(|p| p.symbolic_analyses += 1);
+        }
         let inner = &a.inner()[0];
         let diagonal = (0..inner.ncols())
             .flat_map(|j| inner.row_idx_of_col_raw(j).iter().map(move |&i| i == j))
@@ -167,6 +174,18 @@ impl SupernodalLu {
         SupernodalLu {
             factors: Rc::default(),
             order,
+            shared: None,
+            profile,
+        }
+    }
+
+    /// A solver that takes its symbolic LU from `shared` (analysed there once for the
+    /// run's solvers), in `shared`'s column order.
+    pub fn sharing(shared: Arc<SharedAnalyses>, profile: Recorder) -> Self {
+        SupernodalLu {
+            factors: Rc::default(),
+            order: shared.order().clone(),
+            shared: Some(shared),
             profile,
         }
     }

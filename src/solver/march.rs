@@ -16,6 +16,7 @@ use crate::solver::newton::{
 use crate::solver::ordering::ColumnOrder;
 use crate::solver::profile::{Profile, Recorder};
 use crate::solver::schedule::SnapshotSchedule;
+use crate::solver::shared::SharedAnalyses;
 use crate::solver::steady::{MAX_PACKING, check_state, fastest, held_by};
 use crate::solver::system::{M, OdeSystem, slice};
 use diffsol::{OdeBuilder, OdeSolverMethod, OdeSolverState};
@@ -220,6 +221,9 @@ pub struct Alongside {
     result: Mutex<Option<NewtonOutcome>>,
     done: Condvar,
     cancel: Arc<AtomicBool>,
+    /// The symbolic LU and colouring of the Jacobian's pattern, analysed once for the
+    /// march and the solve (None for an outcome given, [`Alongside::given`]).
+    shared: Option<Arc<SharedAnalyses>>,
 }
 
 /// The march takes the steady state of the solve alongside it only when its own rate of
@@ -232,25 +236,29 @@ pub struct Alongside {
 /// steady state to tell more (as it is for the Newton finish from it).
 pub const ALONGSIDE_HEADING: f64 = 0.5;
 
-impl Default for Alongside {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
 impl Alongside {
-    pub fn new() -> Self {
+    /// One for a run of `model`, its solve still to be run ([`Alongside::solve`]).
+    pub fn new(model: &Model) -> Self {
+        let order = ColumnOrder::for_grid(&model.grid);
+        Alongside {
+            shared: Some(Arc::new(SharedAnalyses::new(order))),
+            ..Self::empty()
+        }
+    }
+
+    fn empty() -> Self {
         Alongside {
             result: Mutex::new(None),
             done: Condvar::new(),
             cancel: Arc::new(AtomicBool::new(false)),
+            shared: None,
         }
     }
 
     /// One whose solve has already ended with `outcome` (a solve done elsewhere, or a state
     /// a test hands the march).
     pub fn given(outcome: NewtonOutcome) -> Self {
-        let a = Self::new();
+        let a = Self::empty();
         *a.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
         a
     }
@@ -267,8 +275,9 @@ impl Alongside {
 
     /// Newton's method from `y0` holding `particles`, to `tol`, on the calling thread (not
     /// the march's), its Jacobians assembled there alone; the outcome is kept for
-    /// [`Alongside::wait`], also when the solve panics.
-    pub fn solve(&self, model: &Model, y0: &[f64], particles: f64, tol: f64) {
+    /// [`Alongside::wait`], also when the solve panics. Returns the steady state when the
+    /// solve converged (a copy, for work the march may want with it).
+    pub fn solve(&self, model: &Model, y0: &[f64], particles: f64, tol: f64) -> Option<Vec<f64>> {
         /// Hands a failed outcome to the march if the solve unwinds before it kept one.
         struct Kept<'a>(&'a Alongside, &'a [f64]);
         impl Drop for Kept<'_> {
@@ -289,9 +298,20 @@ impl Alongside {
             min_contraction: 1.0,
             cancel: Some(self.cancel.clone()),
         };
-        let out = serial_jacobians(|| solve_steady(model, y0, &opts));
+        let out = serial_jacobians(|| {
+            let structure = match &self.shared {
+                Some(shared) => Structure::sharing(model, shared),
+                None => Structure::new(model, None),
+            };
+            match structure {
+                Ok(s) => solve_steady_with(model, y0, &opts, Some(&s)),
+                Err(why) => NewtonOutcome::failed(y0, why),
+            }
+        });
+        let steady = out.converged().then(|| out.y.clone());
         *self.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(out);
         drop(kept);
+        steady
     }
 
     /// The solve's outcome, once it has one.
@@ -308,6 +328,11 @@ impl Alongside {
     /// Stop the solve at its next iteration.
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// The flag [`Alongside::cancel`] sets, for work that follows the solve on its thread.
+    pub fn cancelled(&self) -> &Arc<AtomicBool> {
+        &self.cancel
     }
 }
 
@@ -644,15 +669,17 @@ pub fn integrate_alongside(
     alongside: Option<&Alongside>,
 ) -> Outcome {
     /// Cancels the solve alongside on every way out, a panic's too.
-    struct CancelOnExit<'a>(Option<&'a Alongside>);
+    /// Not once the march has taken the solve's state: what follows the solve on its
+    /// thread (the error estimate of that state) is then wanted to its end.
+    struct CancelOnExit<'a>(std::cell::Cell<Option<&'a Alongside>>);
     impl Drop for CancelOnExit<'_> {
         fn drop(&mut self) {
-            if let Some(a) = self.0 {
+            if let Some(a) = self.0.get() {
                 a.cancel();
             }
         }
     }
-    let _cancel = CancelOnExit(alongside);
+    let cancel_on_exit = CancelOnExit(std::cell::Cell::new(alongside));
     let start = Instant::now();
     let atol = absolute_tolerances(model, &y0, settings.rtol);
     // a start that is already unphysical (e.g. a bed that does not fit below the packing
@@ -675,7 +702,12 @@ pub fn integrate_alongside(
         time: t0,
         message: e.to_string(),
     };
-    let eqn = OdeSystem::new(model.clone(), y0.clone(), recorder.clone());
+    // the march and the solve alongside analyse the pattern once between them
+    let shared = alongside.and_then(|a| a.shared.clone());
+    let eqn = match &shared {
+        Some(sh) => OdeSystem::sharing(model.clone(), y0.clone(), recorder.clone(), sh),
+        None => OdeSystem::new(model.clone(), y0.clone(), recorder.clone()),
+    };
     let problem_with = |newton_tolerance: f64| {
         let eqn = eqn.clone();
         let mut problem = OdeBuilder::<M>::new()
@@ -705,7 +737,10 @@ pub fn integrate_alongside(
     };
     let tight_problem = std::cell::OnceCell::new();
     let order = ColumnOrder::for_grid(&model.grid);
-    let linear_solver = SupernodalLu::new(order.clone(), recorder.clone());
+    let linear_solver = match shared {
+        Some(sh) => SupernodalLu::sharing(sh, recorder.clone()),
+        None => SupernodalLu::new(order.clone(), recorder.clone()),
+    };
     let mut factors = linear_solver.handle();
     let mut structure: Option<Result<Structure, String>> = None;
     let built = problem.bdf_state::<SupernodalLu>().and_then(|mut state| {
@@ -884,6 +919,7 @@ pub fn integrate_alongside(
                     alongside: true,
                 });
                 if let (None, Some(heading)) = (failure, cos) {
+                    cancel_on_exit.0.set(None);
                     let how = NewtonFinish {
                         from_time: t0,
                         from_residual: start_residual,

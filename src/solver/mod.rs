@@ -6,6 +6,7 @@ pub mod newton;
 pub mod ordering;
 pub mod profile;
 pub mod schedule;
+pub mod shared;
 pub mod sparse_lu;
 pub mod stability;
 pub mod steady;

@@ -43,12 +43,12 @@ use crate::discretization::balances::Model;
 use crate::discretization::colouring::{ColouredJacobian, compress_columns};
 use crate::solver::linear_solver::LuHandle;
 use crate::solver::ordering::ColumnOrder;
+use crate::solver::shared::SharedAnalyses;
 use crate::solver::sparse_lu::{NumericLu, SymbolicLu};
 use crate::solver::steady::{check_state, weighted_residual};
 use faer::MatMut;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use std::f64::consts::PI;
-use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -160,8 +160,9 @@ pub struct Structure {
     unit: usize,
     /// The border: d = c - e_row over the unknowns (the constraint row without its diagonal).
     border: Vec<f64>,
-    lu: Rc<SymbolicLu>,
-    /// Whether `lu` is the one [`Structure::new`] was given (not analysed here).
+    lu: Arc<SymbolicLu>,
+    /// Whether `lu` was not analysed here: the one [`Structure::new`] was given, or one
+    /// another solver analysed ([`Structure::sharing`]).
     pub shared: bool,
 }
 
@@ -170,6 +171,20 @@ impl Structure {
     /// `lu` gives one for its pattern (the march's, [`LuHandle::symbolic_for`]), else
     /// computed here in the march's column order.
     pub fn new(model: &Model, lu: Option<&LuHandle>) -> Result<Self, String> {
+        Self::build(model, lu, None)
+    }
+
+    /// The structure with its symbolic LU and colouring taken from `shared` (or analysed
+    /// there, for the run's other solvers).
+    pub fn sharing(model: &Model, shared: &SharedAnalyses) -> Result<Self, String> {
+        Self::build(model, None, Some(shared))
+    }
+
+    fn build(
+        model: &Model,
+        lu: Option<&LuHandle>,
+        shared: Option<&SharedAnalyses>,
+    ) -> Result<Self, String> {
         let g = &model.grid;
         let n = g.unknowns();
         let cells = g.cells();
@@ -185,17 +200,31 @@ impl Structure {
         pattern.dedup();
         let (col_ptr, row_idx) = compress_columns(n, &pattern);
         let given = lu.and_then(|h| h.symbolic_for(&col_ptr, &row_idx));
-        let shared = given.is_some();
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let lu = match given {
-            Some(lu) => lu,
-            None => Rc::new(
-                ColumnOrder::for_grid(g)
+        let failed = |e| format!("symbolic LU of the Jacobian pattern failed: {e:?}");
+        let (lu, shared_lu) = match (given, shared) {
+            (Some(lu), _) => (lu, true),
+            (None, Some(sh)) => {
+                let (lu, analysed) = sh.symbolic_lu(symbolic.as_ref()).map_err(failed)?;
+                (lu, !analysed)
+            }
+            (None, None) => {
+                let lu = ColumnOrder::for_grid(g)
                     .symbolic_lu(symbolic.as_ref())
-                    .map_err(|e| format!("symbolic LU of the Jacobian pattern failed: {e:?}"))?,
-            ),
+                    .map_err(failed)?;
+                (Arc::new(lu), false)
+            }
         };
-        let jacobian = ColouredJacobian::new(symbolic.col_ptr(), symbolic.row_idx(), Some(row));
+        let (col_ptr, row_idx) = (symbolic.col_ptr(), symbolic.row_idx());
+        let jacobian = match shared {
+            Some(sh) => ColouredJacobian::with_classes(
+                col_ptr,
+                row_idx,
+                Some(row),
+                &sh.colours(col_ptr, row_idx),
+            ),
+            None => ColouredJacobian::new(col_ptr, row_idx, Some(row)),
+        };
         let unit = pattern
             .iter()
             .position(|&rc| rc == (row, row))
@@ -207,7 +236,7 @@ impl Structure {
             unit,
             border,
             lu,
-            shared,
+            shared: shared_lu,
         })
     }
 }

@@ -11,6 +11,7 @@ use crate::discretization::balances::Model;
 use crate::discretization::colouring::ColouredJacobian;
 use crate::discretization::jacobian::jvp;
 use crate::solver::profile::Recorder;
+use crate::solver::shared::SharedAnalyses;
 use diffsol::{
     ConstantOp, FaerContext, FaerSparseMat, FaerVec, Matrix, NonLinearOp, NonLinearOpJacobian,
     OdeEquations, OdeEquationsRef, Op, ParameterisedOp, UnitCallable, Vector, VectorCommon,
@@ -38,17 +39,37 @@ pub struct OdeSystem {
 impl OdeSystem {
     /// The system of `model` from `y0`, recording its evaluations in `profile`.
     pub fn new(model: Model, y0: Vec<f64>, profile: Recorder) -> Self {
+        Self::build(model, y0, profile, None)
+    }
+
+    /// [`OdeSystem::new`] with the Jacobian's colouring taken from `shared` (or made there
+    /// for the run's other solvers).
+    pub fn sharing(model: Model, y0: Vec<f64>, profile: Recorder, shared: &SharedAnalyses) -> Self {
+        Self::build(model, y0, profile, Some(shared))
+    }
+
+    fn build(
+        model: Model,
+        y0: Vec<f64>,
+        profile: Recorder,
+        shared: Option<&SharedAnalyses>,
+    ) -> Self {
         let ctx = FaerContext::default();
         let n = model.grid.unknowns();
         let pattern = model.sparsity().to_vec();
         let sparsity =
             <<M as Matrix>::Sparsity as MatrixSparsity<M>>::try_from_indices(n, n, pattern.clone())
                 .expect("valid sparsity");
-        let jacobian = Rc::new(ColouredJacobian::new(
-            sparsity.col_ptr(),
-            sparsity.row_idx(),
-            None,
-        ));
+        let (col_ptr, row_idx) = (sparsity.col_ptr(), sparsity.row_idx());
+        let jacobian = Rc::new(match shared {
+            Some(sh) => ColouredJacobian::with_classes(
+                col_ptr,
+                row_idx,
+                None,
+                &sh.colours(col_ptr, row_idx),
+            ),
+            None => ColouredJacobian::new(col_ptr, row_idx, None),
+        });
         Self {
             model,
             y0,
