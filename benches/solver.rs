@@ -8,7 +8,8 @@
 //!   `vibrobed::solver::linear_solver::SupernodalLu`, the solver the runs use) of the BDF
 //!   iteration matrix `I - c J` with `c = h alpha = 10`, its symbolic analysis done once
 //!   beforehand, as the BDF does, with the columns ordered by COLAMD (`colamd`) or by the
-//!   geometric nested dissection of `vibrobed::solver::ordering` (`nd`);
+//!   geometric nested dissection of `vibrobed::solver::ordering` (`nd`), or as its band
+//!   (`band`, the runs' order on grids under 24 cells wide);
 //! - `lu_solve/ORDER/NRxNZ`: one solve by those factors (the two triangular solves);
 //! - `run/10x36`: a whole `integrate` from the initial column state to steady state;
 //! - `job/10x36`: the whole job of `vibrobed run cases/paper-vb1.14-uniform.toml`: the column
@@ -265,12 +266,15 @@ fn bench_jacobian(c: &mut Criterion, setups: &[Setup]) {
     group.finish();
 }
 
-/// The column orders the LU benches compare: faer's COLAMD, and nested dissection (forced
-/// also on the narrow grids where `ColumnOrder::for_grid`, the runs' choice, takes COLAMD).
-fn orders(s: &Setup) -> [(&'static str, ColumnOrder); 2] {
+/// The column orders the LU benches compare: faer's COLAMD, nested dissection (forced also
+/// on the narrow grids where `ColumnOrder::for_grid`, the runs' choice, takes the band),
+/// and the band.
+fn orders(s: &Setup) -> [(&'static str, ColumnOrder); 3] {
+    let positions = vibrobed::solver::ordering::positions(&s.model.grid);
     [
         ("colamd", ColumnOrder::Colamd),
         ("nd", ColumnOrder::nested_dissection(&s.model.grid)),
+        ("band", ColumnOrder::Band(positions)),
     ]
 }
 

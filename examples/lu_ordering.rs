@@ -1,5 +1,5 @@
 //! The column ordering of the sparse LU: faer's COLAMD against the geometric nested
-//! dissection of `vibrobed::solver::ordering`, on the BDF iteration matrix I - c J (c = 10)
+//! dissection of `vibrobed::solver::ordering` and its band, on the BDF iteration matrix I - c J (c = 10)
 //! of the Fig. 9 case (paper-vb1.14) at its initial column state, as `benches/solver.rs`
 //! builds it.
 //!
@@ -25,7 +25,7 @@ use std::path::Path;
 use std::time::Instant;
 use vibrobed::model::case::Case;
 use vibrobed::run::{initial_state, model_of};
-use vibrobed::solver::ordering::{LEAF, nested_dissection_with, positions, reach};
+use vibrobed::solver::ordering::{LEAF, band, nested_dissection_with, positions, reach};
 use vibrobed::solver::sparse_lu::SymbolicLu;
 use vibrobed::solver::system::OdeSystem;
 
@@ -252,6 +252,12 @@ fn main() {
         // warm up (faer's first factorization in a process allocates for good)
         drop(faer_row(a));
         let mut rows = vec![faer_row(a), ours("colamd", a, None)];
+        let t = Instant::now();
+        let order = band(&pos);
+        let order_s = t.elapsed().as_secs_f64();
+        let mut row = ours("band", a, Some(&order));
+        row.symbolic_s += order_s;
+        rows.push(row);
         // the leaf sizes of the nested dissection (LEAVES=16,64,...; the library's by default)
         let leaves: Vec<usize> = std::env::var("LEAVES").map_or(vec![LEAF], |v| {
             v.split(',')

@@ -1,5 +1,6 @@
-//! The column ordering of the sparse LU of a matrix on the grid: faer's COLAMD, or a
-//! geometric nested dissection.
+//! The column ordering of the sparse LU of a matrix on the grid: a geometric nested
+//! dissection, a band (the unknowns by position along the grid's longer side), or faer's
+//! COLAMD.
 //!
 //! Every unknown has a position on the staggered grid in half-cell units ([`positions`]):
 //! a cell (j, i) at (2j + 1, 2i + 1), a radial face (j, f) at (2j + 1, 2f), an axial face
@@ -17,7 +18,15 @@
 //! factorized 40 x 144 about 15% and 128 x 256 about 20% faster than COLAMD, with 35-40%
 //! less factor memory (the triangular solves, memory bound, are faster by about as much as
 //! the memory allows); on grids 20 cells wide or narrower COLAMD was faster, so
-//! [`ColumnOrder::for_grid`] takes COLAMD there.
+//! [`ColumnOrder::for_grid`] took COLAMD there until 2026-12-24. Since then it takes the
+//! band ([`band`]) there: the same example factorized with it as fast as with COLAMD or
+//! faster on every narrow grid tried (10 x 24, 10 x 36, the half grids 5 x 12 and 5 x 18,
+//! 12 x 24, 20 x 72, 16 x 200, 20 x 200, 23 x 100, 40 x 10: 0-15% faster, with 0-30% less
+//! factor memory, except 20 x 200: the same time, 40% more memory), and its order costs a
+//! sort where faer's COLAMD took 6 ms at 10 x 24, 10 ms at 10 x 36, 39 ms at 20 x 72 and
+//! 115 ms at 20 x 200, more than three numeric factorizations each, on the critical path
+//! of every run (the march and the solve alongside it wait for the shared analysis). At
+//! 24 x 24 and 32 x 32 the band was 20-50% slower than either.
 //!
 //! METIS nested dissection (`METIS_NodeND` through `metis-sys` 0.3, which builds its
 //! vendored C with the C compiler alone) was tried on 2026-12-18 in the same example and not
@@ -33,10 +42,11 @@ use crate::discretization::grid::{Field, Grid};
 use crate::solver::sparse_lu::SymbolicLu;
 use faer::sparse::{FaerError, SymbolicSparseColMatRef};
 
-/// Grids narrower than this many cells (along r or z) are ordered by COLAMD: on the Fig. 9
+/// Grids narrower than this many cells (along r or z) are ordered as a band: on the Fig. 9
 /// case's iteration matrix COLAMD factorized 10 x 36, 20 x 72, 16 x 200 and 20 x 200
-/// 10-30% faster than nested dissection, which was 10-20% faster on 24 x 24, 24 x 72,
-/// 24 x 200, 32 x 32 and wider grids (`examples/lu_ordering.rs`).
+/// 10-30% faster than nested dissection, and the band as fast as COLAMD; nested dissection
+/// was 10-20% faster on 24 x 24, 24 x 72, 24 x 200, 32 x 32 and wider grids
+/// (`examples/lu_ordering.rs`).
 pub const MIN_WIDTH: usize = 24;
 
 /// How the columns of the sparse LU of a matrix on the grid are ordered.
@@ -47,14 +57,16 @@ pub enum ColumnOrder {
     Colamd,
     /// [`nested_dissection`] of the unknowns at these positions ([`positions`]).
     NestedDissection(Vec<(usize, usize)>),
+    /// [`band`] of the unknowns at these positions.
+    Band(Vec<(usize, usize)>),
 }
 
 impl ColumnOrder {
-    /// The order for a matrix on `grid`: nested dissection, or COLAMD on a grid narrower
+    /// The order for a matrix on `grid`: nested dissection, or the band on a grid narrower
     /// than [`MIN_WIDTH`].
     pub fn for_grid(grid: &Grid) -> Self {
         if grid.nr.min(grid.nz) < MIN_WIDTH {
-            ColumnOrder::Colamd
+            ColumnOrder::Band(positions(grid))
         } else {
             Self::nested_dissection(grid)
         }
@@ -78,6 +90,10 @@ impl ColumnOrder {
                     .flat_map(|c| a.row_idx_of_col_raw(c).iter().map(move |&r| (r, c)))
                     .collect();
                 SymbolicLu::new(a, &nested_dissection(positions, &pattern))
+            }
+            ColumnOrder::Band(positions) => {
+                assert_eq!(positions.len(), a.ncols(), "a matrix on the grid");
+                SymbolicLu::new(a, &band(positions))
             }
         }
     }
@@ -105,6 +121,15 @@ pub fn reach(positions: &[(usize, usize)], pattern: &[(usize, usize)]) -> (usize
         let (a, b) = (positions[row], positions[col]);
         (z.max(a.0.abs_diff(b.0)), r.max(a.1.abs_diff(b.1)))
     })
+}
+
+/// The column order of the unknowns at `positions` as a band: by position along the longer
+/// side of their bounding box first, across it second (a leaf of [`nested_dissection`]
+/// that holds them all). Its fill lies within a band of the width of the shorter side.
+pub fn band(positions: &[(usize, usize)]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    sort_along(&mut order, positions);
+    order
 }
 
 /// The column order (the k-th column eliminated is `order[k]`) of a square matrix with
@@ -270,19 +295,47 @@ mod tests {
         }
     }
 
-    /// On a grid wide enough for nested dissection, I - c J (c = 10) at a generic state
-    /// solved with both orders: residuals as small, the same solution to round-off.
+    /// The band is a permutation that runs along the longer side of the grid.
     #[test]
-    fn nested_dissection_and_colamd_solve_alike() {
+    fn the_band_runs_along_the_longer_side() {
+        for (nr, nz, along_z) in [(10, 36, true), (40, 10, false), (1, 12, true)] {
+            let grid = Grid::new(nr, nz, 3.0, 6.0);
+            let pos = positions(&grid);
+            let order = band(&pos);
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert!(sorted.iter().copied().eq(0..pos.len()), "{nr} x {nz}");
+            let along = |k: usize| if along_z { pos[k].0 } else { pos[k].1 };
+            assert!(
+                order.windows(2).all(|w| along(w[0]) <= along(w[1])),
+                "{nr} x {nz}: not along {}",
+                if along_z { "z" } else { "r" }
+            );
+            assert!(matches!(ColumnOrder::for_grid(&grid), ColumnOrder::Band(_)));
+        }
+    }
+
+    /// I - c J (c = 10) at a generic state solved with the grid's order (nested dissection
+    /// on a grid wide enough for it, the band on a narrow one) and with COLAMD: residuals as
+    /// small, the same solution to round-off.
+    #[test]
+    fn the_grids_order_and_colamd_solve_alike() {
+        for (nr, nz) in [(24, 26), (10, 30)] {
+            let model = Model::new(Grid::new(nr, nz, 3.0, 6.0), Physics::for_tests());
+            let order = ColumnOrder::for_grid(&model.grid);
+            match (nr, &order) {
+                (24, ColumnOrder::NestedDissection(_)) | (10, ColumnOrder::Band(_)) => {}
+                _ => panic!("{nr} x {nz}: {order:?}"),
+            }
+            solves_alike(&model, order);
+        }
+    }
+
+    fn solves_alike(model: &Model, order: ColumnOrder) {
         use crate::discretization::jacobian::{jvp, probe_state};
         use faer::MatMut;
         use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-        let model = Model::new(Grid::new(24, 26, 3.0, 6.0), Physics::for_tests());
         let grid = &model.grid;
-        assert!(matches!(
-            ColumnOrder::for_grid(grid),
-            ColumnOrder::NestedDissection(_)
-        ));
         let n = grid.unknowns();
         let mut pattern = model.sparsity().to_vec();
         pattern.extend((0..n).map(|k| (k, k)));
@@ -290,11 +343,11 @@ mod tests {
         pattern.dedup();
         let mut col_ptr = vec![0];
         let mut values = Vec::with_capacity(pattern.len());
-        let x = probe_state(&model);
+        let x = probe_state(model);
         let (mut seed, mut column) = (vec![0.0; n], vec![0.0; n]);
         for c in 0..n {
             seed[c] = 1.0;
-            jvp(&model, &x, &seed, &mut column);
+            jvp(model, &x, &seed, &mut column);
             seed[c] = 0.0;
             let rows = pattern.partition_point(|&(_, pc)| pc <= c);
             for &(r, _) in &pattern[col_ptr[c]..rows] {
@@ -318,10 +371,7 @@ mod tests {
             );
             x
         };
-        let (nd, colamd) = (
-            solve(ColumnOrder::for_grid(grid)),
-            solve(ColumnOrder::Colamd),
-        );
+        let (nd, colamd) = (solve(order), solve(ColumnOrder::Colamd));
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let residual = |x: &[f64]| {
             let mut r = b.clone();
@@ -339,8 +389,11 @@ mod tests {
         let (r_nd, r_colamd) = (residual(&nd), residual(&colamd));
         assert!(
             r_nd < 1e-10 && r_nd < 2.0 * r_colamd,
-            "residuals {r_nd:e}, {r_colamd:e}"
+            "{grid:?}: residuals {r_nd:e}, {r_colamd:e}"
         );
-        assert!(relative < 1e-9, "relative difference {relative:e}");
+        assert!(
+            relative < 1e-9,
+            "{grid:?}: relative difference {relative:e}"
+        );
     }
 }
