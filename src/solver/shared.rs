@@ -3,8 +3,10 @@
 //!
 //! The march and the Newton solve alongside it ([`crate::solver::march::Alongside`]) start
 //! together on the same pattern, and each used to analyse it on its own: on the Fig. 9
-//! case the COLAMD order is about 6 ms of CPU and the DSATUR colouring about 2 ms, twice,
-//! on a machine whose two cores the march, the solve and the writer already share. Here
+//! case the COLAMD order was about 6 ms of CPU (the band order that replaced it on narrow
+//! grids, [`crate::solver::ordering::band`], well under 1 ms) and the DSATUR colouring about
+//! 2 ms, twice, on a machine whose two cores the march, the solve and the writer already
+//! share. Here
 //! each analysis is made once, by whichever solver asks first; the other waits for it. A
 //! pattern other than the one analysed gets its own analysis, not kept.
 
