@@ -26,7 +26,9 @@
 //! sort where faer's COLAMD took 6 ms at 10 x 24, 10 ms at 10 x 36, 39 ms at 20 x 72 and
 //! 115 ms at 20 x 200, more than three numeric factorizations each, on the critical path
 //! of every run (the march and the solve alongside it wait for the shared analysis). At
-//! 24 x 24 and 32 x 32 the band was 20-50% slower than either.
+//! 24 x 24 and 32 x 32 the band was 20-50% slower than either, and on the narrow grids
+//! near square 10-20% slower, where nested dissection was as fast as COLAMD: those
+//! ([`BAND_ASPECT`]) are dissected.
 //!
 //! METIS nested dissection (`METIS_NodeND` through `metis-sys` 0.3, which builds its
 //! vendored C with the C compiler alone) was tried on 2026-12-18 in the same example and not
@@ -49,6 +51,13 @@ use faer::sparse::{FaerError, SymbolicSparseColMatRef};
 /// (`examples/lu_ordering.rs`).
 pub const MIN_WIDTH: usize = 24;
 
+/// A narrow grid is ordered as a band only if its longer side is at least this many times
+/// its shorter: on grids near square the band factorized 10-20% slower than COLAMD and
+/// nested dissection (16 x 16, 20 x 20, 23 x 23; nested dissection as fast as COLAMD or
+/// faster), at 1.5 and beyond as fast as COLAMD or faster (16 x 24, 12 x 24, 16 x 32,
+/// 20 x 40, 10 x 16) and faster than nested dissection (`examples/lu_ordering.rs`).
+pub const BAND_ASPECT: f64 = 1.5;
+
 /// How the columns of the sparse LU of a matrix on the grid are ordered.
 #[derive(Clone, Debug, Default)]
 pub enum ColumnOrder {
@@ -63,9 +72,10 @@ pub enum ColumnOrder {
 
 impl ColumnOrder {
     /// The order for a matrix on `grid`: nested dissection, or the band on a grid narrower
-    /// than [`MIN_WIDTH`].
+    /// than [`MIN_WIDTH`] whose longer side is at least [`BAND_ASPECT`] times its shorter.
     pub fn for_grid(grid: &Grid) -> Self {
-        if grid.nr.min(grid.nz) < MIN_WIDTH {
+        let (short, long) = (grid.nr.min(grid.nz), grid.nr.max(grid.nz));
+        if short < MIN_WIDTH && long as f64 >= BAND_ASPECT * short as f64 {
             ColumnOrder::Band(positions(grid))
         } else {
             Self::nested_dissection(grid)
@@ -316,15 +326,15 @@ mod tests {
     }
 
     /// I - c J (c = 10) at a generic state solved with the grid's order (nested dissection
-    /// on a grid wide enough for it, the band on a narrow one) and with COLAMD: residuals as
+    /// on a grid wide enough for it or near square, the band on a narrow one) and with COLAMD: residuals as
     /// small, the same solution to round-off.
     #[test]
     fn the_grids_order_and_colamd_solve_alike() {
-        for (nr, nz) in [(24, 26), (10, 30)] {
+        for (nr, nz) in [(24, 26), (10, 30), (16, 18)] {
             let model = Model::new(Grid::new(nr, nz, 3.0, 6.0), Physics::for_tests());
             let order = ColumnOrder::for_grid(&model.grid);
             match (nr, &order) {
-                (24, ColumnOrder::NestedDissection(_)) | (10, ColumnOrder::Band(_)) => {}
+                (24 | 16, ColumnOrder::NestedDissection(_)) | (10, ColumnOrder::Band(_)) => {}
                 _ => panic!("{nr} x {nz}: {order:?}"),
             }
             solves_alike(&model, order);
@@ -384,16 +394,14 @@ mod tests {
         };
         let diff: Vec<f64> = nd.iter().zip(&colamd).map(|(p, q)| p - q).collect();
         let relative = norm(&diff) / norm(&colamd);
-        // at this rough state the residuals are 6e-11 either way (the solutions' difference,
-        // 8e-11, is as large)
+        // at this rough state the residuals are 6e-11 either way at 24 x 26 (the solutions'
+        // difference, 8e-11, is as large), 7e-10 at 16 x 18
         let (r_nd, r_colamd) = (residual(&nd), residual(&colamd));
+        let size = format!("{} x {}", grid.nr, grid.nz);
         assert!(
-            r_nd < 1e-10 && r_nd < 2.0 * r_colamd,
-            "{grid:?}: residuals {r_nd:e}, {r_colamd:e}"
+            r_nd < 1e-8 && r_nd < 2.0 * r_colamd,
+            "{size}: residuals {r_nd:e}, {r_colamd:e}"
         );
-        assert!(
-            relative < 1e-9,
-            "{grid:?}: relative difference {relative:e}"
-        );
+        assert!(relative < 1e-9, "{size}: relative difference {relative:e}");
     }
 }
