@@ -1,7 +1,7 @@
 //! The column ordering of the sparse LU: faer's COLAMD against the geometric nested
-//! dissection of `vibrobed::solver::ordering` and its band, on the BDF iteration matrix I - c J (c = 10)
-//! of the Fig. 9 case (paper-vb1.14) at its initial column state, as `benches/solver.rs`
-//! builds it.
+//! dissection of `vibrobed::solver::ordering` and its band, on the BDF iteration matrix
+//! I - c J (c = 10) of the Fig. 9 case (paper-vb1.14) at its initial column state, as
+//! `benches/solver.rs` builds it.
 //!
 //! For each grid and ordering: the time of the symbolic analysis, the bound of the
 //! entries of L + U (the Cholesky factor of A^T A), the heap the numeric factors hold, the

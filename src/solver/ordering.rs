@@ -326,8 +326,8 @@ mod tests {
     }
 
     /// I - c J (c = 10) at a generic state solved with the grid's order (nested dissection
-    /// on a grid wide enough for it or near square, the band on a narrow one) and with COLAMD: residuals as
-    /// small, the same solution to round-off.
+    /// on a grid wide enough for it or near square, the band on a narrow one) and with
+    /// COLAMD: residuals as small, the same solution to round-off.
     #[test]
     fn the_grids_order_and_colamd_solve_alike() {
         for (nr, nz) in [(24, 26), (10, 30), (16, 18)] {
