@@ -398,8 +398,14 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
         Some(f) if f.alongside.is_some() => {
             let c = f.alongside.expect("matched");
             format!(
-                "  finish    Newton's method from the start (t = {:.4e}, residual {:.2e}), alongside the march: {} iterations; taken at t = {:.4e} (residual {:.2e}), the march heading toward it (cosine {:.2})\n",
-                f.from_time, f.from_residual, f.iterations, c.time, c.residual, c.heading
+                "  finish    Newton's method from the start (t = {:.4e}, residual {:.2e}), {} the march: {} iterations; taken at t = {:.4e} (residual {:.2e}), the march heading toward it (cosine {:.2})\n",
+                f.from_time,
+                f.from_residual,
+                if c.before { "before" } else { "alongside" },
+                f.iterations,
+                c.time,
+                c.residual,
+                c.heading
             )
         }
         Some(f) => format!(

@@ -70,6 +70,7 @@ fn the_solve_alongside_the_march_gives_the_marched_steady_state() {
         );
         assert!(summary.contains("alongside the march"), "{summary}");
         assert_eq!(attr_str(&two, "steady", "finish"), "newton");
+        assert_eq!(attr_str(&two, "steady", "finish_solved"), "alongside");
         assert_eq!(attr(&two, "steady", "finish_from_time"), 0.0);
         let taken = attr(&two, "steady", "finish_taken_time");
         assert_eq!(*read(&two, "series/time").last().unwrap(), taken);
@@ -95,6 +96,49 @@ fn the_solve_alongside_the_march_gives_the_marched_steady_state() {
             assert!(taken < 20.0, "{taken}");
         }
     }
+}
+
+/// On a grid too large for two factorizations at once (`RELEASE_FACTORS_ABOVE` unknowns
+/// and more: 64 x 200 has 50,936) the same solve from the initial state runs before the
+/// march, and the march takes its steady state where it would try its own finish: the
+/// steady state is `--method newton`'s to round-off (the same iterations from the same
+/// start; 5e-15 apart, the march's symbolic LU being the one they share), the
+/// series records the start-up past the roll's formation, and the summary and the file say
+/// that the solve ran first. On one thread as on two (no solve alongside there either).
+#[test]
+fn on_a_large_grid_the_solve_runs_before_the_march() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = "cases/paper-vb1.14-uniform.toml";
+    let sets = runs::sets(&["grid.nr=64", "grid.nz=200", "run.error_estimate=false"]);
+    let (first, newton) = (dir.path().join("first.h5"), dir.path().join("newton.h5"));
+    let summary = runs::run_case_env(case, &first, &sets, TWO_THREADS);
+    runs::run_case(
+        case,
+        &newton,
+        &[&sets[..], &["--method", "newton"]].concat(),
+    );
+    assert!(summary.contains("50936 unknowns"), "{summary}");
+    assert!(
+        summary.contains("  finish    Newton's method from the start (t = 0.0000e0"),
+        "{summary}"
+    );
+    assert!(summary.contains("before the march: "), "{summary}");
+    assert_eq!(attr_str(&first, "steady", "finish_solved"), "before");
+    assert_eq!(attr(&first, "steady", "finish_from_time"), 0.0);
+    for field in ["eta", "T", "u_r_faces", "u_z_faces"] {
+        let path = format!("steady/{field}");
+        let d = relative(&read(&first, &path), &read(&newton, &path));
+        assert!(d < 1e-12, "{field}: {d:e}");
+    }
+    assert_eq!(
+        attr(&first, "steady", "finish_iterations"),
+        attr(&newton, "steady", "finish_iterations")
+    );
+    let taken = attr(&first, "steady", "finish_taken_time");
+    let formation = attr(&first, "steady", "formation_time");
+    let end = *read(&first, "series/time").last().unwrap();
+    assert!(taken > 0.0 && taken <= end, "{taken} {end}");
+    assert!(formation > 1.0 && formation <= end, "{formation} {end}");
 }
 
 /// The error estimate of the steady state of the solve alongside is made on the solve's

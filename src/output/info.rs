@@ -127,6 +127,8 @@ pub struct TakenAlongside {
     pub taken_time: f64,
     pub taken_residual: f64,
     pub heading: f64,
+    /// `"alongside"` or `"before"` the march (`/steady@finish_solved`).
+    pub solved: &'static str,
 }
 
 /// The largest relative change of Omega* from its last value, from time `from` on.
@@ -326,6 +328,7 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
                 taken_time: c.time,
                 taken_residual: c.residual,
                 heading: c.heading,
+                solved: if c.before { "before" } else { "alongside" },
             }),
         }),
         energy: s.energy,
@@ -398,7 +401,8 @@ fn ended_text(w: &mut String, s: &Ended) {
         let _ = match &f.alongside {
             Some(c) => writeln!(
                 w,
-                ", alongside the march; taken at t = {} (residual {}, heading cosine {})",
+                ", {} the march; taken at t = {} (residual {}, heading cosine {})",
+                c.solved,
                 num(c.taken_time),
                 num(c.taken_residual),
                 num(c.heading)

@@ -136,12 +136,17 @@ pub mod steady_attr {
     pub const FINISH_FROM_TIME: &str = "finish_from_time";
     pub const FINISH_FROM_RESIDUAL: &str = "finish_from_residual";
     pub const FINISH_ITERATIONS: &str = "finish_iterations";
-    /// With a steady state from Newton's method alongside the march (from the initial state):
+    /// With a steady state from Newton's method alongside (or, on a large grid, before) the
+    /// march, from the initial state:
     /// the march's time and residual where it took that state, and the cosine between the
     /// march's rate there and its way to the state (absent otherwise).
     pub const FINISH_TAKEN_TIME: &str = "finish_taken_time";
     pub const FINISH_TAKEN_RESIDUAL: &str = "finish_taken_residual";
     pub const FINISH_HEADING: &str = "finish_heading";
+    /// With those: `"alongside"` when that solve ran beside the march, `"before"` when it
+    /// ran first (a grid too large for two factorizations at once; absent in files of
+    /// earlier versions, whose solves all ran alongside).
+    pub const FINISH_SOLVED: &str = "finish_solved";
     /// The failure's class (the first word of `reason`: `inadmissible`, `unstable`,
     /// `under-resolved`, `stalled`, `interrupted`, `t_end`), or `none` for a run that
     /// reached steady state (absent in files of earlier versions).

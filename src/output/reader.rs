@@ -197,6 +197,8 @@ fn read_newton_finish(steady: &Group, path: &Path) -> Result<Option<NewtonFinish
             time: read_num_attr(steady, path, a::FINISH_TAKEN_TIME)?,
             residual: read_num_attr(steady, path, a::FINISH_TAKEN_RESIDUAL)?,
             heading: read_num_attr(steady, path, a::FINISH_HEADING)?,
+            before: has_attr(steady, a::FINISH_SOLVED)
+                && read_str_attr(steady, path, a::FINISH_SOLVED)? == "before",
         })
     } else {
         None

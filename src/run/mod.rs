@@ -645,8 +645,13 @@ fn march(
     // start-up (not for a march on one column: the 2-D solve would be of no use to it)
     let alongside =
         (!reduced && Alongside::wanted(&model, &settings)).then(|| Alongside::new(&model));
+    // on a grid too large for two factorizations at once, the same solve before the march
+    let first = (!reduced && alongside.is_none() && Alongside::first(&model, &settings))
+        .then(|| solve_first(&model, &y0, case.run.steady_tol, &bar));
+    let solve_first = first.is_some();
+    let alongside = alongside.or(first);
     let marched = std::thread::scope(|scope| {
-        let solve = if let Some(a) = &alongside {
+        let solve = if let Some(a) = alongside.as_ref().filter(|_| !solve_first) {
             let (model, y, particles) = (&model, y0.clone(), model.particles(&y0));
             // once the solve has converged, the error estimate of its steady state follows
             // on its thread, ready for the finish should the march take that state; a
@@ -727,6 +732,34 @@ fn march(
     // the whole run, initial column included
     outcome.wall_seconds = start.elapsed().as_secs_f64();
     finish(case, model, writer, outcome, reduced, info, estimated)
+}
+
+/// The solve of [`Alongside`] run before the march ([`Alongside::first`]), on the run's
+/// thread, its factors freed when it returns (on a thread of its own they stayed in that
+/// thread's heap arena while the march allocated its own: 128 x 256 peaked at 1552 MiB
+/// against 1354 MiB); Ctrl-C stops it at its next iteration (the march then stops after
+/// its first step, the file holding the initial state).
+fn solve_first(model: &Model, y0: &[f64], tol: f64, bar: &indicatif::ProgressBar) -> Alongside {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let a = Alongside::first_for(model);
+    bar.set_message("Newton's method from the initial state, before the march (a large grid)");
+    bar.tick();
+    let done = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !done.load(Ordering::Relaxed) {
+                if INTERRUPT.load(Ordering::Relaxed) {
+                    a.cancel();
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        });
+        // a panic in the solve is its failure (kept by `solve`), not the run's
+        let solve = || a.solve(model, y0, model.particles(y0), tol);
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve));
+        done.store(true, Ordering::Relaxed);
+    });
+    a
 }
 
 /// `run.error_estimate`: solve the case again, in memory, on the grid half as fine (pairs

@@ -216,7 +216,9 @@ impl Observer for RunObserver<'_> {
                 None => "converged".to_string(),
                 Some(why) => format!("failed: {why}"),
             };
-            let which = if t.alongside {
+            let which = if t.before {
+                "Newton before the march".to_string()
+            } else if t.alongside {
                 "Newton alongside the march".to_string()
             } else {
                 format!("Newton finish try {}", t.number)

@@ -197,6 +197,8 @@ pub struct NewtonTry {
     pub failure: Option<String>,
     /// The solve alongside the march ([`Alongside`]), from the initial state at `time`.
     pub alongside: bool,
+    /// That solve ran before the march ([`Alongside::first`]).
+    pub before: bool,
 }
 
 /// A try of the Newton finish stops as soon as a step with a fresh Jacobian leaves more
@@ -224,6 +226,8 @@ pub struct Alongside {
     /// The symbolic LU and colouring of the Jacobian's pattern, analysed once for the
     /// march and the solve (None for an outcome given, [`Alongside::given`]).
     shared: Option<Arc<SharedAnalyses>>,
+    /// Whether the solve ran before the march ([`Alongside::first`]), not beside it.
+    before: bool,
 }
 
 /// The march takes the steady state of the solve alongside it only when its own rate of
@@ -236,6 +240,13 @@ pub struct Alongside {
 /// steady state to tell more (as it is for the Newton finish from it).
 pub const ALONGSIDE_HEADING: f64 = 0.5;
 
+/// The solve before the march ([`Alongside::first`]) gives up once a step with a fresh
+/// Jacobian leaves more than this fraction of the merit: there the march waits for it, and
+/// each of its factorizations costs seconds (at 128 x 256 ~2.5 s). From the column start
+/// of the paper's case the worst such step leaves 0.66 (the first, halved once; 64 x 128
+/// and 128 x 256 alike); a solve that must be damped again and again is not converging.
+pub const FIRST_CONTRACTION: f64 = 0.9;
+
 impl Alongside {
     /// One for a run of `model`, its solve still to be run ([`Alongside::solve`]).
     pub fn new(model: &Model) -> Self {
@@ -246,12 +257,21 @@ impl Alongside {
         }
     }
 
+    /// [`Alongside::new`] for a solve run before the march ([`Alongside::first`]).
+    pub fn first_for(model: &Model) -> Self {
+        Alongside {
+            before: true,
+            ..Self::new(model)
+        }
+    }
+
     fn empty() -> Self {
         Alongside {
             result: Mutex::new(None),
             done: Condvar::new(),
             cancel: Arc::new(AtomicBool::new(false)),
             shared: None,
+            before: false,
         }
     }
 
@@ -273,8 +293,17 @@ impl Alongside {
             && model.grid.unknowns() < RELEASE_FACTORS_ABOVE
     }
 
+    /// Whether a run of `model` with `settings` gets the solve before its march instead:
+    /// a Newton finish is to come and the grid is too large for two factorizations at
+    /// once ([`RELEASE_FACTORS_ABOVE`] unknowns and more), so the solve from the initial
+    /// state runs first, its factors freed before the march allocates its own.
+    pub fn first(model: &Model, settings: &Settings) -> bool {
+        settings.finish == Finish::Newton && model.grid.unknowns() >= RELEASE_FACTORS_ABOVE
+    }
+
     /// Newton's method from `y0` holding `particles`, to `tol`, on the calling thread (not
-    /// the march's), its Jacobians assembled there alone; the outcome is kept for
+    /// the march's), its Jacobians assembled there alone (with the machine's threads before
+    /// the march, [`Alongside::first`]); the outcome is kept for
     /// [`Alongside::wait`], also when the solve panics. Returns the steady state when the
     /// solve converged (a copy, for work the march may want with it).
     pub fn solve(&self, model: &Model, y0: &[f64], particles: f64, tol: f64) -> Option<Vec<f64>> {
@@ -295,10 +324,10 @@ impl Alongside {
             tol,
             max_iterations: FINISH_ITERATIONS,
             particles,
-            min_contraction: 1.0,
+            min_contraction: if self.before { FIRST_CONTRACTION } else { 1.0 },
             cancel: Some(self.cancel.clone()),
         };
-        let out = serial_jacobians(|| {
+        let work = || {
             let structure = match &self.shared {
                 Some(shared) => Structure::sharing(model, shared),
                 None => Structure::new(model, None),
@@ -307,7 +336,13 @@ impl Alongside {
                 Ok(s) => solve_steady_with(model, y0, &opts, Some(&s)),
                 Err(why) => NewtonOutcome::failed(y0, why),
             }
-        });
+        };
+        // before the march the solve has the machine; beside it, its own thread
+        let out = if self.before {
+            work()
+        } else {
+            serial_jacobians(work)
+        };
         let steady = out.converged().then(|| out.y.clone());
         *self.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(out);
         drop(kept);
@@ -365,7 +400,8 @@ pub fn heading(model: &Model, y: &[f64], f: &[f64], target: &[f64]) -> f64 {
 /// holds its own (at 128 x 256 each takes most of a GiB); below, keeping them saves the
 /// march a factorization after the finish (it marches on to complete the record) or a
 /// failed try: at 40 x 144 (22856 unknowns) 0.2 s of 3.7, for 70 MiB more peak memory
-/// (300 MiB).
+/// (300 MiB). From here on, too, the solve from the initial state runs before the march,
+/// not beside it ([`Alongside::first`]).
 pub const RELEASE_FACTORS_ABOVE: usize = 50_000;
 
 /// Most tries of the Newton finish in one run; after them the march goes on alone.
@@ -461,6 +497,8 @@ pub struct AlongsideCheck {
     pub time: f64,
     pub residual: f64,
     pub heading: f64,
+    /// The solve ran before the march ([`Alongside::first`]), not beside it.
+    pub before: bool,
 }
 
 /// What the observer sees after every accepted step.
@@ -917,6 +955,7 @@ pub fn integrate_alongside(
                     factorizations: recorder.get().factorizations,
                     failure: failure.clone(),
                     alongside: true,
+                    before: a.before,
                 });
                 if let (None, Some(heading)) = (failure, cos) {
                     cancel_on_exit.0.set(None);
@@ -929,6 +968,7 @@ pub fn integrate_alongside(
                             time,
                             residual,
                             heading,
+                            before: a.before,
                         }),
                     };
                     found = Some((n.y, n.residual, how));
@@ -981,6 +1021,7 @@ pub fn integrate_alongside(
                         n.failure.clone()
                     },
                     alongside: false,
+                    before: false,
                 });
                 if n.converged() && !refused {
                     let how = NewtonFinish {
