@@ -22,7 +22,8 @@ fn run_case(case: &str, sets: &[&str], file: &Path) -> Output {
 
 /// A column start cut short by its step budget stalls; the run then starts from rest, says
 /// so in its summary and in `/steady@start` / `start_note`, and (with the same budget)
-/// stalls too: class `stalled`, the fastest unknown named, a complete file.
+/// stalls too: class `stalled`, the fastest unknown named with the density there (that of
+/// the file's state), a complete file.
 #[test]
 fn a_stalled_column_start_falls_back_to_rest() {
     let dir = tempfile::tempdir().unwrap();
@@ -59,6 +60,56 @@ fn a_stalled_column_start_falls_back_to_rest() {
         "{stdout}"
     );
     assert_eq!(h5::attr(&file, "/", "complete"), 1.0);
+    let (said, state) = density_where_fastest(&file, &reason);
+    assert!(
+        (said / state - 1.0).abs() < 0.06,
+        "{said} against {state}: {reason}"
+    );
+}
+
+/// The density the reason gives at its fastest-changing unknown ("... at (z = Z, r = R),
+/// where the density is D of the mean"), and the one of the file's last state there: the
+/// mean of the cells nearest (Z, R) (one for a cell's unknown, two for a face's) over the
+/// state's own mean density, its particles over the cylinder's volume.
+fn density_where_fastest(file: &Path, reason: &str) -> (f64, f64) {
+    let tail = reason
+        .split("fastest-changing unknown: ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no fastest unknown in {reason}"));
+    let number = |after: &str, before: &str| -> f64 {
+        let s = tail.split(after).nth(1).unwrap();
+        s[..s.find(before).unwrap()].trim().parse().unwrap()
+    };
+    let (z, r) = (number("(z = ", ","), number("r = ", ")"));
+    let said = number("where the density is ", " of the mean");
+    let eta = h5::read(file, "steady/eta");
+    let (zc, rc) = (h5::read(file, "steady/z"), h5::read(file, "steady/r"));
+    let (zf, rf) = (
+        h5::read(file, "steady/z_faces"),
+        h5::read(file, "steady/r_faces"),
+    );
+    let nr = rc.len();
+    let cell = |j: usize, i: usize| -> f64 {
+        std::f64::consts::PI * (rf[i + 1].powi(2) - rf[i].powi(2)) * (zf[j + 1] - zf[j])
+    };
+    let (mut mass, mut volume) = (0.0, 0.0);
+    let mut cells = Vec::new();
+    for (j, zj) in zc.iter().enumerate() {
+        for (i, ri) in rc.iter().enumerate() {
+            mass += eta[j * nr + i] * cell(j, i);
+            volume += cell(j, i);
+            cells.push(((zj - z).hypot(ri - r), eta[j * nr + i]));
+        }
+    }
+    let nearest = cells.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+    let near: Vec<f64> = cells
+        .iter()
+        .filter(|c| c.0 <= nearest + 0.02)
+        .map(|c| c.1)
+        .collect();
+    assert!(near.len() <= 2, "{near:?} near (z = {z}, r = {r})");
+    let here = near.iter().sum::<f64>() / near.len() as f64;
+    (said, here / (mass / volume))
 }
 
 /// A run that reaches steady state records `failure = none` and its column start.

@@ -86,8 +86,11 @@ pub fn weighted_residual(scales: &[f64], masses: &[f64], dy: &[f64]) -> f64 {
     (sum / total).sqrt()
 }
 
-/// Where a state changes fastest relative to its own scale: the place a step-size
-/// collapse comes from, e.g. "T at (z = 24.38, r = 7.25)".
+/// Where a state changes fastest relative to its own scale, and the density there against
+/// the bed's mean: the place a step-size collapse or a stall comes from, e.g. "T at
+/// (z = 24.38, r = 7.25), where the density is 3.1e-6 of the mean". A place the bed has
+/// nearly emptied points at a wisp of gas the dilute viscosity holds up (README, "When a
+/// run fails"), not at the bed.
 pub fn fastest(model: &Model, y: &[f64]) -> String {
     let mut dy = vec![0.0; y.len()];
     model.rhs(y, &mut dy);
@@ -96,7 +99,18 @@ pub fn fastest(model: &Model, y: &[f64]) -> String {
         .filter(|&k| (dy[k] / s[k]).is_finite())
         .max_by(|&a, &b| (dy[a] / s[a]).abs().total_cmp(&(dy[b] / s[b]).abs()))
         .unwrap_or(0);
-    place(model, k)
+    format!(
+        "{}, where the density is {:.1e} of the mean",
+        place(model, k),
+        relative_density(model, y, k)
+    )
+}
+
+/// The density at unknown k (its cell's, or the mean of a face's two cells) over the
+/// bed's mean.
+fn relative_density(model: &Model, y: &[f64], k: usize) -> f64 {
+    let (down, up) = model.grid.cells_of_unknown(k);
+    mean(y[down], y[up]) / model.mean_density()
 }
 
 /// What holds the steady measure of a state up: the unknown whose mass-weighted term is
@@ -105,7 +119,6 @@ pub fn fastest(model: &Model, y: &[f64]) -> String {
 /// 4.4e-5 of the mean". A share from a place the bed has nearly emptied says the bed
 /// itself has settled and a wisp of gas has not.
 pub fn held_by(model: &Model, y: &[f64]) -> String {
-    let g = &model.grid;
     let mut dy = vec![0.0; y.len()];
     model.rhs(y, &mut dy);
     let (s, m) = (model.scales(y), model.masses(y));
@@ -117,14 +130,11 @@ pub fn held_by(model: &Model, y: &[f64]) -> String {
     let Some(k) = (0..y.len()).max_by(|&a, &b| terms[a].total_cmp(&terms[b])) else {
         return "an empty state".to_string();
     };
-    // the density at the unknown: its cell's, or the mean of a face's two cells
-    let (down, up) = g.cells_of_unknown(k);
-    let n = mean(y[down], y[up]);
     format!(
         "{:.0}% of it from {}, where the density is {:.1e} of the mean",
         100.0 * terms[k] / total.max(f64::MIN_POSITIVE),
         place(model, k),
-        n / model.mean_density()
+        relative_density(model, y, k)
     )
 }
 
