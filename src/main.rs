@@ -40,8 +40,9 @@ enum Command {
         /// The case file (TOML).
         #[arg(required_unless_present = "resume")]
         case: Option<PathBuf>,
-        /// Continue a killed or interrupted run from the last state in its file.
-        #[arg(long, value_name = "FILE", conflicts_with_all = ["case", "output", "sets", "force"])]
+        /// Continue a killed or interrupted run from the last state in its file (by the
+        /// march: a resumed run continues the file's series).
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["case", "output", "sets", "force", "method"])]
         resume: Option<PathBuf>,
         /// Output file (default: output/<case name>.h5).
         #[arg(short, long)]

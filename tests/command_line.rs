@@ -191,3 +191,41 @@ fn the_summary_names_the_grid_and_its_ratios() {
         )
     );
 }
+
+/// `--resume` continues the file's march: with `--method` it is refused (exit 2, both
+/// flags named) and the file is left as it was, where it used to be marched on and the
+/// method silently dropped.
+#[test]
+fn resume_refuses_a_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("vb.h5");
+    let out = vibrobed()
+        .args([
+            "run",
+            "cases/paper-vb1.14.toml",
+            "-q",
+            "--set",
+            "run.max_steps=5",
+            "-o",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr_of(&out));
+    let before = std::fs::read(&file).unwrap();
+    for method in ["newton", "bdf"] {
+        let out = vibrobed()
+            .args(["run", "-q", "--resume"])
+            .arg(&file)
+            .args(["--method", method])
+            .output()
+            .unwrap();
+        let err = stderr_of(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("--resume") && err.contains("--method"),
+            "{err}"
+        );
+        assert_eq!(std::fs::read(&file).unwrap(), before, "--method {method}");
+    }
+}
