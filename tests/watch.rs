@@ -35,11 +35,13 @@ fn grew(what: &str, rows: &[u64]) {
 fn info_and_h5py_read_the_series_while_the_run_writes_it() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("watched.h5");
-    // a few seconds of writing: a finer grid than the other tests', no error estimate
+    // a few seconds of writing: a finer grid than the other tests', no error estimate.
+    // 24 x 48 took 1 s since the march got faster, and h5py, started with the file,
+    // then saw as few as three lengths (fewer under a loaded test run): 36 x 72, 2.7 s
     let mut run = vibrobed()
         .args(["run", "cases/paper-vb1.14.toml", "-q", "-o"])
         .arg(&file)
-        .args(["--set", "grid.nr=24", "--set", "grid.nz=48"])
+        .args(["--set", "grid.nr=36", "--set", "grid.nz=72"])
         .args(["--set", "run.error_estimate=false"])
         // marched to the end: a Newton finish would stop it before h5py sees much
         .args(["--set", "run.finish=march"])
