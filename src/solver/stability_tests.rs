@@ -109,3 +109,48 @@ fn arnoldi_drops_the_conserved_mode_of_the_neumann_laplacian() {
     let (pairs, _) = eigenpairs(&op, &Options::new(2)).unwrap();
     assert!(pairs[0].value.norm() < 1e-10, "{:?}", pairs[0].value);
 }
+
+/// A slow cluster (80 eigenvalues in [-3e-4, -1e-4]) beside fast ones (-0.3 to -5): one
+/// pass at s = 1 with a basis too small for the cluster converges fast eigenvalues only and
+/// leaves the cluster's Ritz values unconverged to their right, which [`unresolved`] names;
+/// the adaptive shifts resolve the cluster, and then nothing is left unresolved.
+#[test]
+fn a_slow_cluster_left_unconverged_is_unresolved() {
+    let slow: Vec<f64> = (0..80).map(|k| -1e-4 - 2e-4 * k as f64 / 79.0).collect();
+    let fast: Vec<f64> = (0..40).map(|k| -0.3 - 4.7 * k as f64 / 39.0).collect();
+    let values: Vec<f64> = slow.iter().chain(&fast).copied().collect();
+    let n = values.len();
+    let e: Vec<(usize, usize, f64)> = values
+        .iter()
+        .enumerate()
+        .map(|(k, &d)| ((k * 7) % n, (k * 7) % n, d))
+        .collect();
+    let a = Csc::from_triplets(n, &e);
+    let apply = apply_of(&a);
+    let op = Operator {
+        matrix: &a,
+        apply: &apply,
+        deflate: None,
+    };
+    let one = Options {
+        count: 4,
+        shifts: vec![1.0],
+        max_krylov: 40,
+    };
+    let (pairs, passes) = eigenpairs(&op, &one).unwrap();
+    assert!(!pairs.is_empty(), "{passes:?}");
+    let rightmost = pairs[0].value.re;
+    assert!(
+        rightmost < -0.2,
+        "the cluster converged: {rightmost} ({passes:?})"
+    );
+    let u = unresolved(&passes, Some(rightmost)).expect("the cluster is unresolved");
+    assert!(u.re > -1e-2, "{u:?}");
+    let (pairs, passes) = eigenpairs(&op, &Options::new(4)).unwrap();
+    assert!((pairs[0].value.re + 1e-4).abs() < 1e-10, "{pairs:?}");
+    assert_eq!(
+        unresolved(&passes, Some(pairs[0].value.re)),
+        None,
+        "{passes:?}"
+    );
+}
