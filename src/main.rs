@@ -119,10 +119,9 @@ enum Command {
         json: bool,
     },
     /// The rightmost eigenvalues of the Jacobian at the file's steady state (shift-invert
-    /// Arnoldi; the zero mode of mass conservation dropped): a table, "stable", "unstable"
-    /// or "not resolved" (a slower part of the spectrum did not converge), and /stability
-    /// written into the file. Exit 0 when stable, 1 when unstable, not resolved or the
-    /// eigensolver failed, 2 for a file without a converged /steady.
+    /// Arnoldi; the zero mode of mass conservation dropped): a table, "stable" or
+    /// "unstable", and /stability written into the file. Exit 0 when stable, 1 when
+    /// unstable or the eigensolver failed, 2 for a file without a converged /steady.
     Stability {
         file: PathBuf,
         /// How many eigenvalues (a complex pair counts two).

@@ -57,10 +57,6 @@ fn small_fig9_bed_is_stable_and_matches_the_dense_spectrum() {
     let stable: u8 = g.attr("stable").unwrap().read_scalar().unwrap();
     assert_eq!(stable, 1);
     assert!(
-        g.attr("unresolved").is_err(),
-        "a resolved spectrum has no /stability@unresolved"
-    );
-    assert!(
         fields
             .iter()
             .all(|f| ["density", "temperature", "u_r", "u_z"].contains(&f.as_str()))

@@ -5,11 +5,9 @@
 //! 0, 1, ..., rightmost first), so h5py and xarray (`group="stability"`) read them as
 //! they are: `eigenvalues_re`, `eigenvalues_im`, `mode_field` (strings: `density`,
 //! `temperature`, `u_r`, `u_z`), `mode_z`, `mode_r` (where the mode's relative amplitude
-//! peaks), `residual` (||J v - lambda v|| / ||v||); attributes `stable` (u8: 1 when no
-//! mode grows and the spectrum to their right is resolved), `dropped_zero_mode` (string),
-//! `spectrum_scale` (||J||_1), `null_residual`, `passes` (string: the Arnoldi passes), and
-//! `unresolved` (string, only when the last pass left an unconverged Ritz value to the
-//! right of every eigenvalue listed). An existing `/stability` is replaced.
+//! peaks), `residual` (||J v - lambda v|| / ||v||); attributes `stable` (u8),
+//! `dropped_zero_mode` (string), `spectrum_scale` (||J||_1), `null_residual`, `passes`
+//! (string: the Arnoldi passes). An existing `/stability` is replaced.
 
 use std::path::Path;
 use std::str::FromStr;
@@ -39,20 +37,6 @@ pub fn passes_text(st: &Stability) -> String {
         })
         .collect::<Vec<_>>()
         .join("; ")
-}
-
-/// Why the verdict is not `stable` though no listed mode grows, or None: the rightmost
-/// Ritz value that did not converge, to the right of every eigenvalue listed.
-pub fn unresolved_text(st: &Stability) -> Option<String> {
-    st.unresolved.map(|u| {
-        format!(
-            "the last pass left a Ritz value that did not converge at {:.2e} {} {:.2e} i, to the right of every eigenvalue listed: the rightmost part of the spectrum is not resolved (||J~||_1 = {:.1e}), so the steady state's stability is not known",
-            u.re,
-            if u.im < 0.0 { "-" } else { "+" },
-            u.im.abs(),
-            st.scale
-        )
-    })
 }
 
 /// Writes `st` as `/stability` of the run file `path`, replacing an existing one. Refuses
@@ -123,9 +107,6 @@ pub fn write_stability(path: &Path, st: &Stability) -> Result<(), OutputError> {
     write_scalar_attr(&group, path, "spectrum_scale", &st.scale)?;
     write_scalar_attr(&group, path, "null_residual", &st.null_residual)?;
     write_string_attr(&group, path, "passes", &passes_text(st))?;
-    if let Some(text) = unresolved_text(st) {
-        write_string_attr(&group, path, "unresolved", &text)?;
-    }
     drop((ds, mode, group));
     file.flush().ctx(path, || "flushing the file".into())?;
     file.close().ctx(path, || "closing the file".into())

@@ -71,13 +71,7 @@ pub fn stability(path: &Path, count: usize) -> Result<StabilityReport, RunError>
 /// The printed report: verdict, the dropped mode, the table, the passes.
 pub fn text(report: &StabilityReport, path: &Path) -> String {
     let st = &report.stability;
-    let verdict = if st.modes.iter().any(|m| st.unstable(m)) {
-        "unstable"
-    } else if st.unresolved.is_some() {
-        "not resolved"
-    } else {
-        "stable"
-    };
+    let verdict = if st.stable { "stable" } else { "unstable" };
     let mut s = format!(
         "{}: {verdict} ({} rightmost eigenvalues of the Jacobian at /steady)\n",
         report.case_name,
@@ -108,9 +102,6 @@ pub fn text(report: &StabilityReport, path: &Path) -> String {
         crate::solver::stability::STABLE_TOL,
         st.scale
     ));
-    if let Some(text) = crate::output::stability::unresolved_text(st) {
-        s.push_str(&format!("  unresolved {text}\n"));
-    }
     s.push_str(&format!(
         "  arnoldi   {}\n",
         crate::output::stability::passes_text(st)

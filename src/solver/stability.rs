@@ -278,8 +278,6 @@ pub struct Pass {
     pub shift: f64,
     pub krylov: usize,
     pub converged: usize,
-    /// The rightmost of its Ritz values that had not converged when it stopped.
-    pub rightmost_unconverged: Option<c64>,
 }
 
 /// What the eigensolver needs of the operator: the sparse matrix (for the LU) and its
@@ -334,10 +332,6 @@ pub fn eigenpairs(op: &Operator, opts: &Options) -> Result<(Vec<Eigenpair>, Vec<
             shift: s,
             krylov,
             converged: pairs.len(),
-            rightmost_unconverged: unconverged
-                .iter()
-                .copied()
-                .max_by(|a, b| a.re.total_cmp(&b.re)),
         });
         merge(&mut found, pairs);
         k += 1;
@@ -610,12 +604,8 @@ pub struct Stability {
     /// ||J^T w|| / (||J||_1 ||w||), w the cell volumes on the densities: that the dropped
     /// zero mode's left null vector is one (round-off).
     pub null_residual: f64,
-    /// All real parts below the stability tolerance (see [`Stability::unstable`]), and
-    /// the spectrum resolved to the right of them (`unresolved` is None).
+    /// All real parts below the stability tolerance (see [`Stability::unstable`]).
     pub stable: bool,
-    /// A Ritz value of the last pass that had not converged and lies to the right of every
-    /// eigenvalue found ([`unresolved`]): the rightmost part of the spectrum is not known.
-    pub unresolved: Option<c64>,
 }
 
 impl Stability {
@@ -697,30 +687,15 @@ pub fn rightmost(model: &Model, y: &[f64], count: usize) -> Result<Stability, St
             }
         })
         .collect();
-    let unresolved = unresolved(&passes, pairs.first().map(|p| p.value.re));
     let mut out = Stability {
         modes,
         passes,
         scale,
         null_residual,
         stable: true,
-        unresolved,
     };
-    out.stable = !out.modes.iter().any(|m| out.unstable(m)) && out.unresolved.is_none();
+    out.stable = !out.modes.iter().any(|m| out.unstable(m));
     Ok(out)
-}
-
-/// The last pass's rightmost unconverged Ritz value when it lies to the right of the
-/// rightmost eigenvalue found (`rightmost`; None when none was found): the adaptive shifts
-/// ended without resolving a part of the spectrum where a slower, possibly growing, mode
-/// may be. On a Garzo-Dufty bed of the random suite (seed 12's bed 1 on 20 x 72, ||J~||_1 =
-/// 2.6e8 from its nearly empty top) the passes at s = 3.9e-4 and 3.3e-6 converged nothing,
-/// their Ritz values near -3e-6 +- 3e-5 i (the march there shows a relaxation oscillation
-/// of period ~1.2e5), while s = 1 had converged modes from -0.17 leftwards: reported as
-/// `stable` on those alone before.
-pub fn unresolved(passes: &[Pass], rightmost: Option<f64>) -> Option<c64> {
-    let u = passes.last()?.rightmost_unconverged?;
-    rightmost.is_none_or(|re| u.re > re).then_some(u)
 }
 
 /// Every eigenvalue of J at `y`, by the dense eigensolver: for checks on small grids.
