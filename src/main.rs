@@ -402,7 +402,7 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
                 "  finish    Newton's method from the start (t = {:.4e}, residual {:.2e}), {} the march: {} iterations; taken at t = {:.4e} (residual {:.2e}), the march heading toward it (cosine {:.2})\n",
                 f.from_time,
                 f.from_residual,
-                if c.before { "before" } else { "alongside" },
+                c.solved(),
                 f.iterations,
                 c.time,
                 c.residual,

@@ -328,7 +328,7 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
                 taken_time: c.time,
                 taken_residual: c.residual,
                 heading: c.heading,
-                solved: if c.before { "before" } else { "alongside" },
+                solved: c.solved(),
             }),
         }),
         energy: s.energy,

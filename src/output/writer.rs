@@ -784,8 +784,7 @@ impl Writer {
                     write_scalar_attr(&group, path, a::FINISH_TAKEN_TIME, &c.time)?;
                     write_scalar_attr(&group, path, a::FINISH_TAKEN_RESIDUAL, &c.residual)?;
                     write_scalar_attr(&group, path, a::FINISH_HEADING, &c.heading)?;
-                    let when = if c.before { "before" } else { "alongside" };
-                    write_string_attr(&group, path, a::FINISH_SOLVED, when)?;
+                    write_string_attr(&group, path, a::FINISH_SOLVED, c.solved())?;
                 }
             }
             None => write_string_attr(&group, path, a::FINISH, "march")?,

@@ -501,6 +501,14 @@ pub struct AlongsideCheck {
     pub before: bool,
 }
 
+impl AlongsideCheck {
+    /// When the solve ran, as the summary, `vibrobed info` and `/steady@finish_solved`
+    /// say it: `"before"` or `"alongside"` (the march).
+    pub fn solved(&self) -> &'static str {
+        if self.before { "before" } else { "alongside" }
+    }
+}
+
 /// What the observer sees after every accepted step.
 #[derive(Clone, Copy, Debug)]
 pub struct StepInfo {

@@ -398,8 +398,13 @@ mod tests {
         // difference, 8e-11, is as large), 7e-10 at 16 x 18
         let (r_nd, r_colamd) = (residual(&nd), residual(&colamd));
         let size = format!("{} x {}", grid.nr, grid.nz);
+        let bound = if (grid.nr, grid.nz) == (16, 18) {
+            1e-8
+        } else {
+            1e-10
+        };
         assert!(
-            r_nd < 1e-8 && r_nd < 2.0 * r_colamd,
+            r_nd < bound && r_nd < 2.0 * r_colamd,
             "{size}: residuals {r_nd:e}, {r_colamd:e}"
         );
         assert!(relative < 1e-9, "{size}: relative difference {relative:e}");
