@@ -144,11 +144,18 @@ enum Command {
         all: bool,
     },
     /// Compare runs over a band of heights: max |u_z|/sqrt(T), the roll's eye and Omega*,
-    /// and the medians of T and eta over the first (reference) file's, cell by cell.
+    /// and the medians of T and eta over the first (reference) file's, cell by cell; or,
+    /// with --particles, each run averaged onto a particle simulation's ring bins and held
+    /// to its data.
     Band {
-        /// The reference run, then the runs compared with it (same grid).
-        #[arg(required = true, num_args = 2..)]
+        /// The reference run, then the runs compared with it (same grid); with
+        /// --particles, the runs alone.
+        #[arg(required = true, num_args = 1..)]
         files: Vec<PathBuf>,
+        /// Particle data on ring bins (CSV, as `cargo run --release --example particles`
+        /// writes it): the reference instead of the first file.
+        #[arg(long, value_name = "BINS.csv")]
+        particles: Option<PathBuf>,
         /// The band of heights z*, lower and upper.
         #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [1.5, 10.0])]
         z: Vec<f64>,
@@ -263,8 +270,17 @@ fn main() -> ExitCode {
             }
             (None, None) => unreachable!("clap requires CASE or --collect"),
         },
-        Command::Band { files, z } => {
-            match vibrobed::studies::band::compare(&files, (z[0], z[1])) {
+        Command::Band {
+            files,
+            z,
+            particles,
+        } => {
+            let band = (z[0], z[1]);
+            let compared = match &particles {
+                Some(p) => vibrobed::studies::particles::compare_with_particles(p, &files, band),
+                None => vibrobed::studies::band::compare(&files, band),
+            };
+            match compared {
                 Ok(text) => {
                     let _ = write!(std::io::stdout(), "{text}");
                     ExitCode::SUCCESS

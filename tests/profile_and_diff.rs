@@ -235,6 +235,111 @@ fn band_compares_runs_cell_by_cell() {
     assert_eq!(alone.status.code(), Some(2));
 }
 
+/// A particle CSV of ring bins (as `examples/particles.rs` writes it).
+fn write_bins(path: &std::path::Path, b: &vibrobed::studies::particles::Bins) {
+    let mut text =
+        String::from("ir,iz,r_lo,r_hi,z_lo,z_hi,samples,n,eta,u_r,u_theta,u_z,T,u_z_lab\n");
+    for i in 0..b.r_faces.len() - 1 {
+        for j in 0..b.z_faces.len() - 1 {
+            let eta = b.eta[[j, i]];
+            text += &format!(
+                "{i},{j},{},{},{},{},1,{},{eta:e},0,0,{:e},{:e},0\n",
+                b.r_faces[i],
+                b.r_faces[i + 1],
+                b.z_faces[j],
+                b.z_faces[j + 1],
+                eta * 6.0 / std::f64::consts::PI,
+                b.u_z[[j, i]],
+                b.temperature[[j, i]],
+            );
+        }
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// `vibrobed band --particles`: a run's own fields written as particle bins (rings of 1 d
+/// from the axis, the last to R = 14.5, rows of 1 d) give ratios 1, its own speed and
+/// eye (distance 0); another wall restitution does not; a CSV without T is refused and
+/// the message names the column.
+#[test]
+fn band_holds_runs_to_particle_bins() {
+    use vibrobed::studies::particles::{Bins, bin_cells};
+    let dir = tempfile::tempdir().unwrap();
+    let (a, c) = (dir.path().join("a.h5"), dir.path().join("c.h5"));
+    run_to(&a, &[]);
+    run_to(&c, &["--set", "restitution.wall=0.5"]);
+    let mut r_faces: Vec<f64> = (0..14).map(|k| k as f64).collect();
+    r_faces.push(14.5);
+    let z_faces: Vec<f64> = (0..=30).map(|k| k as f64).collect();
+    let like = Bins {
+        eta: ndarray::Array2::zeros((30, 14)),
+        temperature: ndarray::Array2::zeros((30, 14)),
+        u_z: ndarray::Array2::zeros((30, 14)),
+        r_faces,
+        z_faces,
+    };
+    let stored = vibrobed::output::read_last_state(&a).unwrap();
+    let f = &stored.fields;
+    let own = bin_cells(
+        &stored.grid.r_faces,
+        &stored.grid.z_faces,
+        &f.eta,
+        &f.temperature,
+        &f.u_z,
+        &like,
+    );
+    let csv = dir.path().join("bins.csv");
+    write_bins(&csv, &own);
+    let out = vibrobed()
+        .args(["band", "--particles"])
+        .arg(&csv)
+        .arg(&a)
+        .arg(&c)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let row = |name: &str| -> Vec<String> {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} ")))
+            .unwrap_or_else(|| panic!("no row {name} in\n{text}"));
+        line.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    // columns: "", run, steady, max, eye, eye distance, T ratio, eta ratio
+    let (p, ra, rc) = (row("particles"), row("a"), row("c"));
+    assert_eq!((&ra[3], &ra[4]), (&p[3], &p[4]), "{text}");
+    assert_eq!(ra[2], "yes", "{text}");
+    assert_eq!(
+        (ra[5].as_str(), ra[6].as_str(), ra[7].as_str()),
+        ("0.00", "1.000", "1.000"),
+        "{text}"
+    );
+    assert_ne!(rc[3], p[3], "{text}");
+    assert_ne!(rc[5], "0.00", "{text}");
+    let bad = dir.path().join("bad.csv");
+    let no_t = std::fs::read_to_string(&csv)
+        .unwrap()
+        .replacen(",T,", ",temp,", 1);
+    std::fs::write(&bad, no_t).unwrap();
+    let refused = vibrobed()
+        .args(["band", "--particles"])
+        .arg(&bad)
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("no column 'T'"),
+        "{}",
+        String::from_utf8_lossy(&refused.stderr)
+    );
+}
+
 /// The march's first step is `march::INITIAL_STEP` long, not diffsol's nonstiff estimate of
 /// the first step (1e-4 on the Fig. 9 bed at 10 x 36), which the march took three
 /// factorizations to grow out of.

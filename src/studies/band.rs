@@ -16,7 +16,7 @@
 
 use crate::diagnostics::{Roll, roll};
 use crate::model::case::Case;
-use crate::output::{OutputFile, read_last_state};
+use crate::output::{OutputFile, StoredState, read_last_state};
 use crate::run::{model_of, state_from_fields};
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
@@ -34,7 +34,18 @@ struct Measured {
     roll: Roll,
 }
 
-fn measure(path: &Path, band: (f64, f64)) -> Result<Measured> {
+/// A run file's last state, its case and how the tables name it.
+pub(crate) struct Loaded {
+    pub stored: StoredState,
+    pub case: Case,
+    /// The file's stem, with the rarefied-viscosity limit when the case sets one.
+    pub name: String,
+    /// Whether the run reached steady state.
+    pub converged: bool,
+}
+
+/// Read a run file for the band's tables.
+pub(crate) fn load(path: &Path) -> Result<Loaded> {
     let shown = path.display().to_string();
     let stored = read_last_state(path)?;
     let converged = OutputFile::open(path)?
@@ -47,6 +58,26 @@ fn measure(path: &Path, band: (f64, f64)) -> Result<Measured> {
         .unwrap_or_default();
     let case = Case::from_toml(&stored.case_toml, &shown, &stem, &[])
         .with_context(|| format!("{shown}: the stored case"))?;
+    let name = match case.model.mean_free_path_limit {
+        Some(l) => format!("{stem} (L = {l})"),
+        None => stem,
+    };
+    Ok(Loaded {
+        stored,
+        case,
+        name,
+        converged,
+    })
+}
+
+fn measure(path: &Path, band: (f64, f64)) -> Result<Measured> {
+    let shown = path.display().to_string();
+    let Loaded {
+        stored,
+        case,
+        name,
+        converged,
+    } = load(path)?;
     let model = model_of(&case);
     let g = &model.grid;
     let f = &stored.fields;
@@ -69,10 +100,6 @@ fn measure(path: &Path, band: (f64, f64)) -> Result<Measured> {
         );
     }
     let y = state_from_fields(g, f);
-    let mut name = stem;
-    if let Some(l) = case.model.mean_free_path_limit {
-        name = format!("{name} (L = {l})");
-    }
     Ok(Measured {
         name,
         converged,

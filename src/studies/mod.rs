@@ -3,4 +3,5 @@
 
 pub mod band;
 pub mod convergence;
+pub mod particles;
 pub mod sweep;
