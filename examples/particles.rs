@@ -846,7 +846,7 @@ fn run(p: Params) -> std::io::Result<()> {
     let mut sim = Sim::new(p.clone());
     sim.init_lattice();
     let dt = sim.dt;
-    println!("# dem: {:?}", p);
+    println!("# particles: {:?}", p);
     println!(
         "# A = {:.6}, dt = {:.6e}, laws (k, c): pp {:?}, base/lid {:?}, wall {:?}",
         sim.amp, dt, sim.law[PP], sim.law[BASE], sim.law[WALL]
