@@ -310,17 +310,24 @@ fn band_holds_runs_to_particle_bins() {
             .unwrap_or_else(|| panic!("no row {name} in\n{text}"));
         line.split('|').map(|c| c.trim().to_string()).collect()
     };
-    // columns: "", run, steady, max, eye, eye distance, T ratio, eta ratio
+    // columns: "", run, steady, max, rms, eye, eye distance, T ratio, eta ratio
     let (p, ra, rc) = (row("particles"), row("a"), row("c"));
-    assert_eq!((&ra[3], &ra[4]), (&p[3], &p[4]), "{text}");
+    assert_eq!((&ra[3], &ra[5]), (&p[3], &p[5]), "{text}");
     assert_eq!(ra[2], "yes", "{text}");
     assert_eq!(
-        (ra[5].as_str(), ra[6].as_str(), ra[7].as_str()),
-        ("0.00", "1.000", "1.000"),
+        (
+            ra[4].as_str(),
+            ra[6].as_str(),
+            ra[7].as_str(),
+            ra[8].as_str()
+        ),
+        ("0.000", "0.00", "1.000", "1.000"),
         "{text}"
     );
+    assert_ne!(p[4], "0.000", "{text}");
     assert_ne!(rc[3], p[3], "{text}");
-    assert_ne!(rc[5], "0.00", "{text}");
+    assert_ne!(rc[4], "0.000", "{text}");
+    assert_ne!(rc[6], "0.00", "{text}");
     let bad = dir.path().join("bad.csv");
     let no_t = std::fs::read_to_string(&csv)
         .unwrap()

@@ -19,6 +19,8 @@
 //!   sum over the rings inside r of n u_z (r_hi^2 - r_lo^2) / 2, at the ring edges of each
 //!   row (less the row's net flux, as in [`crate::diagnostics::stream_function`]), refined
 //!   by a parabola through the extremum and its neighbours along r and along z;
+//! - the rms over the band's bins of u_z / sqrt(T): of the particles' field, and of each
+//!   run's less the particles';
 //! - for the runs, the medians over the band's bins of T and eta over the particles'.
 
 use crate::studies::band::{load, median_ratio};
@@ -273,6 +275,22 @@ fn band_values(
     (x, y)
 }
 
+/// The rms over the band's bins of u_z / sqrt(T) of `bins` less that of `minus` (or of
+/// `bins` alone), over the bins where both are finite.
+fn speed_rms(bins: &Bins, minus: Option<&Bins>, band: (f64, f64)) -> f64 {
+    let q = |b: &Bins, j: usize, i: usize| b.u_z[[j, i]] / b.temperature[[j, i]].sqrt();
+    let (mut sum, mut count) = (0.0, 0usize);
+    for ((j, i), _) in bins.eta.indexed_iter() {
+        let z = 0.5 * (bins.z_faces[j] + bins.z_faces[j + 1]);
+        let d = q(bins, j, i) - minus.map_or(0.0, |m| q(m, j, i));
+        if z >= band.0 && z <= band.1 && d.is_finite() {
+            sum += d * d;
+            count += 1;
+        }
+    }
+    (sum / count.max(1) as f64).sqrt()
+}
+
 /// The comparison table (Markdown) of the runs `files` with the particle bins in
 /// `particles`, over `band` = (z_low, z_high).
 pub fn compare_with_particles(
@@ -294,13 +312,16 @@ pub fn compare_with_particles(
     )?;
     writeln!(
         out,
-        "| run | steady | max abs(u_z)/sqrt(T) | eye (r*, z*) | eye to the particles' | median T / T_particles | median eta / eta_particles |"
+        "| run | steady | max abs(u_z)/sqrt(T) | rms of u_z/sqrt(T), runs: less the particles' | eye (r*, z*) | eye to the particles' | median T / T_particles | median eta / eta_particles |"
     )?;
-    writeln!(out, "|---|---|---|---|---|---|---|")?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|")?;
     writeln!(
         out,
-        "| particles | | {:.3} | ({:.2}, {:.2}) | 0 | 1 | 1 |",
-        measured.max_uz_ratio, measured.eye.0, measured.eye.1
+        "| particles | | {:.3} | {:.3} | ({:.2}, {:.2}) | 0 | 1 | 1 |",
+        measured.max_uz_ratio,
+        speed_rms(&reference, None, band),
+        measured.eye.0,
+        measured.eye.1
     )?;
     for path in files {
         let run = load(path)?;
@@ -323,10 +344,11 @@ pub fn compare_with_particles(
         let (e, ep) = band_values(&binned.eta, &reference.eta, &reference, band);
         writeln!(
             out,
-            "| {} | {} | {:.3} | ({:.2}, {:.2}) | {:.2} | {:.3} | {:.3} |",
+            "| {} | {} | {:.3} | {:.3} | ({:.2}, {:.2}) | {:.2} | {:.3} | {:.3} |",
             run.name,
             if run.converged { "yes" } else { "no" },
             m.max_uz_ratio,
+            speed_rms(&binned, Some(&reference), band),
             m.eye.0,
             m.eye.1,
             (m.eye.0 - measured.eye.0).hypot(m.eye.1 - measured.eye.1),
