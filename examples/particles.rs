@@ -1201,3 +1201,128 @@ fn main() {
         }
     }
 }
+
+/// Run by `cargo test` (`test = true` for this example in Cargo.toml): the contact laws
+/// against the restitution they are set to, and an elastic bed against energy
+/// conservation.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mean rebound ratio of `TRIALS` collisions at random phases of the time step.
+    fn mean_ratio(
+        setup: &dyn Fn(f64) -> Sim,
+        overlap: &dyn Fn(&Sim) -> f64,
+        vv: &dyn Fn(&Sim) -> (f64, f64),
+    ) -> f64 {
+        const TRIALS: usize = 16;
+        let mut rng = Rng::new(7);
+        (0..TRIALS)
+            .map(|_| {
+                let mut sim = setup(rng.uniform());
+                let ((vi, vo, _), _) = collide2(&mut sim, overlap, vv);
+                -vo / vi
+            })
+            .sum::<f64>()
+            / TRIALS as f64
+    }
+
+    fn quiet(g: f64) -> Params {
+        Params {
+            vb: 0.0,
+            g,
+            ..Params::default()
+        }
+    }
+
+    /// Each contact type returns the normal velocity times its restitution (to 1%, the
+    /// phase-averaged time-step error being ~0.3%); the clipped dashpot's own closed form
+    /// gives the requested e exactly.
+    #[test]
+    fn contacts_rebound_with_their_restitution() {
+        for e in [0.5, 0.68, 0.91] {
+            let x = clipped_damping_ratio(e);
+            assert!((clipped_restitution(x) - e).abs() < 1e-9, "e = {e}");
+        }
+        // base: dropped from rest under gravity
+        let q = Params {
+            height: 10.0,
+            ..quiet(1.0)
+        };
+        let base = mean_ratio(
+            &|u| {
+                let mut s = Sim::new(q.clone());
+                s.set_particles(vec![[0.0, 0.0, 5.0 + 0.05 * u]], vec![[0.0; 3]]);
+                s
+            },
+            &|s| 0.5 - s.pos[0][2],
+            &|s| (-s.vel[0][2], 0.0),
+        );
+        assert!((base / q.eb - 1.0).abs() < 0.01, "base {base} for {}", q.eb);
+        // sidewall: thrown radially without gravity
+        let q = quiet(0.0);
+        let rw = q.radius - 0.5;
+        let wall = mean_ratio(
+            &|u| {
+                let mut s = Sim::new(q.clone());
+                s.set_particles(
+                    vec![[rw - 1.0 - 0.05 * u, 0.0, 15.0]],
+                    vec![[2.0, 0.0, 0.0]],
+                );
+                s
+            },
+            &|s| s.pos[0][0].hypot(s.pos[0][1]) - rw,
+            &|s| {
+                let [x, y, _] = s.pos[0];
+                ((x * s.vel[0][0] + y * s.vel[0][1]) / x.hypot(y), 0.0)
+            },
+        );
+        assert!((wall / q.ew - 1.0).abs() < 0.01, "wall {wall} for {}", q.ew);
+        // two particles head-on: the relative normal velocity
+        let pair = mean_ratio(
+            &|u| {
+                let mut s = Sim::new(q.clone());
+                let x0 = 1.0 + 0.05 * u;
+                s.set_particles(
+                    vec![[-x0, 0.0, 15.0], [x0, 0.0, 15.0]],
+                    vec![[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]],
+                );
+                s
+            },
+            &|s| 1.0 - (s.pos[1][0] - s.pos[0][0]),
+            &|s| (s.vel[0][0] - s.vel[1][0], 0.0),
+        );
+        assert!((pair / q.e - 1.0).abs() < 0.01, "pair {pair} for {}", q.e);
+    }
+
+    /// With every contact elastic and the container at rest, kinetic + potential + spring
+    /// energy is conserved (velocity Verlet: to ~1e-4 over 20 time units).
+    #[test]
+    fn an_elastic_bed_conserves_energy() {
+        let p = Params {
+            n: 150,
+            radius: 5.0,
+            height: 20.0,
+            e: 1.0,
+            eb: 1.0,
+            ew: 1.0,
+            vb: 0.0,
+            ..Params::default()
+        };
+        let mut sim = Sim::new(p);
+        sim.init_lattice();
+        let total = |s: &Sim| {
+            let (ke, pe, _) = s.energies();
+            ke + pe + s.spring_energy / s.p.n as f64
+        };
+        sim.step();
+        let e0 = total(&sim);
+        let mut worst = 0.0f64;
+        while sim.t < 20.0 {
+            sim.step();
+            worst = worst.max((total(&sim) / e0 - 1.0).abs());
+        }
+        assert!(worst < 2e-3, "energy drift {worst:.2e}");
+        assert!(sim.contacts_sum > 0, "no contacts in 20 time units");
+    }
+}

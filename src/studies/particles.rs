@@ -41,6 +41,26 @@ pub struct Bins {
     pub u_z: Array2<f64>,
 }
 
+impl Bins {
+    /// The centre of row j.
+    fn z_centre(&self, j: usize) -> f64 {
+        0.5 * (self.z_faces[j] + self.z_faces[j + 1])
+    }
+
+    /// u_z / sqrt(T) of bin (j, i).
+    fn speed(&self, j: usize, i: usize) -> f64 {
+        self.u_z[[j, i]] / self.temperature[[j, i]].sqrt()
+    }
+
+    /// The bins (j, i) whose centres lie in the band (z_low, z_high).
+    fn in_band(&self, band: (f64, f64)) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let (nz, nr) = self.eta.dim();
+        (0..nz)
+            .filter(move |&j| (band.0..=band.1).contains(&self.z_centre(j)))
+            .flat_map(move |j| (0..nr).map(move |i| (j, i)))
+    }
+}
+
 /// Sub-samples of a run's cell in each direction when it is averaged onto bins.
 const SPLIT: usize = 8;
 
@@ -203,18 +223,12 @@ fn parabola_peak(x: [f64; 3], y: [f64; 3]) -> f64 {
 /// Measure `bins` over the band (z_low, z_high).
 pub fn measure(bins: &Bins, band: (f64, f64)) -> Measures {
     let (nz, nr) = bins.eta.dim();
-    let zc: Vec<f64> = (0..nz)
-        .map(|j| 0.5 * (bins.z_faces[j] + bins.z_faces[j + 1]))
-        .collect();
-    let mut max_uz_ratio = 0.0f64;
-    for j in (0..nz).filter(|&j| zc[j] >= band.0 && zc[j] <= band.1) {
-        for i in 0..nr {
-            let q = bins.u_z[[j, i]].abs() / bins.temperature[[j, i]].sqrt();
-            if q.is_finite() {
-                max_uz_ratio = max_uz_ratio.max(q);
-            }
-        }
-    }
+    let zc: Vec<f64> = (0..nz).map(|j| bins.z_centre(j)).collect();
+    let max_uz_ratio = bins
+        .in_band(band)
+        .map(|(j, i)| bins.speed(j, i).abs())
+        .filter(|q| q.is_finite())
+        .fold(0.0, f64::max);
     let rf = &bins.r_faces;
     let mut psi = Array2::<f64>::zeros((nz, nr + 1));
     for j in 0..nz {
@@ -263,31 +277,20 @@ fn band_values(
     bins: &Bins,
     band: (f64, f64),
 ) -> (Vec<f64>, Vec<f64>) {
-    let (mut x, mut y) = (Vec::new(), Vec::new());
-    for ((j, i), &v) in a.indexed_iter() {
-        let z = 0.5 * (bins.z_faces[j] + bins.z_faces[j + 1]);
-        let w = b[[j, i]];
-        if z >= band.0 && z <= band.1 && v > 0.0 && w > 0.0 && v.is_finite() && w.is_finite() {
-            x.push(v);
-            y.push(w);
-        }
-    }
-    (x, y)
+    bins.in_band(band)
+        .map(|(j, i)| (a[[j, i]], b[[j, i]]))
+        .filter(|&(v, w)| v > 0.0 && w > 0.0 && v.is_finite() && w.is_finite())
+        .unzip()
 }
 
 /// The rms over the band's bins of u_z / sqrt(T) of `bins` less that of `minus` (or of
 /// `bins` alone), over the bins where both are finite.
 fn speed_rms(bins: &Bins, minus: Option<&Bins>, band: (f64, f64)) -> f64 {
-    let q = |b: &Bins, j: usize, i: usize| b.u_z[[j, i]] / b.temperature[[j, i]].sqrt();
-    let (mut sum, mut count) = (0.0, 0usize);
-    for ((j, i), _) in bins.eta.indexed_iter() {
-        let z = 0.5 * (bins.z_faces[j] + bins.z_faces[j + 1]);
-        let d = q(bins, j, i) - minus.map_or(0.0, |m| q(m, j, i));
-        if z >= band.0 && z <= band.1 && d.is_finite() {
-            sum += d * d;
-            count += 1;
-        }
-    }
+    let (sum, count) = bins
+        .in_band(band)
+        .map(|(j, i)| bins.speed(j, i) - minus.map_or(0.0, |m| m.speed(j, i)))
+        .filter(|d| d.is_finite())
+        .fold((0.0, 0usize), |(s, c), d| (s + d * d, c + 1));
     (sum / count.max(1) as f64).sqrt()
 }
 
