@@ -9,8 +9,8 @@ mod column1d;
 use column1d::{ColumnParams, RefClosure, solve_column};
 use vibrobed::discretization::balances::Model;
 use vibrobed::discretization::grid::Grid;
-use vibrobed::model::Physics;
 use vibrobed::model::closure::Closure;
+use vibrobed::model::{Losses, Physics};
 use vibrobed::run::initial;
 use vibrobed::solver::march::{Finish, Settings, Silent, integrate};
 use vibrobed::solver::schedule::SnapshotSchedule;
@@ -36,6 +36,7 @@ fn physics(closure: Closure) -> Physics {
         flux_factor: 1.0,
         particles: PARTICLES,
         mean_free_path_limit: None,
+        losses: Losses::NearlyElastic,
     }
 }
 

@@ -24,10 +24,10 @@ use std::sync::Arc;
 use std::time::Instant;
 use vibrobed::discretization::balances::{Forcing, Model};
 use vibrobed::discretization::grid::{Dir, Field, Grid};
-use vibrobed::model::Physics;
 use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
+use vibrobed::model::{Losses, Physics};
 use vibrobed::scalar::Real;
 use vibrobed::solver::march::{Finish, Settings, Silent, integrate};
 use vibrobed::solver::schedule::SnapshotSchedule;
@@ -329,9 +329,9 @@ impl Exact {
         // the model's transport: the closure, with the viscosities limited by the mean
         // free path when the physics asks for it (docs/model.md#rarefied-viscosity), at n
         // itself (the model takes it at the inertial density, the same to (eps / n)^2)
+        // (and Jenkins' cooling times (1 + e) / 2 with exact losses)
         let tr = p
-            .closure
-            .transport(n, t, p.restitution)
+            .closure_transport(n, t)
             .with_mean_free_path_limit(n, p.mean_free_path_limit);
         Local {
             n,
@@ -500,7 +500,7 @@ impl Manufactured {
                     temperature(r, 0.0),
                     p.vb,
                     p.restitution_base,
-                    p.flux_factor,
+                    p.base_flux_factor(),
                 );
                 jz - model
             })
@@ -516,7 +516,7 @@ impl Manufactured {
                     density(RADIUS, z),
                     temperature(RADIUS, z),
                     p.restitution_wall,
-                    p.flux_factor,
+                    p.wall_flux_factor(),
                 );
                 -jr - model
             })
@@ -574,6 +574,15 @@ fn limited(closure: Closure, limit: Option<f64>) -> Physics {
         flux_factor: 1.0,
         particles: 700.0,
         mean_free_path_limit: limit,
+        losses: Losses::NearlyElastic,
+    }
+}
+
+/// [`limited`] with exact inelastic losses (docs/model.md#exact-losses).
+fn exact_losses(closure: Closure, limit: Option<f64>) -> Physics {
+    Physics {
+        losses: Losses::Exact,
+        ..limited(closure, limit)
     }
 }
 
@@ -789,6 +798,17 @@ fn manufactured_solution_jenkins_rarefied_second_order() {
     let f = |n: f64| vibrobed::model::closure::rarefaction_factor(n, 1.0);
     assert!(f(lo) < 0.25 && f(hi) > 0.7, "{} {}", f(lo), f(hi));
     second_order(limited(Closure::Jenkins, Some(1.0)));
+}
+
+/// Exact inelastic losses with the rarefied limit, the combination a case may ask for: the
+/// base flux, the sidewall loss and Jenkins' cooling times (1 + e) / 2 (0.95, 0.9 and 0.95
+/// here), in the forcing as in the model.
+#[test]
+fn manufactured_solution_exact_losses_second_order() {
+    let p = exact_losses(Closure::Jenkins, Some(1.0));
+    assert!((p.wall_flux_factor() - 0.9).abs() < 1e-15 && p.jenkins_cooling_factor() < 0.96);
+    second_order(p);
+    second_order(exact_losses(Closure::GarzoDufty, None));
 }
 
 /// The same on grids refined toward the base (the top row 4 times the bottom row) and

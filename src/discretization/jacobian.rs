@@ -135,8 +135,8 @@ pub fn sparsity_pattern(model: &Model) -> Vec<(usize, usize)> {
 mod tests {
     use super::*;
     use crate::discretization::grid::Grid;
-    use crate::model::Physics;
     use crate::model::closure::Closure;
+    use crate::model::{Losses, Physics};
 
     /// Every entry that a column-by-column probe finds is in the box-coloured pattern, and
     /// nothing else is: checked on small grids, both closures, with a lossy wall, with the
@@ -165,6 +165,7 @@ mod tests {
                 flux_factor: 1.0,
                 particles: 700.0,
                 mean_free_path_limit: limit,
+                losses: Losses::NearlyElastic,
             };
             let grid = Grid::stretched(nr, nz, 3.0, 4.0, ratios.0, ratios.1);
             let model = Model::new(grid, physics.clone());
@@ -197,14 +198,30 @@ mod tests {
     #[test]
     fn jvp_matches_finite_differences() {
         for limit in [None, Some(2.5)] {
-            jvp_matches_finite_differences_at(limit, (1.0, 1.0));
+            jvp_matches_finite_differences_at(
+                limit,
+                (1.0, 1.0),
+                Closure::GarzoDufty,
+                Losses::NearlyElastic,
+            );
         }
-        jvp_matches_finite_differences_at(None, (0.5, 4.0));
+        jvp_matches_finite_differences_at(
+            None,
+            (0.5, 4.0),
+            Closure::GarzoDufty,
+            Losses::NearlyElastic,
+        );
+        jvp_matches_finite_differences_at(Some(2.5), (1.0, 1.0), Closure::Jenkins, Losses::Exact);
     }
 
-    fn jvp_matches_finite_differences_at(limit: Option<f64>, ratios: (f64, f64)) {
+    fn jvp_matches_finite_differences_at(
+        limit: Option<f64>,
+        ratios: (f64, f64),
+        closure: Closure,
+        losses: Losses,
+    ) {
         let physics = Physics {
-            closure: Closure::GarzoDufty,
+            closure,
             restitution: 0.9,
             restitution_base: 0.9,
             restitution_wall: 0.7,
@@ -212,6 +229,7 @@ mod tests {
             flux_factor: 1.0,
             particles: 700.0,
             mean_free_path_limit: limit,
+            losses,
         };
         let model = Model::new(Grid::stretched(4, 5, 3.0, 4.0, ratios.0, ratios.1), physics);
         let x = probe_state(&model);

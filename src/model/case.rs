@@ -2,8 +2,8 @@
 //! and the run. Every key has a documented default except the bed and the drive; an unknown
 //! key is an error that names it. `--set section.key=value` overrides any key.
 
-use crate::model::Physics;
 use crate::model::closure::Closure;
+use crate::model::{Losses, Physics};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -128,6 +128,15 @@ pub struct ModelOptions {
     /// Absent (default): the paper's closures unchanged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_free_path_limit: Option<f64>,
+    /// `nearly-elastic` (default, the paper's: 1 - e) or `exact` (frictionless spheres'
+    /// (1 - e^2) / 2) in the base flux, the sidewall loss and Jenkins' cooling
+    /// (docs/model.md#exact-losses).
+    #[serde(default, skip_serializing_if = "is_nearly_elastic")]
+    pub inelastic_losses: Losses,
+}
+
+fn is_nearly_elastic(l: &Losses) -> bool {
+    *l == Losses::NearlyElastic
 }
 
 fn default_closure() -> Closure {
@@ -140,6 +149,7 @@ impl Default for ModelOptions {
             closure: default_closure(),
             boundary_flux_factor: 1.0,
             mean_free_path_limit: None,
+            inelastic_losses: Losses::NearlyElastic,
         }
     }
 }
@@ -618,6 +628,7 @@ impl Case {
             flux_factor: self.model.boundary_flux_factor,
             particles: self.bed.particles,
             mean_free_path_limit: self.model.mean_free_path_limit,
+            losses: self.model.inelastic_losses,
         }
     }
 }
@@ -667,6 +678,29 @@ mod tests {
         assert_eq!(c.physics().mean_free_path_limit, Some(2.5));
         let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
         assert_eq!(again.physics().mean_free_path_limit, Some(2.5));
+    }
+
+    /// Exact inelastic losses are opt-in too: absent from a default case's stored TOML,
+    /// kept through the round trip, and a value outside the two named in the error.
+    #[test]
+    fn inelastic_losses_are_opt_in() {
+        let c = Case::from_toml(BASE, "t", "s", &[]).unwrap();
+        assert_eq!(c.physics().losses, Losses::NearlyElastic);
+        assert!(!c.to_toml().contains("inelastic_losses"));
+        let sets = ["model.inelastic_losses=exact".to_string()];
+        let c = Case::from_toml(BASE, "t", "s", &sets).unwrap();
+        let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
+        assert_eq!(again.physics().losses, Losses::Exact);
+        let sets = ["model.inelastic_losses=exactly".to_string()];
+        let err = Case::from_toml(BASE, "t", "s", &sets)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("inelastic_losses")
+                && err.contains("exactly")
+                && err.contains("nearly-elastic"),
+            "{err}"
+        );
     }
 
     /// The grid's ratios default to 1 and are then left out of the stored case (a uniform

@@ -487,8 +487,8 @@ mod tests {
             let j = Closure::Jenkins.transport(n, t, 0.8);
             let g = Closure::GarzoDufty.transport(n, t, 0.8);
             let (a, b) = (
-                blended_transport(n, t, 0.8, 0.0),
-                blended_transport(n, t, 0.8, 1.0),
+                blended_transport(n, t, 0.8, 0.0, 1.0),
+                blended_transport(n, t, 0.8, 1.0, 1.0),
             );
             assert_eq!(
                 (a.kappa, a.mu, a.gamma, a.mu_e),

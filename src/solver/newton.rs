@@ -545,8 +545,8 @@ mod tests {
     use super::*;
     use crate::discretization::grid::Grid;
     use crate::discretization::jacobian::{jvp, probe_state};
-    use crate::model::Physics;
     use crate::model::closure::Closure;
+    use crate::model::{Losses, Physics};
 
     fn model() -> Model {
         let physics = Physics {
@@ -558,6 +558,7 @@ mod tests {
             flux_factor: 1.0,
             particles: 700.0,
             mean_free_path_limit: None,
+            losses: Losses::NearlyElastic,
         };
         Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
     }

@@ -58,9 +58,12 @@ pub(crate) fn load(path: &Path) -> Result<Loaded> {
         .unwrap_or_default();
     let case = Case::from_toml(&stored.case_toml, &shown, &stem, &[])
         .with_context(|| format!("{shown}: the stored case"))?;
-    let name = match case.model.mean_free_path_limit {
-        Some(l) => format!("{stem} (L = {l})"),
-        None => stem,
+    let exact = case.model.inelastic_losses == crate::model::Losses::Exact;
+    let name = match (case.model.mean_free_path_limit, exact) {
+        (Some(l), false) => format!("{stem} (L = {l})"),
+        (Some(l), true) => format!("{stem} (L = {l}, exact losses)"),
+        (None, true) => format!("{stem} (exact losses)"),
+        (None, false) => stem,
     };
     Ok(Loaded {
         stored,

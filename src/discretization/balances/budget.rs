@@ -219,7 +219,11 @@ mod tests {
             .into_iter()
             .flat_map(|c| [(c, None), (c, Some(2.5))]);
         for (closure, limit) in cases {
-            let m = model(closure, limit);
+            let mut m = model(closure, limit);
+            if limit.is_some() {
+                // with exact losses too (docs/model.md#exact-losses)
+                m.physics.losses = crate::model::Losses::Exact;
+            }
             let y = state(&m);
             let b = m.energy_budget(&y);
             let scale = b.base_input.abs() + b.wall_loss + b.collisional_dissipation;

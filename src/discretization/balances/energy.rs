@@ -95,7 +95,7 @@ impl Model {
                 Dir::R => {
                     let (n, t) = boundary_state(line, true);
                     let z = g.z_centre(line);
-                    let wall = wall_flux_in(n, t, p.restitution_wall, p.flux_factor)
+                    let wall = wall_flux_in(n, t, p.restitution_wall, p.wall_flux_factor())
                         + forcing.map_or(0.0, |f| f.wall_heat_in(z));
                     (None, wall)
                 }
@@ -103,7 +103,7 @@ impl Model {
                 Dir::Z => {
                     let (n, t) = boundary_state(line, false);
                     let r = g.r_centre(line);
-                    let base = base_flux_in(n, t, p.vb, p.restitution_base, p.flux_factor)
+                    let base = base_flux_in(n, t, p.vb, p.restitution_base, p.base_flux_factor())
                         + forcing.map_or(0.0, |f| f.base_heat_in(r));
                     let top = S::cst(forcing.map_or(0.0, |f| f.top_heat_in(r)));
                     (Some(base), top)

@@ -254,8 +254,10 @@ impl Model {
             .zip(&fl.t)
             .map(|(&n, &t)| {
                 match self.closure_blend {
-                    None => p.closure.transport(n, t, p.restitution),
-                    Some(s) => blended_transport(n, t, p.restitution, s),
+                    None => p.closure_transport(n, t),
+                    Some(s) => {
+                        blended_transport(n, t, p.restitution, s, p.jenkins_cooling_factor())
+                    }
                 }
                 .with_mean_free_path_limit(reg.inertial_density(n), p.mean_free_path_limit)
             })

@@ -47,9 +47,16 @@ impl Closure {
 
 /// The closure homotopy of the column start's continuation (`run::continuation`):
 /// every coefficient (1 - s) Jenkins + s Garzo-Dufty, s in [0, 1]; at s = 0 and s = 1 the
-/// two closures' values (the pressure is the same in both). Not a case key.
-pub fn blended_transport<S: Real>(n: S, temperature: S, e: f64, s: f64) -> Transport<S> {
-    let a = jenkins::transport(n, temperature, e);
+/// two closures' values (the pressure is the same in both), Jenkins' cooling times
+/// `jenkins_cooling` ([`crate::model::Physics::jenkins_cooling_factor`]). Not a case key.
+pub fn blended_transport<S: Real>(
+    n: S,
+    temperature: S,
+    e: f64,
+    s: f64,
+    jenkins_cooling: f64,
+) -> Transport<S> {
+    let a = jenkins::transport(n, temperature, e).with_cooling_factor(jenkins_cooling);
     let b = garzo_dufty::transport(n, temperature, e);
     let mix = |x: S, y: S| x * (1.0 - s) + y * s;
     Transport {
@@ -83,6 +90,19 @@ pub struct Transport<S> {
 }
 
 impl<S: Real> Transport<S> {
+    /// The same coefficients with the collisional cooling (gamma and gamma_div) times
+    /// `factor`; at 1 the values untouched, bit for bit (docs/model.md#exact-losses).
+    pub fn with_cooling_factor(self, factor: f64) -> Self {
+        if factor == 1.0 {
+            return self;
+        }
+        Transport {
+            gamma: self.gamma * factor,
+            gamma_div: self.gamma_div * factor,
+            ..self
+        }
+    }
+
     /// The same coefficients with the shear and bulk viscosities limited by the mean free
     /// path (docs/model.md#rarefied-viscosity): both times
     /// [`rarefaction_factor`]`(n, L)` = 1 / (1 + lambda / L) with `limit` = Some(L), in
