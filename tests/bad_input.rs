@@ -108,6 +108,17 @@ fn rows(dir: &Path) -> Vec<Row> {
             words: &["navier", "jenkins"],
         },
         Row {
+            what: "unknown inelastic losses",
+            case: good() + "\n[model]\ninelastic_losses = \"elastic\"\n",
+            args: vec![],
+            words: &[
+                "model.inelastic_losses",
+                "elastic",
+                "nearly-elastic",
+                "exact",
+            ],
+        },
+        Row {
             what: "mean free path limit zero",
             case: good(),
             args: set("model.mean_free_path_limit=0"),

@@ -248,7 +248,7 @@ fn hard_cases_converge_or_fail_cleanly() {
 /// The same list with the rarefied-viscosity limit (docs/model.md#rarefied-viscosity).
 #[test]
 fn hard_cases_with_the_rarefied_limit_converge_or_fail_cleanly() {
-    check_list(&[RAREFIED], |case| &case.rarefied);
+    check_list(RAREFIED, |case| &case.rarefied);
 }
 
 /// The fine grid of the hard-case list: too slow for CI (~2 min), run with `--ignored`;

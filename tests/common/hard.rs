@@ -29,12 +29,16 @@ pub struct Hard {
     pub rarefied: Expect,
 }
 
-/// The override of the hard cases run with the rarefied-viscosity limit, at the value of
-/// the shipped `cases/paper-vb*-rarefied.toml` (docs/model.md#rarefied-viscosity). With it
+/// The overrides of the hard cases run with the correction of the shipped
+/// `cases/paper-vb*-rarefied.toml`: the rarefied-viscosity limit at its value
+/// (docs/model.md#rarefied-viscosity) and exact inelastic losses. With them
 /// every case but the narrow cell converges, Garzo-Dufty at N = 2100 included; the dense
 /// bed on 12 x 24 converges only because an emptied cell has no weight with the limit (its
 /// column start crawled to the step budget with the vacuum above the bed in free fall).
-pub const RAREFIED: &str = "model.mean_free_path_limit=2.5";
+pub const RAREFIED: &[&str] = &[
+    "model.mean_free_path_limit=1.5",
+    "model.inelastic_losses=exact",
+];
 
 /// The outcome a hard case is pinned to.
 pub enum Expect {
