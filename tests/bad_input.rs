@@ -119,6 +119,12 @@ fn rows(dir: &Path) -> Vec<Row> {
             ],
         },
         Row {
+            what: "mean free path limit per layer zero",
+            case: good(),
+            args: set("model.mean_free_path_limit_per_layer=0"),
+            words: &["model.mean_free_path_limit_per_layer", "0", "> 0"],
+        },
+        Row {
             what: "mean free path limit zero",
             case: good(),
             args: set("model.mean_free_path_limit=0"),

@@ -26,6 +26,12 @@ pub const DEFAULT_SNAPSHOTS_PER_DECADE: i64 = 10;
 /// neighbours of very different sizes.
 pub const RATIO_RANGE: (f64, f64) = (0.01, 100.0);
 
+/// The least L that `model.mean_free_path_limit_per_layer` gives, one particle diameter
+/// (docs/model.md#rarefied-viscosity): below it a sparse, wide bed (F ~ 0.1) loses nearly
+/// all its viscosity, and on the random suite 15 such Jenkins beds stalled without a
+/// steady state.
+pub const MIN_LIMIT_PER_LAYER: f64 = 1.0;
+
 /// A user-facing error in a case: it names the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
@@ -128,6 +134,12 @@ pub struct ModelOptions {
     /// Absent (default): the paper's closures unchanged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_free_path_limit: Option<f64>,
+    /// a: the same limit with L = a F, F the bed's depth in close-packed layers
+    /// ([`Case::layers`]) (docs/model.md#rarefied-viscosity). A `mean_free_path_limit`
+    /// given as well takes precedence (so `--set model.mean_free_path_limit=L` on a case
+    /// with a fixes L).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_free_path_limit_per_layer: Option<f64>,
     /// `nearly-elastic` (default, the paper's: 1 - e) or `exact` (frictionless spheres'
     /// (1 - e^2) / 2) in the base flux, the sidewall loss and Jenkins' cooling
     /// (docs/model.md#exact-losses).
@@ -149,6 +161,7 @@ impl Default for ModelOptions {
             closure: default_closure(),
             boundary_flux_factor: 1.0,
             mean_free_path_limit: None,
+            mean_free_path_limit_per_layer: None,
             inelastic_losses: Losses::NearlyElastic,
         }
     }
@@ -446,6 +459,15 @@ impl Case {
                 "a finite length > 0 in particle diameters (or no key: no limit)",
             ));
         }
+        if let Some(a) = m.mean_free_path_limit_per_layer
+            && !(a.is_finite() && a > 0.0)
+        {
+            return Err(invalid(
+                "model.mean_free_path_limit_per_layer",
+                a,
+                "a finite number > 0 of particle diameters per layer (or no key: no limit)",
+            ));
+        }
         self.vb()?;
         if self.grid.nr < 2 {
             return Err(invalid("grid.nr", self.grid.nr, "an integer >= 2"));
@@ -618,6 +640,23 @@ impl Case {
         }
     }
 
+    /// F, the bed's depth in close-packed layers: N over the number of spheres a
+    /// hexagonally packed monolayer puts on the base, (2 / sqrt(3)) pi R^2 (0.918 for the
+    /// paper's N = 700 in R* = 14.5, "one layer of particles").
+    pub fn layers(&self) -> f64 {
+        self.bed.particles / (2.0 / 3f64.sqrt() * PI * self.bed.radius.powi(2))
+    }
+
+    /// L of the rarefied-viscosity limit: `model.mean_free_path_limit`, or else
+    /// max(a F, 1) from `model.mean_free_path_limit_per_layer` = a (never under one
+    /// diameter, [`MIN_LIMIT_PER_LAYER`]); None without either.
+    pub fn mean_free_path_limit(&self) -> Option<f64> {
+        let m = &self.model;
+        m.mean_free_path_limit.or(m
+            .mean_free_path_limit_per_layer
+            .map(|a| (a * self.layers()).max(MIN_LIMIT_PER_LAYER)))
+    }
+
     pub fn physics(&self) -> Physics {
         Physics {
             closure: self.model.closure,
@@ -627,7 +666,7 @@ impl Case {
             vb: self.vb().expect("validated"),
             flux_factor: self.model.boundary_flux_factor,
             particles: self.bed.particles,
-            mean_free_path_limit: self.model.mean_free_path_limit,
+            mean_free_path_limit: self.mean_free_path_limit(),
             losses: self.model.inelastic_losses,
         }
     }
@@ -678,6 +717,86 @@ mod tests {
         assert_eq!(c.physics().mean_free_path_limit, Some(2.5));
         let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
         assert_eq!(again.physics().mean_free_path_limit, Some(2.5));
+    }
+
+    /// The limit per layer: L = a F with F = N / ((2 / sqrt 3) pi R^2), the paper's bed one
+    /// layer deep (0.918); a fixed L takes precedence; a bad a is named.
+    #[test]
+    fn mean_free_path_limit_per_layer_scales_with_the_bed() {
+        let sets = |s: &[&str]| s.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let c = Case::from_toml(BASE, "t", "s", &[]).unwrap();
+        assert!(!c.to_toml().contains("per_layer"));
+        let monolayer = 2.0 / 3f64.sqrt() * PI * c.bed.radius * c.bed.radius;
+        let c = Case::from_toml(
+            BASE,
+            "t",
+            "s",
+            &sets(&["model.mean_free_path_limit_per_layer=1.6"]),
+        )
+        .unwrap();
+        let want = 1.6 * c.bed.particles / monolayer;
+        assert!((c.physics().mean_free_path_limit.unwrap() / want - 1.0).abs() < 1e-14);
+        let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
+        assert_eq!(
+            again.physics().mean_free_path_limit,
+            c.physics().mean_free_path_limit
+        );
+        let double = Case::from_toml(
+            BASE,
+            "t",
+            "s",
+            &sets(&[
+                "model.mean_free_path_limit_per_layer=1.6",
+                "bed.particles=1400",
+            ]),
+        )
+        .unwrap();
+        let (l, l_double) = (
+            c.physics().mean_free_path_limit.unwrap(),
+            double.physics().mean_free_path_limit.unwrap(),
+        );
+        assert!((l_double / l - 1400.0 / c.bed.particles).abs() < 1e-14);
+        let fixed = Case::from_toml(
+            BASE,
+            "t",
+            "s",
+            &sets(&[
+                "model.mean_free_path_limit_per_layer=1.6",
+                "model.mean_free_path_limit=2",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(fixed.physics().mean_free_path_limit, Some(2.0));
+        // a sparse, wide bed (F = 0.08) gets the floor of one diameter
+        let sparse = Case::from_toml(
+            BASE,
+            "t",
+            "s",
+            &sets(&[
+                "model.mean_free_path_limit_per_layer=1.6",
+                "bed.particles=180",
+                "bed.radius=24",
+                "bed.height=50",
+            ]),
+        )
+        .unwrap();
+        assert!(sparse.layers() < 0.1);
+        assert_eq!(
+            sparse.physics().mean_free_path_limit,
+            Some(MIN_LIMIT_PER_LAYER)
+        );
+        let err = Case::from_toml(
+            BASE,
+            "t",
+            "s",
+            &sets(&["model.mean_free_path_limit_per_layer=-1"]),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("mean_free_path_limit_per_layer") && err.contains("-1"),
+            "{err}"
+        );
     }
 
     /// Exact inelastic losses are opt-in too: absent from a default case's stored TOML,

@@ -58,12 +58,26 @@ pub(crate) fn load(path: &Path) -> Result<Loaded> {
         .unwrap_or_default();
     let case = Case::from_toml(&stored.case_toml, &shown, &stem, &[])
         .with_context(|| format!("{shown}: the stored case"))?;
-    let exact = case.model.inelastic_losses == crate::model::Losses::Exact;
-    let name = match (case.model.mean_free_path_limit, exact) {
-        (Some(l), false) => format!("{stem} (L = {l})"),
-        (Some(l), true) => format!("{stem} (L = {l}, exact losses)"),
-        (None, true) => format!("{stem} (exact losses)"),
-        (None, false) => stem,
+    let mut parts = Vec::new();
+    match (
+        case.model.mean_free_path_limit,
+        case.model.mean_free_path_limit_per_layer,
+    ) {
+        (Some(l), _) => parts.push(format!("L = {l}")),
+        (None, Some(a)) => parts.push(format!(
+            "L = {:.3} = max({a} F, 1), F = {:.3}",
+            case.mean_free_path_limit().unwrap_or_default(),
+            case.layers()
+        )),
+        (None, None) => {}
+    }
+    if case.model.inelastic_losses == crate::model::Losses::Exact {
+        parts.push("exact losses".to_string());
+    }
+    let name = if parts.is_empty() {
+        stem
+    } else {
+        format!("{stem} ({})", parts.join(", "))
     };
     Ok(Loaded {
         stored,

@@ -36,7 +36,7 @@ pub struct Hard {
 /// bed on 12 x 24 converges only because an emptied cell has no weight with the limit (its
 /// column start crawled to the step budget with the vacuum above the bed in free fall).
 pub const RAREFIED: &[&str] = &[
-    "model.mean_free_path_limit=1.5",
+    "model.mean_free_path_limit_per_layer=1.6",
     "model.inelastic_losses=exact",
 ];
 
