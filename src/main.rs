@@ -394,8 +394,22 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     } else {
         "not evaluated".to_string()
     };
+    // the opt-in corrections (docs/model.md#rarefied-viscosity, #exact-losses), when on
+    let ph = &report.model.physics;
+    let mut corrections = Vec::new();
+    if let Some(l) = ph.mean_free_path_limit {
+        corrections.push(format!("rarefied-viscosity limit L = {l:.3}"));
+    }
+    if ph.losses == vibrobed::model::Losses::Exact {
+        corrections.push("exact inelastic losses".to_string());
+    }
+    let model_line = if corrections.is_empty() {
+        String::new()
+    } else {
+        format!("  model     {}\n", corrections.join(", "))
+    };
     let text = format!(
-        "{}: {status}\n  file      {}\n  grid      {}\n  residual  {residual} (steady_tol {:.1e}) at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
+        "{}: {status}\n  file      {}\n  grid      {}\n{model_line}  residual  {residual} (steady_tol {:.1e}) at t = {:.4e}\n  steps     {} ({} Jacobians, {} LU factorizations)\n  wall      {:.2} s, peak memory {}\n  roll      {roll}\n",
         report.case_name,
         report.path.display(),
         grid_text(&report.model.grid),

@@ -83,3 +83,38 @@ fn an_emptied_cell_keeps_the_floor_viscosity_and_has_no_weight() {
         }
     }
 }
+
+#[path = "common/run.rs"]
+mod run;
+
+/// The shipped rarefied cases: the model the run solves is the one their keys name, and
+/// the summary says so. L is a F with F = N / ((2 / sqrt 3) pi R^2), computed here from
+/// the case's numbers, and exact losses; the paper's case has neither and no such line.
+#[test]
+fn the_rarefied_cases_solve_the_shipped_correction_and_say_so() {
+    let case = Case::load(Path::new("cases/paper-vb1.14-rarefied.toml"), &[]).unwrap();
+    let (n, r) = (case.bed.particles, case.bed.radius);
+    let layers = n / (2.0 / 3f64.sqrt() * std::f64::consts::PI * r * r);
+    let l = case.physics().mean_free_path_limit.expect("a limit");
+    assert_eq!(case.model.mean_free_path_limit_per_layer, Some(1.6));
+    assert!((l - 1.6 * layers).abs() < 1e-12 && l > 1.0, "{l}");
+    assert_eq!(case.physics().losses, vibrobed::model::Losses::Exact);
+    let other = Case::load(Path::new("cases/paper-vb1.54-rarefied.toml"), &[]).unwrap();
+    assert_eq!(other.model.mean_free_path_limit_per_layer, Some(1.6));
+    assert_eq!(other.physics().losses, vibrobed::model::Losses::Exact);
+
+    let dir = tempfile::tempdir().unwrap();
+    let summary = run::run_case(
+        "cases/paper-vb1.14-rarefied.toml",
+        &dir.path().join("r.h5"),
+        &run::sets(&["run.error_estimate=false"]),
+    );
+    let line = format!("  model     rarefied-viscosity limit L = {l:.3}, exact inelastic losses\n");
+    assert!(summary.contains(&line), "{summary}");
+    let paper = run::run_case(
+        "cases/paper-vb1.14.toml",
+        &dir.path().join("p.h5"),
+        &run::sets(&["run.error_estimate=false"]),
+    );
+    assert!(!paper.contains("  model     "), "{paper}");
+}
