@@ -159,6 +159,11 @@ enum Command {
         /// The band of heights z*, lower and upper.
         #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [1.5, 10.0])]
         z: Vec<f64>,
+        /// With --particles: the height, in the particles' coordinates, of the runs' z = 0.
+        /// 0.5 puts the model's base at the plane of the centres of spheres touching the
+        /// base, where kinetic theory evaluates its boundary fluxes.
+        #[arg(long, default_value_t = 0.0, requires = "particles", value_name = "D")]
+        base_offset: f64,
     },
     /// Grid and tolerance convergence: cost and error of each answer against the
     /// Richardson-extrapolated one; writes output/<case>-convergence.csv and .md.
@@ -274,10 +279,16 @@ fn main() -> ExitCode {
             files,
             z,
             particles,
+            base_offset,
         } => {
             let band = (z[0], z[1]);
             let compared = match &particles {
-                Some(p) => vibrobed::studies::particles::compare_with_particles(p, &files, band),
+                Some(p) => vibrobed::studies::particles::compare_with_particles(
+                    p,
+                    &files,
+                    band,
+                    base_offset,
+                ),
                 None => vibrobed::studies::band::compare(&files, band),
             };
             match compared {

@@ -314,20 +314,45 @@ fn band_holds_runs_to_particle_bins() {
     let (p, ra, rc) = (row("particles"), row("a"), row("c"));
     assert_eq!((&ra[3], &ra[5]), (&p[3], &p[5]), "{text}");
     assert_eq!(ra[2], "yes", "{text}");
-    assert_eq!(
-        (
-            ra[4].as_str(),
-            ra[6].as_str(),
-            ra[7].as_str(),
-            ra[8].as_str()
-        ),
-        ("0.000", "0.00", "1.000", "1.000"),
-        "{text}"
-    );
+    // a row that matches the particles': rms of the difference, eye distance, T, eta
+    let matched =
+        |r: &[String]| [4, 6, 7, 8].map(|k| r[k].clone()) == ["0.000", "0.00", "1.000", "1.000"];
+    assert!(matched(&ra), "{text}");
     assert_ne!(p[4], "0.000", "{text}");
     assert_ne!(rc[3], p[3], "{text}");
     assert_ne!(rc[4], "0.000", "{text}");
     assert_ne!(rc[6], "0.00", "{text}");
+    // --base-offset D holds a run whose z = 0 sits at the particles' z = D: bins made from
+    // run a with its cells raised by 0.5 are matched exactly with the offset, not without
+    let raised: Vec<f64> = stored.grid.z_faces.iter().map(|z| z + 0.5).collect();
+    let own_raised = bin_cells(
+        &stored.grid.r_faces,
+        &raised,
+        &f.eta,
+        &f.temperature,
+        &f.u_z,
+        &like,
+    );
+    let raised_csv = dir.path().join("raised.csv");
+    write_bins(&raised_csv, &own_raised);
+    let band_row = |offset: Option<&str>| -> Vec<String> {
+        let mut cmd = vibrobed();
+        cmd.args(["band", "--particles"]).arg(&raised_csv);
+        if let Some(d) = offset {
+            cmd.args(["--base-offset", d]);
+        }
+        let out = cmd.arg(&a).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(out.status.success(), "{text}");
+        let line = text.lines().find(|l| l.starts_with("| a ")).expect("row a");
+        line.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    let with = band_row(Some("0.5"));
+    assert!(matched(&with), "{with:?}");
+    // without it the 1 d bins see the run's 2.5 d cells half a diameter off: the bins that
+    // straddle a cell edge differ, and so does the field's rms
+    let without = band_row(None);
+    assert_ne!(without[4], "0.000", "{without:?}");
     let bad = dir.path().join("bad.csv");
     let no_t = std::fs::read_to_string(&csv)
         .unwrap()

@@ -295,23 +295,31 @@ fn speed_rms(bins: &Bins, minus: Option<&Bins>, band: (f64, f64)) -> f64 {
 }
 
 /// The comparison table (Markdown) of the runs `files` with the particle bins in
-/// `particles`, over `band` = (z_low, z_high).
+/// `particles`, over `band` = (z_low, z_high), with the runs' z = 0 at the particles'
+/// z = `base_offset` (0: the same base; 0.5: the plane of the centres of spheres touching
+/// it).
 pub fn compare_with_particles(
     particles: &Path,
     files: &[PathBuf],
     band: (f64, f64),
+    base_offset: f64,
 ) -> Result<String> {
     let reference = read_particles(particles)?;
     let measured = measure(&reference, band);
     let mut out = String::new();
     writeln!(
         out,
-        "over {} <= z* <= {} on the {} x {} bins of {}; ratios are each run's over the particles' bin by bin",
+        "over {} <= z* <= {} on the {} x {} bins of {}; ratios are each run's over the particles' bin by bin{}",
         band.0,
         band.1,
         reference.r_faces.len() - 1,
         reference.z_faces.len() - 1,
-        particles.display()
+        particles.display(),
+        if base_offset == 0.0 {
+            String::new()
+        } else {
+            format!("; the runs' z = 0 at the particles' z = {base_offset}")
+        }
     )?;
     writeln!(
         out,
@@ -329,9 +337,11 @@ pub fn compare_with_particles(
     for path in files {
         let run = load(path)?;
         let (grid, f) = (&run.stored.grid, &run.stored.fields);
+        // the run's cells in the particles' coordinates
+        let z_faces: Vec<f64> = grid.z_faces.iter().map(|z| z + base_offset).collect();
         let binned = bin_cells(
             &grid.r_faces,
-            &grid.z_faces,
+            &z_faces,
             &f.eta,
             &f.temperature,
             &f.u_z,
