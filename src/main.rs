@@ -156,8 +156,14 @@ enum Command {
         /// writes it): the reference instead of the first file.
         #[arg(long, value_name = "BINS.csv")]
         particles: Option<PathBuf>,
-        /// The band of heights z*, lower and upper.
-        #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [1.5, 10.0])]
+        /// The band of heights z*, lower and upper, one argument: --z 1.5,10.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            num_args = 1,
+            default_value = "1.5,10",
+            value_name = "LOW,HIGH"
+        )]
         z: Vec<f64>,
         /// With --particles: the height, in the particles' coordinates, of the runs' z = 0.
         /// 0.5 puts the model's base at the plane of the centres of spheres touching the
@@ -281,7 +287,17 @@ fn main() -> ExitCode {
             particles,
             base_offset,
         } => {
-            let band = (z[0], z[1]);
+            let band = match z[..] {
+                [low, high] if low.is_finite() && high.is_finite() && low < high => (low, high),
+                _ => {
+                    let given: Vec<String> = z.iter().map(|v| v.to_string()).collect();
+                    eprintln!(
+                        "error: --z = {}: the band is two heights LOW,HIGH in one argument, LOW < HIGH (e.g. --z 1.5,10)",
+                        given.join(",")
+                    );
+                    return ExitCode::from(2);
+                }
+            };
             let compared = match &particles {
                 Some(p) => vibrobed::studies::particles::compare_with_particles(
                     p,

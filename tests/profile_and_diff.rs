@@ -233,6 +233,35 @@ fn band_compares_runs_cell_by_cell() {
     assert_ne!(rows[2][4], rows[0][4], "{text}");
     let alone = vibrobed().arg("band").arg(&a).output().unwrap();
     assert_eq!(alone.status.code(), Some(2));
+    // the band as the README writes it, LOW,HIGH in one argument, before or after the files
+    for args in [["--z", "2,8"].as_slice(), &[]] {
+        let mut cmd = vibrobed();
+        cmd.arg("band").args(args).arg(&a).arg(&c);
+        if args.is_empty() {
+            cmd.args(["--z", "2,8"]);
+        }
+        let out = cmd.output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && text.starts_with("over 2 <= z* <= 8;"),
+            "{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // two arguments, or LOW >= HIGH: a clear error naming --z
+    for z in [["2", "8"].as_slice(), &["8,2"]] {
+        let out = vibrobed()
+            .arg("band")
+            .arg("--z")
+            .args(z)
+            .arg(&a)
+            .arg(&c)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("--z") && err.contains("LOW,HIGH"), "{err}");
+    }
 }
 
 /// A particle CSV of ring bins (as `examples/particles.rs` writes it).
