@@ -259,6 +259,44 @@ mod tests {
         }
     }
 
+    /// Exact losses scale the budget's three loss terms at a given state by their closed-form
+    /// factors: the base input by (1 + eb) / 2, the sidewall loss by (1 + ew) / 2 and, for
+    /// Jenkins, the collisional dissipation by (1 + e) / 2 (Garzo-Dufty's unchanged); the
+    /// rest of the budget is the paper model's.
+    #[test]
+    fn exact_losses_scale_the_budget_by_one_plus_e_over_two() {
+        for closure in [Closure::Jenkins, Closure::GarzoDufty] {
+            let paper = model(closure, Some(2.5));
+            let mut exact = model(closure, Some(2.5));
+            exact.physics.losses = crate::model::Losses::Exact;
+            let y = state(&paper);
+            let (a, b) = (paper.energy_budget(&y), exact.energy_budget(&y));
+            let p = &paper.physics;
+            let half = |e: f64| 0.5 * (1.0 + e);
+            let close = |x: f64, want: f64| (x / want - 1.0).abs() < 1e-12;
+            assert!(
+                close(b.base_input, a.base_input * half(p.restitution_base)),
+                "{closure:?}"
+            );
+            assert!(
+                close(b.wall_loss, a.wall_loss * half(p.restitution_wall)),
+                "{closure:?}"
+            );
+            let cooling = match closure {
+                Closure::Jenkins => half(p.restitution),
+                Closure::GarzoDufty => 1.0,
+            };
+            assert!(
+                close(
+                    b.collisional_dissipation,
+                    a.collisional_dissipation * cooling
+                ),
+                "{closure:?}"
+            );
+            assert!(close(b.viscous_heating, a.viscous_heating), "{closure:?}");
+        }
+    }
+
     /// Without the donor cap and the regularization the discrete transport conserves the
     /// energy exactly: where n and T fall along the flow through every face, the donor is
     /// the larger cell, both face values are the means of their cells, and the advection
