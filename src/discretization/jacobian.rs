@@ -158,14 +158,9 @@ mod tests {
         ] {
             let physics = Physics {
                 closure,
-                restitution: 0.9,
                 restitution_base: 0.8,
-                restitution_wall: 0.7,
-                vb: 1.2,
-                flux_factor: 1.0,
-                particles: 700.0,
                 mean_free_path_limit: limit,
-                losses: Losses::NearlyElastic,
+                ..Physics::for_tests()
             };
             let grid = Grid::stretched(nr, nz, 3.0, 4.0, ratios.0, ratios.1);
             let model = Model::new(grid, physics.clone());
@@ -222,14 +217,9 @@ mod tests {
     ) {
         let physics = Physics {
             closure,
-            restitution: 0.9,
-            restitution_base: 0.9,
-            restitution_wall: 0.7,
-            vb: 1.2,
-            flux_factor: 1.0,
-            particles: 700.0,
             mean_free_path_limit: limit,
             losses,
+            ..Physics::for_tests()
         };
         let model = Model::new(Grid::stretched(4, 5, 3.0, 4.0, ratios.0, ratios.1), physics);
         let x = probe_state(&model);

@@ -545,20 +545,14 @@ mod tests {
     use super::*;
     use crate::discretization::grid::Grid;
     use crate::discretization::jacobian::{jvp, probe_state};
+    use crate::model::Physics;
     use crate::model::closure::Closure;
-    use crate::model::{Losses, Physics};
 
     fn model() -> Model {
         let physics = Physics {
             closure: Closure::GarzoDufty,
-            restitution: 0.9,
             restitution_base: 0.8,
-            restitution_wall: 0.7,
-            vb: 1.2,
-            flux_factor: 1.0,
-            particles: 700.0,
-            mean_free_path_limit: None,
-            losses: Losses::NearlyElastic,
+            ..Physics::for_tests()
         };
         Model::new(Grid::new(5, 6, 3.0, 4.0), physics)
     }
