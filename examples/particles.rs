@@ -58,8 +58,9 @@
 //! Output: time-averaged ring-bin fields (see `Bins::write_fields`): rings of width 1
 //! from the axis, the last one on to R, and rows of height 1 above the moving base (the
 //! container's frame), with u_z the mean vertical velocity relative to the container
-//! (the mass flux through the container's bins; u_z_lab is the lab-frame mean) and T the
-//! lab-frame velocity variance / 3; and a time series `<out>.series.csv` (see `run`).  `--check restitution` runs
+//! (the mass flux through the container's bins; u_z_lab is the lab-frame mean), T the
+//! lab-frame velocity variance / 3 and T_r, T_theta, T_z its three diagonal components
+//! (the variances of v_r, v_theta and the lab-frame v_z; their mean is T); and a time series `<out>.series.csv` (see `run`).  `--check restitution` runs
 //! single-collision tests, `--check wallslide` the wall-sliding test.
 
 use std::f64::consts::PI;
@@ -718,6 +719,8 @@ struct Bins {
     /// Sum of v_z relative to the moving container (v_z - z_b'(t)).
     s_vzc: Vec<f64>,
     s_v2: Vec<f64>,
+    /// Sums of v_r^2, v_theta^2 and v_z^2 (lab frame): the temperature's diagonal.
+    s_v2_axes: [Vec<f64>; 3],
     samples: u64,
     outside: u64, // particle-samples clamped into the range (should be 0)
 }
@@ -740,6 +743,7 @@ impl Bins {
             s_vz: vec![0.0; m],
             s_vzc: vec![0.0; m],
             s_v2: vec![0.0; m],
+            s_v2_axes: std::array::from_fn(|_| vec![0.0; m]),
             samples: 0,
             outside: 0,
         }
@@ -771,8 +775,24 @@ impl Bins {
             self.s_vz[b] += v[2];
             self.s_vzc[b] += v[2] - vbase;
             self.s_v2[b] += v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+            for (s, c) in self.s_v2_axes.iter_mut().zip([vr, vt, v[2]]) {
+                s[b] += c * c;
+            }
         }
         self.samples += 1;
+    }
+
+    /// Bin b's mean velocity (v_r, v_theta, lab-frame v_z), its T and the diagonal of its
+    /// temperature (T_r, T_theta, T_z, whose mean is T); None when it is empty.
+    fn moments(&self, b: usize) -> Option<([f64; 3], f64, [f64; 3])> {
+        let c = match self.count[b] {
+            0 => return None,
+            c => c as f64,
+        };
+        let u = [self.s_vr[b] / c, self.s_vt[b] / c, self.s_vz[b] / c];
+        let axes = std::array::from_fn(|k| self.s_v2_axes[k][b] / c - u[k] * u[k]);
+        let t = (self.s_v2[b] / c - u.iter().map(|x| x * x).sum::<f64>()) / 3.0;
+        Some((u, t, axes))
     }
 
     /// Write the per-bin CSV (one row per (ir, iz); empty bins get n = eta = 0
@@ -781,7 +801,7 @@ impl Bins {
         let mut w = BufWriter::new(File::create(path)?);
         writeln!(
             w,
-            "ir,iz,r_lo,r_hi,z_lo,z_hi,samples,n,eta,u_r,u_theta,u_z,T,u_z_lab"
+            "ir,iz,r_lo,r_hi,z_lo,z_hi,samples,n,eta,u_r,u_theta,u_z,T,u_z_lab,T_r,T_theta,T_z"
         )?;
         let ns = self.samples.max(1) as f64;
         for ir in 0..self.nr {
@@ -804,21 +824,12 @@ impl Bins {
                 } else {
                     f64::NAN
                 };
-                let (ur, ut, uz, t) = if cnt > 0 {
-                    let c = cnt as f64;
-                    let (ur, ut, uz) = (self.s_vr[b] / c, self.s_vt[b] / c, self.s_vz[b] / c);
-                    (
-                        ur,
-                        ut,
-                        uz,
-                        (self.s_v2[b] / c - (ur * ur + ut * ut + uz * uz)) / 3.0,
-                    )
-                } else {
-                    (f64::NAN, f64::NAN, f64::NAN, f64::NAN)
-                };
+                let ([ur, ut, uz], t, [tr, tt, tz]) =
+                    self.moments(b)
+                        .unwrap_or(([f64::NAN; 3], f64::NAN, [f64::NAN; 3]));
                 writeln!(
                     w,
-                    "{ir},{iz},{r_lo},{r_hi},{z_lo},{z_hi},{cnt},{n:.8e},{eta:.8e},{ur:.8e},{ut:.8e},{uzc:.8e},{t:.8e},{uz:.8e}"
+                    "{ir},{iz},{r_lo},{r_hi},{z_lo},{z_hi},{cnt},{n:.8e},{eta:.8e},{ur:.8e},{ut:.8e},{uzc:.8e},{t:.8e},{uz:.8e},{tr:.8e},{tt:.8e},{tz:.8e}"
                 )?;
             }
         }
@@ -1295,12 +1306,73 @@ mod tests {
         assert!((pair / q.e - 1.0).abs() < 0.01, "pair {pair} for {}", q.e);
     }
 
-    /// With every contact elastic and the container at rest, kinetic + potential + spring
-    /// energy is conserved (velocity Verlet: to ~1e-4 over 20 time units).
+    /// The bins' temperature components. A gas started with every velocity along z has
+    /// T_z = 3 T and nothing across; elastic collisions, in a box at rest without gravity,
+    /// then share the energy out equally among the three (equipartition: each within 5% of
+    /// T over 5 time units, after 15 in which each has ~60 collisions: the excess of T_z
+    /// decays on ~2 time units); in every bin the components' mean is T.
     #[test]
-    fn an_elastic_bed_conserves_energy() {
+    fn elastic_collisions_share_the_temperature_among_its_components() {
         let p = Params {
-            n: 150,
+            g: 0.0,
+            ..elastic_box(400)
+        };
+        let mut sim = Sim::new(p.clone());
+        sim.init_lattice();
+        let mut rng = Rng::new(3);
+        let vel: Vec<[f64; 3]> = (0..p.n).map(|_| [0.0, 0.0, 3.0 * rng.normal()]).collect();
+        let pos = sim.pos.clone();
+        sim.set_particles(pos, vel);
+        // the temperatures over all bins (count-weighted), and the worst bin's
+        // |mean of the components / T - 1|
+        let global = |bins: &Bins| {
+            let (mut c, mut t, mut axes, mut worst) = (0.0, 0.0, [0.0; 3], 0.0f64);
+            for b in 0..bins.count.len() {
+                if let Some((_, tb, ab)) = bins.moments(b) {
+                    let w = bins.count[b] as f64;
+                    c += w;
+                    t += w * tb;
+                    for k in 0..3 {
+                        axes[k] += w * ab[k];
+                    }
+                    worst = worst.max(((ab[0] + ab[1] + ab[2]) / (3.0 * tb) - 1.0).abs());
+                }
+            }
+            (t / c, axes.map(|a| a / c), worst)
+        };
+        let mut start = Bins::new(p.radius, p.height);
+        start.sample(&sim);
+        let (t, [tr, tt, tz], worst) = global(&start);
+        assert!(tr < 1e-3 * t && tt < 1e-3 * t, "across {tr}, {tt} of T {t}");
+        assert!(
+            (tz / (3.0 * t) - 1.0).abs() < 0.05,
+            "T_z {tz} of 3 T = {}",
+            3.0 * t
+        );
+        assert!(worst < 1e-9, "components' mean off T by {worst:.1e}");
+        while sim.t < 15.0 {
+            sim.step();
+        }
+        let mut bins = Bins::new(p.radius, p.height);
+        let mut next = sim.t;
+        while sim.t < 20.0 {
+            sim.step();
+            if sim.t >= next {
+                bins.sample(&sim);
+                next += 0.05;
+            }
+        }
+        let (t, axes, worst) = global(&bins);
+        for (name, a) in ["T_r", "T_theta", "T_z"].iter().zip(axes) {
+            assert!((a / t - 1.0).abs() < 0.05, "{name} = {a} against T = {t}");
+        }
+        assert!(worst < 1e-9, "components' mean off T by {worst:.1e}");
+    }
+
+    /// N spheres in a container of R* = 5, L* = 20 at rest, every contact elastic.
+    fn elastic_box(n: usize) -> Params {
+        Params {
+            n,
             radius: 5.0,
             height: 20.0,
             e: 1.0,
@@ -1308,7 +1380,14 @@ mod tests {
             ew: 1.0,
             vb: 0.0,
             ..Params::default()
-        };
+        }
+    }
+
+    /// With every contact elastic and the container at rest, kinetic + potential + spring
+    /// energy is conserved (velocity Verlet: to ~1e-4 over 20 time units).
+    #[test]
+    fn an_elastic_bed_conserves_energy() {
+        let p = elastic_box(150);
         let mut sim = Sim::new(p);
         sim.init_lattice();
         let total = |s: &Sim| {
