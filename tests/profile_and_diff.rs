@@ -304,6 +304,7 @@ fn band_holds_runs_to_particle_bins() {
         eta: ndarray::Array2::zeros((30, 14)),
         temperature: ndarray::Array2::zeros((30, 14)),
         u_z: ndarray::Array2::zeros((30, 14)),
+        axes: None,
         r_faces,
         z_faces,
     };

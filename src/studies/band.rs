@@ -130,7 +130,14 @@ fn measure(path: &Path, band: (f64, f64)) -> Result<Measured> {
 
 /// The median of the ratios a[k] / b[k].
 pub fn median_ratio(a: &[f64], b: &[f64]) -> f64 {
-    let mut q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x / y).collect();
+    median(a.iter().zip(b).map(|(x, y)| x / y).collect())
+}
+
+/// The median of `q` (NaN when it is empty).
+pub fn median(mut q: Vec<f64>) -> f64 {
+    if q.is_empty() {
+        return f64::NAN;
+    }
     q.sort_by(f64::total_cmp);
     let m = q.len() / 2;
     if q.len() % 2 == 1 {

@@ -22,6 +22,10 @@
 //! - the rms over the band's bins of u_z / sqrt(T): of the particles' field, and of each
 //!   run's less the particles';
 //! - for the runs, the medians over the band's bins of T and eta over the particles'.
+//!
+//! Where the CSV also has the diagonal of the particles' temperature (`T_r, T_theta, T_z`,
+//! which the example writes), a line after the table says how anisotropic it is over the
+//! band ([`anisotropy`]): a Navier-Stokes model's temperature is isotropic at rest.
 
 use crate::studies::band::{load, median_ratio};
 use anyhow::{Context, Result, bail};
@@ -39,6 +43,9 @@ pub struct Bins {
     pub eta: Array2<f64>,
     pub temperature: Array2<f64>,
     pub u_z: Array2<f64>,
+    /// The diagonal of the particles' temperature, (T_r, T_theta, T_z), where the CSV
+    /// gives it (columns `T_r, T_theta, T_z`); None for a run's bins.
+    pub axes: Option<[Array2<f64>; 3]>,
 }
 
 impl Bins {
@@ -101,13 +108,24 @@ pub fn read_particles(path: &Path) -> Result<Bins> {
             .position(|h| *h == name)
             .with_context(|| format!("{shown}: no column '{name}' in the header"))
     };
-    let names = ["r_lo", "r_hi", "z_lo", "z_hi", "eta", "T", "u_z"];
+    let mut names = vec!["r_lo", "r_hi", "z_lo", "z_hi", "eta", "T", "u_z"];
+    // the temperature's diagonal: all three columns or none
+    let axes = ["T_r", "T_theta", "T_z"];
+    let given: Vec<&str> = axes.into_iter().filter(|a| col(a).is_ok()).collect();
+    match given.len() {
+        0 => {}
+        3 => names.extend(axes),
+        _ => bail!(
+            "{shown}: the header has {} but not all of T_r, T_theta, T_z (give the three or none)",
+            given.join(", ")
+        ),
+    }
     let at: Vec<usize> = names.iter().map(|n| col(n)).collect::<Result<_>>()?;
     let mut rows = Vec::new();
     for (k, line) in lines.enumerate() {
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let mut v = [0.0; 7];
-        for (slot, (&c, name)) in v.iter_mut().zip(at.iter().zip(names)) {
+        let mut v = [f64::NAN; 10];
+        for (slot, (&c, name)) in v.iter_mut().zip(at.iter().zip(&names)) {
             let s = cells
                 .get(c)
                 .with_context(|| format!("{shown}: data row {} has no '{name}'", k + 1))?;
@@ -138,6 +156,8 @@ pub fn read_particles(path: &Path) -> Result<Bins> {
         eta: Array2::from_elem((nz, nr), f64::NAN),
         temperature: Array2::from_elem((nz, nr), f64::NAN),
         u_z: Array2::from_elem((nz, nr), f64::NAN),
+        axes: (names.len() == 10)
+            .then(|| std::array::from_fn(|_| Array2::from_elem((nz, nr), f64::NAN))),
         r_faces,
         z_faces,
     };
@@ -146,6 +166,11 @@ pub fn read_particles(path: &Path) -> Result<Bins> {
         bins.eta[[j, i]] = v[4];
         bins.temperature[[j, i]] = v[5];
         bins.u_z[[j, i]] = v[6];
+        if let Some(axes) = bins.axes.as_mut() {
+            for (a, x) in axes.iter_mut().zip(&v[7..]) {
+                a[[j, i]] = *x;
+            }
+        }
     }
     Ok(bins)
 }
@@ -195,7 +220,64 @@ pub fn bin_cells(
         eta: &mass / &volume,
         temperature: &heat / &mass,
         u_z: &momentum / &mass,
+        axes: None,
     }
+}
+
+/// How anisotropic the particles' temperature is over a band (medians over its bins).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Anisotropy {
+    /// T_r / T, T_theta / T and T_z / T.
+    pub over_t: [f64; 3],
+    /// T_r / T_theta in the ring at the sidewall.
+    pub wall_r_over_theta: f64,
+    /// n (T_z - T) over the weight of the particles above the bin's centre: the share of
+    /// the weight that the vertical excess of the temperature carries, which a pressure
+    /// isotropic at rest (Navier-Stokes order) does not have.
+    pub weight_share: f64,
+}
+
+/// The median of the finite values of `q`.
+fn median(mut q: Vec<f64>) -> f64 {
+    q.retain(|x| x.is_finite());
+    crate::studies::band::median(q)
+}
+
+/// The anisotropy of the particles' temperature over `band`, where the bins have its
+/// diagonal (gravity 1 per particle of unit mass: the weight above the centre of row j
+/// in a ring is the sum of n dz over the rows above and half of row j's).
+pub fn anisotropy(bins: &Bins, band: (f64, f64)) -> Option<Anisotropy> {
+    let axes = bins.axes.as_ref()?;
+    let (nz, nr) = bins.eta.dim();
+    let n = bins.eta.mapv(|e| e * 6.0 / std::f64::consts::PI);
+    let dz: Vec<f64> = bins.z_faces.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut weight = Array2::<f64>::zeros((nz, nr));
+    for i in 0..nr {
+        let mut above = 0.0;
+        for j in (0..nz).rev() {
+            let w = n[[j, i]] * dz[j];
+            weight[[j, i]] = above + 0.5 * w;
+            above += w;
+        }
+    }
+    let t = &bins.temperature;
+    let band_of = |f: &dyn Fn(usize, usize) -> f64| {
+        median(bins.in_band(band).map(|(j, i)| f(j, i)).collect())
+    };
+    let over_t = std::array::from_fn(|k| band_of(&|j, i| axes[k][[j, i]] / t[[j, i]]));
+    let wall = nr - 1;
+    let wall_r_over_theta = median(
+        bins.in_band(band)
+            .filter(|&(_, i)| i == wall)
+            .map(|(j, i)| axes[0][[j, i]] / axes[1][[j, i]])
+            .collect(),
+    );
+    let weight_share = band_of(&|j, i| n[[j, i]] * (axes[2][[j, i]] - t[[j, i]]) / weight[[j, i]]);
+    Some(Anisotropy {
+        over_t,
+        wall_r_over_theta,
+        weight_share,
+    })
 }
 
 /// The measures of one set of bins.
@@ -369,6 +451,14 @@ pub fn compare_with_particles(
             median_ratio(&e, &ep),
         )?;
     }
+    if let Some(a) = anisotropy(&reference, band) {
+        let [r, theta, z] = a.over_t;
+        writeln!(
+            out,
+            "particles' temperature, medians over the band's bins: T_z / T = {z:.3}, T_r / T = {r:.3}, T_theta / T = {theta:.3}; T_r / T_theta = {:.3} in the ring at the sidewall; n (T_z - T), which an isotropic pressure lacks, carries {:.3} of the weight above",
+            a.wall_r_over_theta, a.weight_share
+        )?;
+    }
     Ok(out)
 }
 
@@ -383,6 +473,7 @@ mod tests {
             eta: Array2::zeros((nz, nr)),
             temperature: Array2::zeros((nz, nr)),
             u_z: Array2::zeros((nz, nr)),
+            axes: None,
         }
     }
 
@@ -414,6 +505,75 @@ mod tests {
                 assert!((b.u_z[[bj, bi]] - mu / m).abs() < 1e-14);
             }
         }
+    }
+
+    /// An isothermal atmosphere held up by its vertical temperature: n ~ exp(-z / T_z)
+    /// with T = 2, T_z = 2.4 and T_r = T_theta = 1.8 (T_r = 1.2, T_theta = 2.4 in the
+    /// sidewall's ring), so d(n T_z)/dz = -n. On bins of height 1 the weight above a row's
+    /// centre is n0 T_z (q^j + q^(j+1)) / 2 with q = exp(-1 / T_z), and the row's mean n is
+    /// n0 T_z (q^j - q^(j+1)): the share n (T_z - T) / weight is (T_z - T) 2 (1 - q) /
+    /// (1 + q) in every row.
+    #[test]
+    fn anisotropy_of_a_manufactured_atmosphere() {
+        let (t, tz): (f64, f64) = (2.0, 2.4);
+        let mut b = bins(5, 80, 5.0, 80.0);
+        let q = (-1.0 / tz).exp();
+        let mut axes: [Array2<f64>; 3] = std::array::from_fn(|_| Array2::zeros((80, 5)));
+        for j in 0..80 {
+            let n = tz * (q.powi(j as i32) - q.powi(j as i32 + 1));
+            for i in 0..5 {
+                b.eta[[j, i]] = n * std::f64::consts::PI / 6.0;
+                b.temperature[[j, i]] = t;
+                let (tr, tt) = if i == 4 { (1.2, 2.4) } else { (1.8, 1.8) };
+                axes[0][[j, i]] = tr;
+                axes[1][[j, i]] = tt;
+                axes[2][[j, i]] = tz;
+            }
+        }
+        assert!(anisotropy(&b, (1.5, 10.0)).is_none());
+        b.axes = Some(axes);
+        let a = anisotropy(&b, (1.5, 10.0)).unwrap();
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-12;
+        assert!(close(a.over_t[0], 0.9) && close(a.over_t[1], 0.9), "{a:?}");
+        assert!(close(a.over_t[2], 1.2), "{a:?}");
+        assert!(close(a.wall_r_over_theta, 0.5), "{a:?}");
+        let share = (tz - t) * 2.0 * (1.0 - q) / (1.0 + q);
+        assert!(
+            close(a.weight_share, share),
+            "{} against {share}",
+            a.weight_share
+        );
+    }
+
+    /// The CSV's T_r, T_theta, T_z are read when all three are there, and a header with
+    /// only some of them is refused, naming them.
+    #[test]
+    fn the_temperature_diagonal_is_read_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = |extra: &str, values: &str| {
+            let mut text = format!("r_lo,r_hi,z_lo,z_hi,eta,T,u_z{extra}\n");
+            for (r, z) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                let (r1, z1) = (r + 1, z + 1);
+                text += &format!("{r},{r1},{z},{z1},0.05,2,0.1{values}\n");
+            }
+            text
+        };
+        let path = dir.path().join("b.csv");
+        std::fs::write(&path, rows(",T_theta,T_z,T_r", ",1.25,3,1.75")).unwrap();
+        let b = read_particles(&path).unwrap();
+        let axes = b.axes.expect("the diagonal");
+        assert_eq!(
+            [axes[0][[1, 1]], axes[1][[1, 1]], axes[2][[1, 1]]],
+            [1.75, 1.25, 3.0]
+        );
+        std::fs::write(&path, rows("", "")).unwrap();
+        assert!(read_particles(&path).unwrap().axes.is_none());
+        std::fs::write(&path, rows(",T_r,T_z", ",1,4")).unwrap();
+        let err = format!("{:#}", read_particles(&path).unwrap_err());
+        assert!(
+            err.contains("has T_r, T_z but not all of T_r, T_theta, T_z"),
+            "{err}"
+        );
     }
 
     /// A roll manufactured from the stream function psi = r^2 (R - r) exp(-(z - z0)^2 / 8)
