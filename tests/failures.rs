@@ -112,6 +112,69 @@ fn density_where_fastest(file: &Path, reason: &str) -> (f64, f64) {
     (said, here / (mass / volume))
 }
 
+/// A state that runs away: a sparse, lossy, weakly driven bed of the random suite with the
+/// shipped correction (`cargo bench --bench probe -- --seed 12 --set
+/// model.mean_free_path_limit_per_layer=1.6 --set model.inelastic_losses=exact`, bed 26
+/// on 12 x 24: N = 160 in R* = 15.7, ew = 0.354, Vb* = 0.99, L at its floor of 1), whose
+/// near-empty top's flow and temperature grow without bound at t ~ 39, until the step size
+/// collapses. The run says so (class `stalled`, "the state ran away") and keeps the state
+/// of its lowest residual, the time and residual the reason names: a bed's state, nowhere
+/// hotter than 2 Vb^2 / (1 - eb), above which the base cools the bed (the walls and
+/// collisions only cool), with a roll of a bed's Omega*. The last state had T ~ 1e17 in
+/// its top and Omega* ~ -4e8.
+#[test]
+fn a_state_that_runs_away_is_not_the_one_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("runaway.h5");
+    let (vb, eb) = (0.99, 0.678);
+    let out = run_case(
+        "cases/paper-vb1.14-rarefied.toml",
+        &[
+            "bed.particles=160",
+            "bed.radius=15.657",
+            "bed.height=48.539",
+            "restitution.particle=0.706",
+            &format!("restitution.base={eb}"),
+            "restitution.wall=0.354",
+            &format!("drive.vb={vb}"),
+            "grid.nr=12",
+            "grid.nz=24",
+            "grid.z_ratio=1",
+            "grid.r_ratio=1",
+            "run.error_estimate=false",
+        ],
+        &file,
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert_eq!(h5::attr_str(&file, "steady", "failure"), "stalled");
+    let reason = h5::attr_str(&file, "steady", "reason");
+    assert!(
+        reason.starts_with("stalled: the state ran away at t = "),
+        "{reason}"
+    );
+    let kept = reason
+        .split_once("the state kept is that of the lowest residual, ")
+        .expect(&reason)
+        .1;
+    let (residual, time) = kept.split_once(" at t = ").expect(kept);
+    let (residual, time): (f64, f64) = (residual.parse().unwrap(), time.parse().unwrap());
+    let stored = h5::attr(&file, "steady", "residual");
+    assert!(
+        (stored / residual - 1.0).abs() < 1e-3,
+        "{stored} against {reason}"
+    );
+    assert!(
+        (h5::attr(&file, "steady", "time") - time).abs() < 1e-5,
+        "{reason}"
+    );
+    let hottest = h5::read(&file, "steady/T").into_iter().fold(0.0, f64::max);
+    let balance = 2.0 * vb * vb / (1.0 - eb);
+    assert!(hottest < balance, "T up to {hottest}, above {balance}");
+    let omega = h5::attr(&file, "steady", "omega");
+    assert!(omega.abs() < 0.1, "Omega* {omega}");
+}
+
 /// A run that reaches steady state records `failure = none` and its column start.
 #[test]
 fn a_converged_run_has_no_failure_class() {

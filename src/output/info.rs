@@ -295,7 +295,9 @@ fn ended(s: &SteadyInfo, time: &[f64], omega: &[f64]) -> Ended {
     let drift = if s.converged {
         None
     } else {
-        crate::diagnostics::roll_drift(time, omega)
+        // up to the state stored: a run that ran away stores an earlier one
+        let kept = time.partition_point(|&t| t <= s.time).min(omega.len());
+        crate::diagnostics::roll_drift(&time[..kept], &omega[..kept])
     };
     Ended {
         converged: s.converged,

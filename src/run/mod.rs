@@ -938,7 +938,11 @@ fn finish(
     let drift = if !outcome.converged() && has_roll {
         let time = writer.read_series("time").map_err(|e| runtime(e.into()))?;
         let omega = writer.read_series("omega").map_err(|e| runtime(e.into()))?;
-        roll_drift(&time, &omega)
+        // up to the state reported: a run that ran away reports an earlier one
+        let kept = time
+            .partition_point(|&t| t <= outcome.time)
+            .min(omega.len());
+        roll_drift(&time[..kept], &omega[..kept])
     } else {
         None
     };

@@ -437,6 +437,24 @@ pub const TIGHT_AFTER_FAILED_TRIES: usize = 2;
 /// many steps.
 pub const NO_PROGRESS_STEPS: usize = 2000;
 
+/// A state whose thermal and mean-flow energy has grown to this many times its start's has
+/// run away ([`Failure::RanAway`]). The drive sets the bed's energy: T stays of the order
+/// of Vb^2 (the base heats a bed below 2 Vb^2 / (1 - eb) and cools one above), and over
+/// the drives users sweep (Vb* 0.6-3) Vb^2 changes 25-fold, so a continuation from a
+/// file stays far below this. A state that runs away (a near-empty cell's flow and T
+/// growing without bound, the step size collapsing after it) passes it within steps.
+pub const RUNAWAY_FACTOR: f64 = 1e6;
+
+/// The bed's thermal and mean-flow energy, 2 pi sum ((3/2) n T + (1/2) n |u|^2) r dr dz.
+fn bed_energy(model: &Model, y: &[f64]) -> f64 {
+    let g = &model.grid;
+    let mut thermal = 0.0;
+    for (j, i) in g.cell_positions() {
+        thermal += 1.5 * y[g.n_index(j, i)] * y[g.t_index(j, i)] * g.volume(j, i);
+    }
+    thermal * 2.0 * std::f64::consts::PI + crate::diagnostics::mean_flow_energy(model, y)
+}
+
 /// The march's record of progress for [`NO_PROGRESS_STEPS`]: its lowest residual (with
 /// the time and step of it) and its highest.
 #[derive(Clone, Copy, Debug)]
@@ -588,6 +606,20 @@ pub enum Failure {
     Overpacked { eta: f64, time: f64, z: f64, r: f64 },
     #[error("stalled: non-finite value at t = {time:.6} in unknown {index}")]
     NonFinite { time: f64, index: usize },
+    /// The bed's energy passed [`RUNAWAY_FACTOR`] times its energy at the start: the state
+    /// is no longer a bed's. The run keeps the state of its lowest residual.
+    #[error(
+        "stalled: the state ran away at t = {time:.6}: the bed's thermal and flow energy {energy:.3e} passed {RUNAWAY_FACTOR:.0e} times its start's {start:.3e} (residual {residual:.3e}); fastest-changing unknown: {fastest}; the state kept is that of the lowest residual, {best:.3e} at t = {best_time:.6}"
+    )]
+    RanAway {
+        time: f64,
+        energy: f64,
+        start: f64,
+        residual: f64,
+        fastest: String,
+        best: f64,
+        best_time: f64,
+    },
     #[error("interrupted: output: {0}")]
     Observer(String),
     #[error(
@@ -653,6 +685,7 @@ impl Failure {
             Failure::Solver { .. }
             | Failure::Negative { .. }
             | Failure::NonFinite { .. }
+            | Failure::RanAway { .. }
             | Failure::StepBudget { .. }
             | Failure::NoProgress { .. }
             | Failure::Newton(_) => "stalled",
@@ -817,6 +850,9 @@ pub fn integrate_alongside(
     // the solve alongside, until the march takes (or refuses) its outcome
     let mut pending = alongside.filter(|_| settings.finish == Finish::Newton);
     let start_residual = residual;
+    // the state of the lowest residual so far, which a run that runs away keeps
+    let mut best = (residual, t0, y0.clone());
+    let start_energy = bed_energy(model, &y0);
     let initial = if observer.snapshot_initial_state() {
         observer.snapshot(t0, &y0)
     } else {
@@ -890,6 +926,23 @@ pub fn integrate_alongside(
             break (y_now, t_now, residual, Some(f));
         }
         residual = new_residual;
+        let energy = bed_energy(model, &y);
+        if energy > RUNAWAY_FACTOR * start_energy {
+            let f = Failure::RanAway {
+                time,
+                energy,
+                start: start_energy,
+                residual,
+                fastest: fastest(model, &y),
+                best: best.0,
+                best_time: best.1,
+            };
+            let (r, t, y) = best;
+            break (y, t, r, Some(f));
+        }
+        if residual < best.0 {
+            best = (residual, time, y.clone());
+        }
         if let Some(stalled) = progress.stalled(residual, time, steps, NO_PROGRESS_STEPS) {
             let f = Failure::NoProgress {
                 steps: stalled,
