@@ -289,7 +289,8 @@ fn write_bins(path: &std::path::Path, b: &vibrobed::studies::particles::Bins) {
 /// `vibrobed band --particles`: a run's own fields written as particle bins (rings of 1 d
 /// from the axis, the last to R = 14.5, rows of 1 d) give ratios 1, its own speed and
 /// eye (distance 0); another wall restitution does not; a CSV without T is refused and
-/// the message names the column.
+/// the message names the column; the particles' temperature diagonal, where the CSV has
+/// it, is reported after the table.
 #[test]
 fn band_holds_runs_to_particle_bins() {
     use vibrobed::studies::particles::{Bins, bin_cells};
@@ -348,6 +349,36 @@ fn band_holds_runs_to_particle_bins() {
     let matched =
         |r: &[String]| [4, 6, 7, 8].map(|k| r[k].clone()) == ["0.000", "0.00", "1.000", "1.000"];
     assert!(matched(&ra), "{text}");
+    // these bins have no temperature diagonal, so no anisotropy line; with T_r = T_theta
+    // = T_z = T (an isotropic gas) the line gives ratios of 1 and a share of 0
+    assert!(!text.contains("particles' temperature"), "{text}");
+    let iso = dir.path().join("iso.csv");
+    let with_axes: String = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .enumerate()
+        .map(|(k, line)| match k {
+            0 => format!("{line},T_r,T_theta,T_z\n"),
+            _ => {
+                let t = line.split(',').nth(12).unwrap();
+                format!("{line},{t},{t},{t}\n")
+            }
+        })
+        .collect();
+    std::fs::write(&iso, with_axes).unwrap();
+    let out = vibrobed()
+        .args(["band", "--particles"])
+        .arg(&iso)
+        .arg(&a)
+        .output()
+        .unwrap();
+    let iso_text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        iso_text.contains(
+            "T_z / T = 1.000, T_r / T = 1.000, T_theta / T = 1.000; T_r / T_theta = 1.000 in the ring at the sidewall; n (T_z - T), which an isotropic pressure lacks, carries 0.000 of the weight above"
+        ),
+        "{iso_text}"
+    );
     assert_ne!(p[4], "0.000", "{text}");
     assert_ne!(rc[3], p[3], "{text}");
     assert_ne!(rc[4], "0.000", "{text}");
