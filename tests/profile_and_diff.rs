@@ -321,13 +321,17 @@ fn band_holds_runs_to_particle_bins() {
     );
     let csv = dir.path().join("bins.csv");
     write_bins(&csv, &own);
-    let out = vibrobed()
-        .args(["band", "--particles"])
-        .arg(&csv)
-        .arg(&a)
-        .arg(&c)
-        .output()
-        .unwrap();
+    // `vibrobed band --particles CSV OPTIONS RUNS...`
+    let band = |csv: &std::path::Path, options: &[&str], runs: &[&std::path::Path]| {
+        vibrobed()
+            .args(["band", "--particles"])
+            .arg(csv)
+            .args(options)
+            .args(runs)
+            .output()
+            .unwrap()
+    };
+    let out = band(&csv, &[], &[&a, &c]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -366,12 +370,7 @@ fn band_holds_runs_to_particle_bins() {
         })
         .collect();
     std::fs::write(&iso, with_axes).unwrap();
-    let out = vibrobed()
-        .args(["band", "--particles"])
-        .arg(&iso)
-        .arg(&a)
-        .output()
-        .unwrap();
+    let out = band(&iso, &[], &[&a]);
     let iso_text = String::from_utf8_lossy(&out.stdout);
     assert!(
         iso_text.contains(
@@ -396,35 +395,25 @@ fn band_holds_runs_to_particle_bins() {
     );
     let raised_csv = dir.path().join("raised.csv");
     write_bins(&raised_csv, &own_raised);
-    let band_row = |offset: Option<&str>| -> Vec<String> {
-        let mut cmd = vibrobed();
-        cmd.args(["band", "--particles"]).arg(&raised_csv);
-        if let Some(d) = offset {
-            cmd.args(["--base-offset", d]);
-        }
-        let out = cmd.arg(&a).output().unwrap();
+    let band_row = |options: &[&str]| -> Vec<String> {
+        let out = band(&raised_csv, options, &[&a]);
         let text = String::from_utf8_lossy(&out.stdout).to_string();
         assert!(out.status.success(), "{text}");
         let line = text.lines().find(|l| l.starts_with("| a ")).expect("row a");
         line.split('|').map(|c| c.trim().to_string()).collect()
     };
-    let with = band_row(Some("0.5"));
+    let with = band_row(&["--base-offset", "0.5"]);
     assert!(matched(&with), "{with:?}");
     // without it the 1 d bins see the run's 2.5 d cells half a diameter off: the bins that
     // straddle a cell edge differ, and so does the field's rms
-    let without = band_row(None);
+    let without = band_row(&[]);
     assert_ne!(without[4], "0.000", "{without:?}");
     let bad = dir.path().join("bad.csv");
     let no_t = std::fs::read_to_string(&csv)
         .unwrap()
         .replacen(",T,", ",temp,", 1);
     std::fs::write(&bad, no_t).unwrap();
-    let refused = vibrobed()
-        .args(["band", "--particles"])
-        .arg(&bad)
-        .arg(&a)
-        .output()
-        .unwrap();
+    let refused = band(&bad, &[], &[&a]);
     assert_eq!(refused.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&refused.stderr).contains("no column 'T'"),

@@ -447,12 +447,7 @@ pub const RUNAWAY_FACTOR: f64 = 1e6;
 
 /// The bed's thermal and mean-flow energy, 2 pi sum ((3/2) n T + (1/2) n |u|^2) r dr dz.
 fn bed_energy(model: &Model, y: &[f64]) -> f64 {
-    let g = &model.grid;
-    let mut thermal = 0.0;
-    for (j, i) in g.cell_positions() {
-        thermal += 1.5 * y[g.n_index(j, i)] * y[g.t_index(j, i)] * g.volume(j, i);
-    }
-    thermal * 2.0 * std::f64::consts::PI + crate::diagnostics::mean_flow_energy(model, y)
+    model.fluctuation_energy(y) + crate::diagnostics::mean_flow_energy(model, y)
 }
 
 /// The march's record of progress for [`NO_PROGRESS_STEPS`]: its lowest residual (with
@@ -941,7 +936,8 @@ pub fn integrate_alongside(
             break (y, t, r, Some(f));
         }
         if residual < best.0 {
-            best = (residual, time, y.clone());
+            best.2.copy_from_slice(&y);
+            (best.0, best.1) = (residual, time);
         }
         if let Some(stalled) = progress.stalled(residual, time, steps, NO_PROGRESS_STEPS) {
             let f = Failure::NoProgress {

@@ -299,6 +299,17 @@ impl Model {
         self.add_forcing(dy);
     }
 
+    /// The bed's fluctuation (thermal) energy E = 2 pi sum (3/2) n T r dr dz, the
+    /// energy budget's `energy` without the budget's other terms.
+    pub fn fluctuation_energy(&self, y: &[f64]) -> f64 {
+        let g = &self.grid;
+        let mut s = 0.0;
+        g.for_each_cell(|j, i| {
+            s += 1.5 * y[g.n_index(j, i)] * y[g.t_index(j, i)] * g.volume(j, i);
+        });
+        s * 2.0 * std::f64::consts::PI
+    }
+
     /// Total particle number N = 2 pi sum n r dr dz.
     pub fn particles(&self, y: &[f64]) -> f64 {
         let g = &self.grid;
@@ -317,6 +328,24 @@ mod tests {
 
     fn model() -> Model {
         Model::new(Grid::new(4, 6, 3.0, 6.0), Physics::for_tests())
+    }
+
+    /// A bed of uniform n and T holds (3/2) n T pi R^2 H of fluctuation energy, as the
+    /// energy budget's own sum says too.
+    #[test]
+    fn fluctuation_energy_of_a_uniform_bed() {
+        let m = model();
+        let g = &m.grid;
+        let (n, t) = (0.2, 1.7);
+        let mut y = vec![0.0; g.unknowns()];
+        g.for_each_cell(|j, i| {
+            y[g.n_index(j, i)] = n;
+            y[g.t_index(j, i)] = t;
+        });
+        let want = 1.5 * n * t * std::f64::consts::PI * g.radius.powi(2) * g.height;
+        let e = m.fluctuation_energy(&y);
+        assert!((e / want - 1.0).abs() < 1e-13, "{e} against {want}");
+        assert!((m.energy_budget(&y).energy / e - 1.0).abs() < 1e-13);
     }
 
     /// The regularization changes the rates of a state with every cell well above it by
