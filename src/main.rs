@@ -421,7 +421,8 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     } else {
         "not evaluated".to_string()
     };
-    // the opt-in corrections (docs/model.md#rarefied-viscosity, #exact-losses), when on
+    // the opt-in corrections (docs/model.md#rarefied-viscosity, #exact-losses, #wall-contact,
+    // #vertical-conduction), when on
     let ph = &report.model.physics;
     let mut corrections = Vec::new();
     if let Some(l) = ph.mean_free_path_limit {
@@ -429,6 +430,12 @@ fn summary(report: &Report, profile: bool) -> ExitCode {
     }
     if ph.losses == vibrobed::model::Losses::Exact {
         corrections.push("exact inelastic losses".to_string());
+    }
+    if ph.wall_contact == vibrobed::model::WallContact::ContactTheorem {
+        corrections.push("contact-theorem walls".to_string());
+    }
+    if let Some(l) = ph.vertical_conduction_limit {
+        corrections.push(format!("vertical-conduction limit L_z = {l:.3}"));
     }
     let model_line = if corrections.is_empty() {
         String::new()

@@ -10,7 +10,7 @@ use column1d::{ColumnParams, RefClosure, solve_column};
 use vibrobed::discretization::balances::Model;
 use vibrobed::discretization::grid::Grid;
 use vibrobed::model::closure::Closure;
-use vibrobed::model::{Losses, Physics};
+use vibrobed::model::{Losses, Physics, WallContact};
 use vibrobed::run::initial;
 use vibrobed::solver::march::{Finish, Settings, Silent, integrate};
 use vibrobed::solver::schedule::SnapshotSchedule;
@@ -37,6 +37,8 @@ fn physics(closure: Closure) -> Physics {
         particles: PARTICLES,
         mean_free_path_limit: None,
         losses: Losses::NearlyElastic,
+        wall_contact: WallContact::Enskog,
+        vertical_conduction_limit: None,
     }
 }
 

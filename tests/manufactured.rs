@@ -27,7 +27,7 @@ use vibrobed::discretization::grid::{Dir, Field, Grid};
 use vibrobed::model::Regularization;
 use vibrobed::model::boundary::{base_flux_in, wall_flux_in};
 use vibrobed::model::closure::{Closure, Transport};
-use vibrobed::model::{Losses, Physics};
+use vibrobed::model::{Losses, Physics, WallContact};
 use vibrobed::scalar::Real;
 use vibrobed::solver::march::{Finish, Settings, Silent, integrate};
 use vibrobed::solver::schedule::SnapshotSchedule;
@@ -312,6 +312,7 @@ struct Local<S> {
     w_r: S,
     w_z: S,
     tr: Transport<S>,
+    tr_z: Transport<S>,
 }
 
 #[derive(Clone, Debug)]
@@ -333,6 +334,12 @@ impl Exact {
         let tr = p
             .closure_transport(n, t)
             .with_mean_free_path_limit(n, p.mean_free_path_limit);
+        // the vertical heat flux's coefficients, limited when the physics asks for it
+        // (docs/model.md#vertical-conduction)
+        let tr_z = match p.vertical_conduction_limit {
+            Some(l) => tr.with_conduction_limit(n, l),
+            None => tr,
+        };
         Local {
             n,
             u,
@@ -346,6 +353,7 @@ impl Exact {
             w_r,
             w_z,
             tr,
+            tr_z,
         }
     }
 
@@ -363,12 +371,13 @@ impl Exact {
         ]
     }
 
-    /// Heat flux J = -kappa grad T - mu_e grad n at (r, z).
+    /// Heat flux J = -kappa grad T - mu_e grad n at (r, z), its vertical component with the
+    /// vertical conduction's coefficients.
     fn heat_flux<S: Num>(&self, r: S, z: S) -> [S; 2] {
         let l = self.local(r, z);
         [
             -(l.tr.kappa * l.t_r + l.tr.mu_e * l.n_r),
-            -(l.tr.kappa * l.t_z + l.tr.mu_e * l.n_z),
+            -(l.tr_z.kappa * l.t_z + l.tr_z.mu_e * l.n_z),
         ]
     }
 
@@ -501,6 +510,7 @@ impl Manufactured {
                     p.vb,
                     p.restitution_base,
                     p.base_flux_factor(),
+                    p.wall_contact,
                 );
                 jz - model
             })
@@ -517,6 +527,7 @@ impl Manufactured {
                     temperature(RADIUS, z),
                     p.restitution_wall,
                     p.wall_flux_factor(),
+                    p.wall_contact,
                 );
                 -jr - model
             })
@@ -575,6 +586,8 @@ fn limited(closure: Closure, limit: Option<f64>) -> Physics {
         particles: 700.0,
         mean_free_path_limit: limit,
         losses: Losses::NearlyElastic,
+        wall_contact: WallContact::Enskog,
+        vertical_conduction_limit: None,
     }
 }
 
@@ -671,6 +684,13 @@ fn second_order_on(physics: Physics, ratios: (f64, f64)) {
     let limit = match physics.mean_free_path_limit {
         Some(l) => format!(", viscosities limited at L = {l}"),
         None => String::new(),
+    } + &match physics.vertical_conduction_limit {
+        Some(l) => format!(", vertical conduction limited at L_z = {l}"),
+        None => String::new(),
+    } + if physics.wall_contact == WallContact::ContactTheorem {
+        ", contact-theorem walls"
+    } else {
+        ""
     };
     let stretch = if ratios == (1.0, 1.0) {
         String::new()
@@ -809,6 +829,26 @@ fn manufactured_solution_exact_losses_second_order() {
     assert!((p.wall_flux_factor() - 0.9).abs() < 1e-15 && p.jenkins_cooling_factor() < 0.96);
     second_order(p);
     second_order(exact_losses(Closure::GarzoDufty, None));
+}
+
+/// Every correction at once, as the rarefied cases ask for them: the viscosities limited at
+/// L = 1, exact losses, the contact theorem's density in the base flux and the sidewall
+/// loss, and the vertical heat flux limited at L_z = 2, whose factor runs from 0.37 to
+/// 0.83 over the manufactured densities while the radial flux keeps the closure's
+/// coefficients; for Garzo-Dufty the limit takes mu_e's flux with kappa's.
+#[test]
+fn manufactured_solution_all_corrections_second_order() {
+    let f = |n: f64| vibrobed::model::closure::rarefaction_factor(n, 2.0);
+    assert!(f(0.06) < 0.4 && f(0.34) > 0.8, "{} {}", f(0.06), f(0.34));
+    let contact = WallContact::ContactTheorem.density(0.3) / WallContact::Enskog.density(0.3);
+    assert!(contact > 1.1, "{contact}");
+    for closure in [Closure::Jenkins, Closure::GarzoDufty] {
+        second_order(Physics {
+            wall_contact: WallContact::ContactTheorem,
+            vertical_conduction_limit: Some(2.0),
+            ..exact_losses(closure, Some(1.0))
+        });
+    }
 }
 
 /// The same on grids refined toward the base (the top row 4 times the bottom row) and

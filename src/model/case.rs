@@ -3,7 +3,7 @@
 //! key is an error that names it. `--set section.key=value` overrides any key.
 
 use crate::model::closure::Closure;
-use crate::model::{Losses, Physics};
+use crate::model::{Losses, Physics, WallContact};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -145,6 +145,20 @@ pub struct ModelOptions {
     /// (docs/model.md#exact-losses).
     #[serde(default, skip_serializing_if = "is_nearly_elastic")]
     pub inelastic_losses: Losses,
+    /// `enskog` (default, the paper's n g0) or `contact-theorem` (n (1 + 4 eta g0)): the
+    /// density at contact in the base flux and the sidewall loss
+    /// (docs/model.md#wall-contact).
+    #[serde(default, skip_serializing_if = "is_enskog")]
+    pub wall_contact: WallContact,
+    /// k: the vertical heat flux carries 1 / (1 + lambda / (k L)), L the viscosities'
+    /// limit, which must be given (docs/model.md#vertical-conduction). Absent (default):
+    /// the closures' conduction unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_conduction_limit_ratio: Option<f64>,
+}
+
+fn is_enskog(c: &WallContact) -> bool {
+    *c == WallContact::Enskog
 }
 
 fn is_nearly_elastic(l: &Losses) -> bool {
@@ -163,6 +177,8 @@ impl Default for ModelOptions {
             mean_free_path_limit: None,
             mean_free_path_limit_per_layer: None,
             inelastic_losses: Losses::NearlyElastic,
+            wall_contact: WallContact::Enskog,
+            vertical_conduction_limit_ratio: None,
         }
     }
 }
@@ -468,6 +484,24 @@ impl Case {
                 "a finite number > 0 of particle diameters per layer (or no key: no limit)",
             ));
         }
+        if let Some(k) = m.vertical_conduction_limit_ratio {
+            if !(k.is_finite() && k > 0.0) {
+                return Err(invalid(
+                    "model.vertical_conduction_limit_ratio",
+                    k,
+                    "a finite number > 0, in units of the viscosities' limit L (or no key: \
+                     no limit)",
+                ));
+            }
+            if self.mean_free_path_limit().is_none() {
+                return Err(invalid(
+                    "model.vertical_conduction_limit_ratio",
+                    k,
+                    "a ratio to L, with model.mean_free_path_limit or \
+                     model.mean_free_path_limit_per_layer given",
+                ));
+            }
+        }
         self.vb()?;
         if self.grid.nr < 2 {
             return Err(invalid("grid.nr", self.grid.nr, "an integer >= 2"));
@@ -657,6 +691,13 @@ impl Case {
             .map(|a| (a * self.layers()).max(MIN_LIMIT_PER_LAYER)))
     }
 
+    /// L_z of the vertical conduction's limit: k L, with k
+    /// `model.vertical_conduction_limit_ratio` and L [`Case::mean_free_path_limit`]'s.
+    pub fn vertical_conduction_limit(&self) -> Option<f64> {
+        let k = self.model.vertical_conduction_limit_ratio?;
+        Some(k * self.mean_free_path_limit()?)
+    }
+
     pub fn physics(&self) -> Physics {
         Physics {
             closure: self.model.closure,
@@ -668,6 +709,8 @@ impl Case {
             particles: self.bed.particles,
             mean_free_path_limit: self.mean_free_path_limit(),
             losses: self.model.inelastic_losses,
+            wall_contact: self.model.wall_contact,
+            vertical_conduction_limit: self.vertical_conduction_limit(),
         }
     }
 }
@@ -818,6 +861,59 @@ mod tests {
             err.contains("inelastic_losses")
                 && err.contains("exactly")
                 && err.contains("nearly-elastic"),
+            "{err}"
+        );
+    }
+
+    /// The contact theorem at the walls and the vertical conduction's limit are opt-in:
+    /// absent from a default case's stored TOML and from its physics; given, they survive
+    /// the round trip, L_z is k times the viscosities' L, and a ratio without an L, or
+    /// outside (0, inf), is refused by name.
+    #[test]
+    fn wall_contact_and_vertical_conduction_are_opt_in() {
+        let c = Case::from_toml(BASE, "t", "s", &[]).unwrap();
+        assert_eq!(c.physics().wall_contact, WallContact::Enskog);
+        assert_eq!(c.physics().vertical_conduction_limit, None);
+        let toml = c.to_toml();
+        assert!(!toml.contains("wall_contact") && !toml.contains("vertical_conduction"));
+        let sets: Vec<String> = [
+            "model.wall_contact=contact-theorem",
+            "model.mean_free_path_limit_per_layer=2",
+            "model.vertical_conduction_limit_ratio=5",
+        ]
+        .map(String::from)
+        .to_vec();
+        let c = Case::from_toml(BASE, "t", "s", &sets).unwrap();
+        let again = Case::from_toml(&c.to_toml(), "t", "s", &[]).unwrap();
+        for p in [c.physics(), again.physics()] {
+            assert_eq!(p.wall_contact, WallContact::ContactTheorem);
+            let want = 5.0 * 2.0 * c.layers();
+            assert!((p.vertical_conduction_limit.unwrap() / want - 1.0).abs() < 1e-14);
+        }
+        let refused = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Case::from_toml(BASE, "t", "s", &sets)
+                .unwrap_err()
+                .to_string()
+        };
+        let err = refused(&["model.vertical_conduction_limit_ratio=5"]);
+        assert!(
+            err.contains("vertical_conduction_limit_ratio")
+                && err.contains('5')
+                && err.contains("mean_free_path_limit"),
+            "{err}"
+        );
+        let err = refused(&[
+            "model.mean_free_path_limit=2",
+            "model.vertical_conduction_limit_ratio=-1",
+        ]);
+        assert!(
+            err.contains("vertical_conduction_limit_ratio") && err.contains("-1"),
+            "{err}"
+        );
+        let err = refused(&["model.wall_contact=theorem"]);
+        assert!(
+            err.contains("wall_contact") && err.contains("theorem") && err.contains("enskog"),
             "{err}"
         );
     }

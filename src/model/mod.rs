@@ -42,6 +42,40 @@ impl Losses {
     }
 }
 
+/// The density of sphere centres in contact with the base and the sidewall, which sets the
+/// rate of the walls' collisions and so the base's input and the sidewall's loss
+/// (docs/model.md#wall-contact).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallContact {
+    /// The paper's: n g0, Enskog's contact value between two spheres.
+    #[default]
+    Enskog,
+    /// The contact theorem of hard spheres at a hard flat wall: n (1 + 4 eta g0), which is
+    /// p / T of the elastic gas.
+    ContactTheorem,
+}
+
+impl WallContact {
+    pub fn name(self) -> &'static str {
+        match self {
+            WallContact::Enskog => "enskog",
+            WallContact::ContactTheorem => "contact-theorem",
+        }
+    }
+
+    /// The density at contact with a wall of a gas of density `n` next to it.
+    #[inline]
+    pub fn density<S: crate::scalar::Real>(self, n: S) -> S {
+        let eta = closure::packing(n);
+        let g0 = closure::contact_value(eta);
+        match self {
+            WallContact::Enskog => n * g0,
+            WallContact::ContactTheorem => n * (eta * g0 * 4.0 + 1.0),
+        }
+    }
+}
+
 /// The parameters of the physics, dimensionless.
 #[derive(Clone, Debug)]
 pub struct Physics {
@@ -65,6 +99,12 @@ pub struct Physics {
     pub mean_free_path_limit: Option<f64>,
     /// Nearly elastic (the paper's) or exact inelastic losses (docs/model.md#exact-losses).
     pub losses: Losses,
+    /// The contact density of the walls' collisions (docs/model.md#wall-contact).
+    pub wall_contact: WallContact,
+    /// L_z of the limit of vertical conduction, in particle diameters
+    /// (docs/model.md#vertical-conduction): the heat flux through horizontal faces carries
+    /// 1 / (1 + lambda_mfp / L_z). None: the closures' conduction as it is.
+    pub vertical_conduction_limit: Option<f64>,
 }
 
 impl Physics {
@@ -114,6 +154,8 @@ impl Physics {
             particles: 700.0,
             mean_free_path_limit: None,
             losses: Losses::NearlyElastic,
+            wall_contact: WallContact::Enskog,
+            vertical_conduction_limit: None,
         }
     }
 }
@@ -171,17 +213,17 @@ mod tests {
                 losses: Losses::Exact,
                 ..Physics::for_tests()
             };
-            let base = base_flux_in(n, t, vb, e, p.base_flux_factor()) / n;
+            let base = base_flux_in(n, t, vb, e, p.base_flux_factor(), p.wall_contact) / n;
             let want = collision_integral(t, vb * vb, e);
             assert!((base / want - 1.0).abs() < 1e-6, "base {base} {want}");
-            let wall = wall_flux_in(n, t, e, p.wall_flux_factor()) / n;
+            let wall = wall_flux_in(n, t, e, p.wall_flux_factor(), p.wall_contact) / n;
             let want = collision_integral(t, 0.0, e);
             assert!((wall / want - 1.0).abs() < 1e-6, "wall {wall} {want}");
             let paper = Physics {
                 losses: Losses::NearlyElastic,
                 ..p
             };
-            let wall = wall_flux_in(n, t, e, paper.wall_flux_factor()) / n;
+            let wall = wall_flux_in(n, t, e, paper.wall_flux_factor(), paper.wall_contact) / n;
             assert!((wall / want - 2.0 / (1.0 + e)).abs() < 1e-6);
         }
     }

@@ -170,7 +170,14 @@ fn balanced_temperature(model: &Model, per_area: f64) -> Option<f64> {
         let (n_base, n) =
             isothermal_column(t, p.restitution, g.height, per_area, &z, last_base.get());
         last_base.set(Some(n_base));
-        let input = base_flux_in(n_base, t, p.vb, p.restitution_base, p.base_flux_factor());
+        let input = base_flux_in(
+            n_base,
+            t,
+            p.vb,
+            p.restitution_base,
+            p.base_flux_factor(),
+            p.wall_contact,
+        );
         let gamma: Vec<f64> = n.iter().map(|&n| p.closure_transport(n, t).gamma).collect();
         let cooling = g.spacing(Dir::Z).integrate(&gamma);
         input - cooling

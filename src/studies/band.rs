@@ -74,6 +74,12 @@ pub(crate) fn load(path: &Path) -> Result<Loaded> {
     if case.model.inelastic_losses == crate::model::Losses::Exact {
         parts.push("exact losses".to_string());
     }
+    if case.model.wall_contact == crate::model::WallContact::ContactTheorem {
+        parts.push("contact-theorem walls".to_string());
+    }
+    if let Some(k) = case.model.vertical_conduction_limit_ratio {
+        parts.push(format!("L_z = {k} L"));
+    }
     let name = if parts.is_empty() {
         stem
     } else {

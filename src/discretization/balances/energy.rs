@@ -31,9 +31,24 @@ impl Model {
         } else {
             Vec::new()
         };
+        // through the horizontal faces, the closure's coefficients limited by the mean free
+        // path when the case asks for it, at the inertial density as the viscosities'
+        // limit (docs/model.md#vertical-conduction)
+        let vertical: Vec<Transport<S>>;
+        let tr_z = match self.physics.vertical_conduction_limit {
+            None => tr,
+            Some(limit) => {
+                vertical =
+                    fl.n.iter()
+                        .zip(tr)
+                        .map(|(&n, t)| t.with_conduction_limit(reg.inertial_density(n), limit))
+                        .collect();
+                &vertical
+            }
+        };
         PerDir {
             r: self.heat_flux::<S, AlongR, M>(m, fl, tr, carried, &occupancy),
-            z: self.heat_flux::<S, AlongZ, M>(m, fl, tr, carried, &occupancy),
+            z: self.heat_flux::<S, AlongZ, M>(m, fl, tr_z, carried, &occupancy),
         }
     }
 
@@ -95,16 +110,27 @@ impl Model {
                 Dir::R => {
                     let (n, t) = boundary_state(line, true);
                     let z = g.z_centre(line);
-                    let wall = wall_flux_in(n, t, p.restitution_wall, p.wall_flux_factor())
-                        + forcing.map_or(0.0, |f| f.wall_heat_in(z));
+                    let wall = wall_flux_in(
+                        n,
+                        t,
+                        p.restitution_wall,
+                        p.wall_flux_factor(),
+                        p.wall_contact,
+                    ) + forcing.map_or(0.0, |f| f.wall_heat_in(z));
                     (None, wall)
                 }
                 // base: the energy input (2.40); top: adiabatic unless forced
                 Dir::Z => {
                     let (n, t) = boundary_state(line, false);
                     let r = g.r_centre(line);
-                    let base = base_flux_in(n, t, p.vb, p.restitution_base, p.base_flux_factor())
-                        + forcing.map_or(0.0, |f| f.base_heat_in(r));
+                    let base = base_flux_in(
+                        n,
+                        t,
+                        p.vb,
+                        p.restitution_base,
+                        p.base_flux_factor(),
+                        p.wall_contact,
+                    ) + forcing.map_or(0.0, |f| f.base_heat_in(r));
                     let top = S::cst(forcing.map_or(0.0, |f| f.top_heat_in(r)));
                     (Some(base), top)
                 }

@@ -120,6 +120,21 @@ impl<S: Real> Transport<S> {
     }
 }
 
+impl<S: Real> Transport<S> {
+    /// The same coefficients with the heat flux's, kappa and mu_e, times
+    /// [`rarefaction_factor`]`(n, L)` = 1 / (1 + lambda / L), `limit` = L in particle
+    /// diameters (docs/model.md#vertical-conduction); the model takes these for the
+    /// vertical heat flux only.
+    pub fn with_conduction_limit(self, n: S, limit: f64) -> Self {
+        let f = rarefaction_factor(n, limit);
+        Transport {
+            kappa: self.kappa * f,
+            mu_e: self.mu_e * f,
+            ..self
+        }
+    }
+}
+
 /// The mean free path lambda = 1 / (sqrt(2) pi n g0(eta)) (Chapman & Cowling's dense-gas
 /// value, d = 1); infinite at n = 0.
 #[inline]
