@@ -113,8 +113,9 @@ fn density_where_fastest(file: &Path, reason: &str) -> (f64, f64) {
 }
 
 /// A state that runs away: a sparse, lossy, weakly driven bed of the random suite with the
-/// shipped correction (`cargo bench --bench probe -- --seed 12 --set
-/// model.mean_free_path_limit_per_layer=1.6 --set model.inelastic_losses=exact`, bed 26
+/// correction as the rarefied cases had it until 2026-12-25 (`cargo bench --bench probe --
+/// --seed 12 --set model.mean_free_path_limit_per_layer=1.6 --set
+/// model.inelastic_losses=exact`; with the shipped correction the bed converges), bed 26
 /// on 12 x 24: N = 160 in R* = 15.7, ew = 0.354, Vb* = 0.99, L at its floor of 1), whose
 /// near-empty top's flow and temperature grow without bound at t ~ 39, until the step size
 /// collapses. The run says so (class `stalled`, "the state ran away") and keeps the state
@@ -128,8 +129,10 @@ fn a_state_that_runs_away_is_not_the_one_kept() {
     let file = dir.path().join("runaway.h5");
     let (vb, eb) = (0.99, 0.678);
     let out = run_case(
-        "cases/paper-vb1.14-rarefied.toml",
+        "cases/paper-vb1.14.toml",
         &[
+            "model.mean_free_path_limit_per_layer=1.6",
+            "model.inelastic_losses=exact",
             "bed.particles=160",
             "bed.radius=15.657",
             "bed.height=48.539",

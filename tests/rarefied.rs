@@ -89,19 +89,30 @@ mod run;
 
 /// The shipped rarefied cases: the model the run solves is the one their keys name, and
 /// the summary says so. L is a F with F = N / ((2 / sqrt 3) pi R^2), computed here from
-/// the case's numbers, and exact losses; the paper's case has neither and no such line.
+/// the case's numbers, L_z is 5 L, the walls take the contact theorem's density and the
+/// losses are exact; the paper's case has none of these and no such line.
 #[test]
 fn the_rarefied_cases_solve_the_shipped_correction_and_say_so() {
+    use vibrobed::model::{Losses, WallContact};
     let case = Case::load(Path::new("cases/paper-vb1.14-rarefied.toml"), &[]).unwrap();
     let (n, r) = (case.bed.particles, case.bed.radius);
     let layers = n / (2.0 / 3f64.sqrt() * std::f64::consts::PI * r * r);
-    let l = case.physics().mean_free_path_limit.expect("a limit");
-    assert_eq!(case.model.mean_free_path_limit_per_layer, Some(1.6));
-    assert!((l - 1.6 * layers).abs() < 1e-12 && l > 1.0, "{l}");
-    assert_eq!(case.physics().losses, vibrobed::model::Losses::Exact);
-    let other = Case::load(Path::new("cases/paper-vb1.54-rarefied.toml"), &[]).unwrap();
-    assert_eq!(other.model.mean_free_path_limit_per_layer, Some(1.6));
-    assert_eq!(other.physics().losses, vibrobed::model::Losses::Exact);
+    let p = case.physics();
+    let l = p.mean_free_path_limit.expect("a limit");
+    assert!((l - 2.2 * layers).abs() < 1e-12 && l > 1.0, "{l}");
+    let lz = p.vertical_conduction_limit.expect("a vertical limit");
+    assert!((lz - 5.0 * l).abs() < 1e-12, "{lz}");
+    for p in [
+        p,
+        Case::load(Path::new("cases/paper-vb1.54-rarefied.toml"), &[])
+            .unwrap()
+            .physics(),
+    ] {
+        assert!((p.mean_free_path_limit.unwrap() - 2.2 * layers).abs() < 1e-12);
+        assert!((p.vertical_conduction_limit.unwrap() - 11.0 * layers).abs() < 1e-12);
+        assert_eq!(p.losses, Losses::Exact);
+        assert_eq!(p.wall_contact, WallContact::ContactTheorem);
+    }
 
     let dir = tempfile::tempdir().unwrap();
     let summary = run::run_case(
@@ -109,7 +120,10 @@ fn the_rarefied_cases_solve_the_shipped_correction_and_say_so() {
         &dir.path().join("r.h5"),
         &run::sets(&["run.error_estimate=false"]),
     );
-    let line = format!("  model     rarefied-viscosity limit L = {l:.3}, exact inelastic losses\n");
+    let line = format!(
+        "  model     rarefied-viscosity limit L = {l:.3}, exact inelastic losses, \
+         contact-theorem walls, vertical-conduction limit L_z = {lz:.3}\n"
+    );
     assert!(summary.contains(&line), "{summary}");
     let paper = run::run_case(
         "cases/paper-vb1.14.toml",

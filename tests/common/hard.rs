@@ -31,12 +31,15 @@ pub struct Hard {
 
 /// The overrides of the hard cases run with the correction of the shipped
 /// `cases/paper-vb*-rarefied.toml`: the rarefied-viscosity limit at its value
-/// (docs/model.md#rarefied-viscosity) and exact inelastic losses. With them
+/// (docs/model.md#rarefied-viscosity), the vertical conduction's limit, the contact
+/// theorem at the walls and exact inelastic losses. With them
 /// every case but the narrow cell converges, Garzo-Dufty at N = 2100 included; the dense
 /// bed on 12 x 24 converges only because an emptied cell has no weight with the limit (its
 /// column start crawled to the step budget with the vacuum above the bed in free fall).
 pub const RAREFIED: &[&str] = &[
-    "model.mean_free_path_limit_per_layer=1.6",
+    "model.mean_free_path_limit_per_layer=2.2",
+    "model.vertical_conduction_limit_ratio=5",
+    "model.wall_contact=contact-theorem",
     "model.inelastic_losses=exact",
 ];
 
