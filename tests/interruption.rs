@@ -44,15 +44,28 @@ fn moments(n: usize, max: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Seconds from `t0` until `file` exists, polled every millisecond (or until the run has
+/// ended without it).
+fn appearance(file: &Path, child: &mut Child, t0: Instant) -> f64 {
+    while !file.exists() && child.try_wait().unwrap().is_none() {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    t0.elapsed().as_secs_f64()
+}
+
 #[test]
 fn sigkill_leaves_every_snapshot_written_before_it() {
     let dir = tempfile::tempdir().unwrap();
     let reference = dir.path().join("reference.h5");
+    // the kill moments are taken from when the file appears (after the column start) to
+    // the end, in the reference run, and each kill waits for its own file first: on a
+    // loaded machine the column start's time varies, and a kill before the file exists
+    // checks nothing
     let t0 = Instant::now();
-    let status = start(&reference, &["--set", "run.snapshot_every=2"])
-        .wait()
-        .unwrap();
-    let full = t0.elapsed().as_secs_f64();
+    let mut child = start(&reference, &["--set", "run.snapshot_every=2"]);
+    let appeared = appearance(&reference, &mut child, t0);
+    let status = child.wait().unwrap();
+    let full = t0.elapsed().as_secs_f64() - appeared;
     assert!(status.success());
     let ref_time = read(&reference, "snapshots/time");
     let ref_t = read(&reference, "snapshots/T");
@@ -61,6 +74,7 @@ fn sigkill_leaves_every_snapshot_written_before_it() {
     for (k, at) in moments(5, full).into_iter().enumerate() {
         let file = dir.path().join(format!("killed-{k}.h5"));
         let mut child = start(&file, &["--set", "run.snapshot_every=2"]);
+        appearance(&file, &mut child, Instant::now());
         std::thread::sleep(Duration::from_secs_f64(at));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
@@ -94,8 +108,8 @@ fn sigkill_leaves_every_snapshot_written_before_it() {
         );
         checked += 1;
     }
-    // the kill moments fall in the time loop, after the file exists: most must be checked
-    assert!(checked >= 3, "only {checked} of 5 kills hit a written file");
+    // every kill comes after its file exists
+    assert_eq!(checked, 5, "only {checked} of 5 kills hit a written file");
 }
 
 #[test]
