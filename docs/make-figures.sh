@@ -48,12 +48,14 @@ for n in 350 700 1050; do
 done
 
 # the correction toward the particles (README, "The rarefied top of the bed"): the
-# rarefied-viscosity limit at 1.6 d per layer with exact inelastic losses
+# rarefied-viscosity limit at 2.2 d per layer, the vertical conduction limited at 5 L, the
+# contact theorem at the walls and exact inelastic losses
 $B run cases/paper-vb1.14-rarefied.toml --force -q && $B plot output/paper-vb1.14-rarefied.h5 > /dev/null
 cp output/paper-vb1.14-rarefied-field.png "$F/fig9-jenkins-rarefied.png"
 $B sweep cases/paper-a0.toml --vary drive.a0=0.2,0.3,0.4,0.5,0.6 \
     --vary bed.particles=350,700,1050 --continuation --jobs 2 --force -q \
-    --set model.mean_free_path_limit_per_layer=1.6 --set model.inelastic_losses=exact \
+    --set model.mean_free_path_limit_per_layer=2.2 --set model.vertical_conduction_limit_ratio=5 \
+    --set model.wall_contact=contact-theorem --set model.inelastic_losses=exact \
     -o output/paper-a0-rarefied-sweep || true
 $B plot output/paper-a0-rarefied-sweep/summary.h5 > /dev/null
 cp output/paper-a0-rarefied-sweep/summary-drive.a0-bed.particles_700.png "$F/a0-n700-rarefied.png"
