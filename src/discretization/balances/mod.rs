@@ -439,6 +439,69 @@ mod tests {
         Model::new(Grid::new(4, 6, 3.0, 6.0), physics)
     }
 
+    /// The vertical conduction's limit (docs/model.md#vertical-conduction) scales only the
+    /// heat flux through horizontal faces: the radial fluxes and the base's input are the
+    /// unlimited model's bit for bit, and each interior vertical face carries
+    /// -mean(kappa f)(T_up - T_down) / gap, f = 1 / (1 + lambda / L_z) in each cell at its
+    /// inertial density (Jenkins; for Garzo-Dufty the mu_e flux is scaled too, so the
+    /// vertical fluxes differ and the radial ones do not).
+    #[test]
+    fn vertical_conduction_limit_scales_only_the_vertical_flux() {
+        use crate::model::closure::rarefaction_factor;
+        let lz = 3.0;
+        for plain in [model(), garzo_dufty_model(0.8)] {
+            let limited = Model::new(
+                plain.grid.clone(),
+                Physics {
+                    vertical_conduction_limit: Some(lz),
+                    ..plain.physics.clone()
+                },
+            );
+            let g = &plain.grid;
+            let reg = plain.regularization;
+            let y = probe_state(&plain);
+            let fl = plain.fields(&y);
+            let tr = plain.transport(&fl);
+            let carried: Vec<f64> = fl.n.iter().map(|&n| reg.carried_density(n)).collect();
+            let a = plain.heat_fluxes(g, &fl, &tr, &carried);
+            let b = limited.heat_fluxes(g, &fl, &tr, &carried);
+            assert_eq!(a.r, b.r, "radial fluxes");
+            for i in 0..g.nr {
+                let base = g.face(Dir::Z, 0, i);
+                assert_eq!(a.z[base], b.z[base], "base input of column {i}");
+            }
+            let factor = |c: usize| rarefaction_factor(reg.inertial_density(fl.n[c]), lz);
+            let mut faces = 0;
+            for (j, i) in g.interior_faces(Dir::Z) {
+                let (lo, up) = g.cells_beside(Dir::Z, j, i);
+                let k = Dir::Z.along(j, i);
+                let f = g.face(Dir::Z, j, i);
+                assert!(factor(lo) < 0.95 && factor(up) < 0.95);
+                if plain.physics.closure.has_density_gradient_flux() {
+                    assert!(
+                        (b.z[f] - a.z[f]).abs() > 1e-3 * a.z[f].abs(),
+                        "face ({j}, {i})"
+                    );
+                } else {
+                    let kappa = g.interpolate(
+                        Dir::Z,
+                        k,
+                        tr[lo].kappa * factor(lo),
+                        tr[up].kappa * factor(up),
+                    );
+                    let want = -kappa * (fl.t[up] - fl.t[lo]) / g.gap(Dir::Z, k);
+                    assert!(
+                        (b.z[f] - want).abs() <= 1e-13 * want.abs().max(1e-300),
+                        "face ({j}, {i}): {} against {want}",
+                        b.z[f]
+                    );
+                }
+                faces += 1;
+            }
+            assert_eq!(faces, g.nr * (g.nz - 1));
+        }
+    }
+
     /// The density-gradient heat flux (n mu_e) grad ln n of Garzo-Dufty crosses a face in
     /// full between two cells that hold particles, and not into a cell the bed has emptied,
     /// where n mu_e would stay finite and ln n is the floor's: there only conduction is
