@@ -20,6 +20,32 @@ fn run_case(case: &str, sets: &[&str], file: &Path) -> Output {
         .unwrap()
 }
 
+/// A bed of the random suite (`cargo bench --bench probe`) from its table row, N, R*, L*,
+/// e, eb, ew, Vb* as the row prints them (so that the run is the suite's), with `extra`
+/// keys on top.
+fn run_suite_bed(case: &str, row: [f64; 7], extra: &[&str], file: &Path) -> Output {
+    let keys = [
+        "bed.particles",
+        "bed.radius",
+        "bed.height",
+        "restitution.particle",
+        "restitution.base",
+        "restitution.wall",
+        "drive.vb",
+    ];
+    let bed: Vec<String> = keys
+        .iter()
+        .zip(row)
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    let sets: Vec<&str> = extra
+        .iter()
+        .copied()
+        .chain(bed.iter().map(String::as_str))
+        .collect();
+    run_case(case, &sets, file)
+}
+
 /// A column start cut short by its step budget stalls; the run then starts from rest, says
 /// so in its summary and in `/steady@start` / `start_note`, and (with the same budget)
 /// stalls too: class `stalled`, the fastest unknown named with the density there (that of
@@ -128,18 +154,12 @@ fn a_state_that_runs_away_is_not_the_one_kept() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("runaway.h5");
     let (vb, eb) = (0.99, 0.678);
-    let out = run_case(
+    let out = run_suite_bed(
         "cases/paper-vb1.14.toml",
+        [160.0, 15.657, 48.539, 0.706, eb, 0.354, vb],
         &[
             "model.mean_free_path_limit_per_layer=1.6",
             "model.inelastic_losses=exact",
-            "bed.particles=160",
-            "bed.radius=15.657",
-            "bed.height=48.539",
-            "restitution.particle=0.706",
-            &format!("restitution.base={eb}"),
-            "restitution.wall=0.354",
-            &format!("drive.vb={vb}"),
             "grid.nr=12",
             "grid.nz=24",
             "grid.z_ratio=1",
@@ -255,19 +275,10 @@ fn t_end_is_its_own_class() {
 fn a_column_the_march_misses_is_found_by_continuation() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("continued.h5");
-    let out = run_case(
+    let out = run_suite_bed(
         "cases/paper-vb1.14-uniform.toml",
-        &[
-            "run.error_estimate=false",
-            "model.closure=\"garzo-dufty\"",
-            "bed.particles=248",
-            "bed.radius=13.732",
-            "bed.height=38.702",
-            "restitution.particle=0.707",
-            "restitution.base=0.667",
-            "restitution.wall=0.546",
-            "drive.vb=0.678",
-        ],
+        [248.0, 13.732, 38.702, 0.707, 0.667, 0.546, 0.678],
+        &["run.error_estimate=false", "model.closure=\"garzo-dufty\""],
         &file,
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -296,19 +307,10 @@ fn a_column_the_march_misses_is_found_by_continuation() {
 fn a_sparse_weak_bed_is_not_held_by_its_empty_top() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("sparse.h5");
-    let out = run_case(
+    let out = run_suite_bed(
         "cases/paper-vb1.14-uniform.toml",
-        &[
-            "run.error_estimate=false",
-            "run.max_steps=2000",
-            "bed.particles=276",
-            "bed.radius=20.002",
-            "bed.height=49.318",
-            "restitution.particle=0.723",
-            "restitution.base=0.747",
-            "restitution.wall=0.919",
-            "drive.vb=0.675",
-        ],
+        [276.0, 20.002, 49.318, 0.723, 0.747, 0.919, 0.675],
+        &["run.error_estimate=false", "run.max_steps=2000"],
         &file,
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
