@@ -90,19 +90,22 @@ fn beds(count: usize, seed: u64) -> Vec<Bed> {
 
 impl Bed {
     fn sets(&self, closure: &str, nr: usize, nz: usize) -> Vec<String> {
-        vec![
-            format!("bed.particles={}", self.particles),
-            format!("bed.radius={}", self.radius),
-            format!("bed.height={}", self.height),
-            format!("restitution.particle={}", self.e),
-            format!("restitution.base={}", self.eb),
-            format!("restitution.wall={}", self.ew),
-            format!("drive.vb={}", self.vb),
+        let mut sets = vibrobed::model::case::bed_overrides([
+            self.particles,
+            self.radius,
+            self.height,
+            self.e,
+            self.eb,
+            self.ew,
+            self.vb,
+        ]);
+        sets.extend([
             format!("model.closure=\"{closure}\""),
             format!("grid.nr={nr}"),
             format!("grid.nz={nz}"),
             "run.error_estimate=false".to_string(),
-        ]
+        ]);
+        sets
     }
 }
 

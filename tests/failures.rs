@@ -24,20 +24,7 @@ fn run_case(case: &str, sets: &[&str], file: &Path) -> Output {
 /// e, eb, ew, Vb* as the row prints them (so that the run is the suite's), with `extra`
 /// keys on top.
 fn run_suite_bed(case: &str, row: [f64; 7], extra: &[&str], file: &Path) -> Output {
-    let keys = [
-        "bed.particles",
-        "bed.radius",
-        "bed.height",
-        "restitution.particle",
-        "restitution.base",
-        "restitution.wall",
-        "drive.vb",
-    ];
-    let bed: Vec<String> = keys
-        .iter()
-        .zip(row)
-        .map(|(k, v)| format!("{k}={v}"))
-        .collect();
+    let bed = vibrobed::model::case::bed_overrides(row);
     let sets: Vec<&str> = extra
         .iter()
         .copied()

@@ -348,6 +348,25 @@ pub enum Initial {
 
 /// Apply `KEY=VALUE` overrides to a parsed TOML table. VALUE is read as TOML (a number,
 /// boolean, quoted string...) and, failing that, as a bare string.
+/// A bed as `--set` overrides, from (N, R*, L*, e, eb, ew, Vb*) in the order the random
+/// suite's table prints them (`cargo bench --bench probe`), so that a row reruns as
+/// `vibrobed run CASE` with these.
+pub fn bed_overrides(bed: [f64; 7]) -> Vec<String> {
+    [
+        "bed.particles",
+        "bed.radius",
+        "bed.height",
+        "restitution.particle",
+        "restitution.base",
+        "restitution.wall",
+        "drive.vb",
+    ]
+    .iter()
+    .zip(bed)
+    .map(|(k, v)| format!("{k}={v}"))
+    .collect()
+}
+
 pub fn apply_overrides(table: &mut toml::Table, sets: &[String]) -> Result<(), CaseError> {
     for arg in sets {
         let (key, value) = arg
@@ -916,6 +935,23 @@ mod tests {
             err.contains("wall_contact") && err.contains("theorem") && err.contains("enskog"),
             "{err}"
         );
+    }
+
+    /// A random-suite row's overrides give the case that row's bed, every key read back.
+    #[test]
+    fn bed_overrides_set_the_row_s_bed() {
+        let row = [160.0, 15.657, 48.539, 0.706, 0.678, 0.354, 0.99];
+        let c = Case::from_toml(BASE, "t", "s", &bed_overrides(row)).unwrap();
+        let got = [
+            c.bed.particles,
+            c.bed.radius,
+            c.bed.height,
+            c.restitution.particle,
+            c.restitution.base.unwrap(),
+            c.restitution.wall,
+            c.vb().unwrap(),
+        ];
+        assert_eq!(got, row);
     }
 
     /// The grid's ratios default to 1 and are then left out of the stored case (a uniform

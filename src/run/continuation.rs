@@ -401,20 +401,7 @@ mod tests {
 
     /// The paper's Fig. 9 case file with a bed's (N, R*, L*, e, eb, ew, Vb*), Garzo-Dufty.
     fn case(b: [f64; 7]) -> Case {
-        let keys = [
-            "bed.particles",
-            "bed.radius",
-            "bed.height",
-            "restitution.particle",
-            "restitution.base",
-            "restitution.wall",
-            "drive.vb",
-        ];
-        let mut sets: Vec<String> = keys
-            .iter()
-            .zip(b)
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect();
+        let mut sets = crate::model::case::bed_overrides(b);
         sets.push("model.closure=\"garzo-dufty\"".into());
         sets.push("run.error_estimate=false".into());
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/paper-vb1.14.toml");
